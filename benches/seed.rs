@@ -8,6 +8,7 @@ use std::hint::black_box;
 
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use impasto::seed::{self, Count, Placement};
+use impasto::walk::Adjacency;
 
 fn seeding(c: &mut Criterion) {
     let Some(scan) = common::snowden() else {
@@ -17,11 +18,12 @@ fn seeding(c: &mut Criterion) {
     let mut g = c.benchmark_group("seed");
     g.sample_size(10);
     for (name, surface) in [("snowden-109k", &scan), ("snowden-1.75M", &fine)] {
+        let adjacency = Adjacency::new(surface);
         for n in [100_000u32, 1_000_000] {
             g.throughput(Throughput::Elements(n as u64));
             let place = Placement::uniform(0, Vec::new(), Count::Amount(n));
             g.bench_function(format!("{name}/{n}"), |b| {
-                b.iter(|| black_box(seed::seed_layer(surface, None, 1, &place)))
+                b.iter(|| black_box(seed::seed_layer(surface, &adjacency, None, 1, &place)))
             });
         }
     }

@@ -305,6 +305,12 @@ impl Surface {
         0.5 * (b - a).cross(c - a).length()
     }
 
+    /// Position at barycentric (u, v) of triangle `t`.
+    pub fn position(&self, t: usize, bary: Vec2) -> Vec3 {
+        let [a, b, c] = self.triangles[t].map(|i| self.positions[i as usize]);
+        a * (1.0 - bary.x - bary.y) + b * bary.x + c * bary.y
+    }
+
     /// Interpolated position, shading normal and UV at barycentric (u, v) of triangle `t`
     /// (weights 1-u-v, u, v for its three corners).
     pub fn point(&self, t: usize, bary: Vec2) -> (Vec3, Vec3, Vec2) {

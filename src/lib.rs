@@ -24,6 +24,7 @@ pub mod seed;
 pub mod stroke;
 pub mod trace;
 pub mod view;
+pub mod walk;
 
 pub use error::{Error, Result};
 pub use render::{Frame, Model, camera_for, prepare, render_frame};

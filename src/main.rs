@@ -258,7 +258,8 @@ fn particles(
     if is_mesh_path(input) {
         let surface = Surface::assemble(impasto::load::load_mesh_file(input)?);
         let place = Placement::uniform(0, Vec::new(), count.unwrap_or(Count::Amount(100_000)));
-        let ps = seed::seed_layer(&surface, None, seed.unwrap_or(0), &place);
+        let adjacency = impasto::walk::Adjacency::new(&surface);
+        let ps = seed::seed_layer(&surface, &adjacency, None, seed.unwrap_or(0), &place);
         report.push(("mesh".to_string(), seed::stats(&surface, &[], &ps)));
         all = ps;
     } else {
@@ -279,6 +280,7 @@ fn particles(
         let (model_surface, _) = impasto::render::load_surface(&scene)?;
         let topo = impasto::flow::Topology::new(&model_surface);
         let curvature = impasto::render::curvature_for_masks(&scene, &topo);
+        let adjacency = impasto::walk::Adjacency::new(&model_surface);
         for (i, spec) in scene.file.layers.iter().enumerate() {
             if layer.is_some_and(|n| n != spec.name) {
                 continue;
@@ -287,7 +289,13 @@ fn particles(
             if let Some(c) = count {
                 place.count = c;
             }
-            let ps = seed::seed_layer(&model_surface, curvature.as_deref(), scene.file.seed, &place);
+            let ps = seed::seed_layer(
+                &model_surface,
+                &adjacency,
+                curvature.as_deref(),
+                scene.file.seed,
+                &place,
+            );
             report.push((spec.name.clone(), seed::stats(&model_surface, &place.parts, &ps)));
             all.extend(ps);
         }

@@ -10,6 +10,8 @@
 //! `beta = 0.65`, `gamma = 1.5` (the formula of Yuksel's cySampleElim.h).
 //! Distances are Euclidean in 3D, so thin or touching parts keep their spacing.
 //! With per-candidate scales `s_i`, a pair uses `d_max_ij = r_max (s_i + s_j)`.
+//! [`relax`] then pushes the closest pairs of the result apart, which elimination
+//! alone cannot do (it only removes points).
 //!
 //! Speed, 1M kept of 4M uniform candidates on a unit sphere, release build,
 //! 2-core dev VM (another job often running beside), medians: **2.1 s** (grid
@@ -52,6 +54,9 @@ const SHORT_COL: usize = 48;
 const LANES: usize = 4;
 /// Slots per entry of the sweep's block-maximum bound.
 const BLOCK: usize = 256;
+/// Rows of columns per stripe of the parallel sweep (at least 2, so that stripes two apart
+/// never touch the same slot).
+const STRIPE_ROWS: usize = 2;
 /// Threshold ratio between successive sweep levels (2^-1/4).
 const LEVEL_STEP: f32 = 0.840_896_4;
 /// Coarsest level step (used while candidates are few).
@@ -521,6 +526,8 @@ fn estimate_area(points: &[Vec3], scale: Option<&[f32]>) -> f64 {
 
 /// Per-pair geometry of one elimination run.
 struct Pair<'a, const SCALED: bool> {
+    /// Slot of `xa[0]`: a stripe sees only its own slots.
+    base: usize,
     r_max: f32,
     r2: f32,
     inv_range: f32,
@@ -536,8 +543,9 @@ struct Pair<'a, const SCALED: bool> {
 /// with `p` (of scale `sp`) and `weight` is their masked pair weight.
 /// Written as fixed 8-lane blocks so LLVM vectorises it.
 impl<'a, const SCALED: bool> Pair<'a, SCALED> {
-    fn new(grid: &'a Columns, xa: &'a [f32], r_max: f32, range: f32, frac: f32) -> Self {
+    fn new(grid: &'a Columns, xa: &'a [f32], base: usize, r_max: f32, range: f32, frac: f32) -> Self {
         Pair {
+            base,
             r_max,
             r2: range * range,
             inv_range: 1.0 / range,
@@ -552,7 +560,7 @@ impl<'a, const SCALED: bool> Pair<'a, SCALED> {
     /// (interacts, masked pair weight) of `p` (scale `sp`) with slot `n`.
     #[inline(always)]
     fn lane(&self, p: &[f32; 3], sp: f32, n: usize) -> (bool, f32) {
-        let d2 = dist2(p, &[self.xa[n], self.xb[n], self.xc[n]]);
+        let d2 = dist2(p, &[self.xa[n - self.base], self.xb[n], self.xc[n]]);
         if SCALED {
             let dmax = self.r_max * (sp + self.scale[n]);
             let inside = d2 < dmax * dmax;
@@ -563,8 +571,10 @@ impl<'a, const SCALED: bool> Pair<'a, SCALED> {
         }
     }
 
-    /// Evaluates the run `s..e` in whole blocks of `LANES` slots (the arrays
-    /// are padded), lanes past `e` masked out: `f(block start, inside, w)`.
+    /// Evaluates the run `s..e` in blocks of `LANES` slots, lanes past `e`
+    /// masked out: `f(block start, inside, w)`. Only `xb`, `xc` and `scale`
+    /// (read-only, padded) are read past `e`, so stripes never touch each
+    /// other's slots of `xa` or the weights.
     /// `glam::Vec4` is an SSE register on x86-64 (scalar elsewhere).
     #[inline(always)]
     fn blocks<F: FnMut(usize, BVec4A, Vec4)>(&self, p: &[f32; 3], sp: f32, s: usize, e: usize, mut f: F) {
@@ -573,7 +583,7 @@ impl<'a, const SCALED: bool> Pair<'a, SCALED> {
         let frac = Vec4::splat(self.frac);
         let mut n0 = s;
         while n0 < e {
-            let dx = Vec4::from_slice(&self.xa[n0..n0 + LANES]) - px;
+            let dx = load(self.xa, n0 - self.base, e - n0, f32::NAN) - px;
             let dy = Vec4::from_slice(&self.xb[n0..n0 + LANES]) - py;
             let dz = Vec4::from_slice(&self.xc[n0..n0 + LANES]) - pz;
             let d2 = dx * dx + dy * dy + dz * dz;
@@ -608,7 +618,7 @@ impl<'a, const SCALED: bool> Pair<'a, SCALED> {
         let mut gt = BVec4A::splat(false);
         let mut eq = BVec4A::splat(false);
         self.blocks(p, sp, s, e, |n0, inside, _| {
-            let wv = Vec4::from_slice(&w[n0..n0 + LANES]);
+            let wv = load(w, n0 - self.base, e - n0, f32::NEG_INFINITY);
             gt |= inside & wv.cmpgt(wjv);
             eq |= inside & wv.cmpeq(wjv);
         });
@@ -619,10 +629,37 @@ impl<'a, const SCALED: bool> Pair<'a, SCALED> {
     #[inline(always)]
     fn subtract(&self, w: &mut [f32], p: &[f32; 3], sp: f32, s: usize, e: usize) {
         self.blocks(p, sp, s, e, |n0, _, wt| {
-            let ws = &mut w[n0..n0 + LANES];
-            (Vec4::from_slice(ws) - wt).write_to_slice(ws);
+            let at = n0 - self.base;
+            if n0 + LANES <= e {
+                let ws = &mut w[at..at + LANES];
+                (Vec4::from_slice(ws) - wt).write_to_slice(ws);
+            } else {
+                for (x, d) in w[at..at + (e - n0)].iter_mut().zip(wt.to_array()) {
+                    *x -= d;
+                }
+            }
         });
     }
+}
+
+/// Lanes `at..at + len` of `v` (`len` may exceed `LANES`), `fill` past the end of the run.
+#[inline(always)]
+fn load(v: &[f32], at: usize, len: usize, fill: f32) -> Vec4 {
+    if len >= LANES {
+        Vec4::from_slice(&v[at..at + LANES])
+    } else {
+        let mut lanes = [fill; LANES];
+        lanes[..len].copy_from_slice(&v[at..at + len]);
+        Vec4::from_array(lanes)
+    }
+}
+
+/// The slots `base..base + xa.len()` one stripe of the sweep may read and write.
+struct Stripe<'a> {
+    base: usize,
+    /// Coordinate `a` of each slot, NaN once removed.
+    xa: &'a mut [f32],
+    w: &'a mut [f32],
 }
 
 /// Endgame heap entry: largest weight first, then smallest caller index.
@@ -667,7 +704,7 @@ fn run<const SCALED: bool>(grid: &mut Columns, r_max: f32, range: f32, frac: f32
     let mut w = vec![f32::NEG_INFINITY; m + LANES];
     {
         let g: &Columns = grid;
-        let pair = Pair::<SCALED>::new(g, &g.xa, r_max, range, frac);
+        let pair = Pair::<SCALED>::new(g, &g.xa, 0, r_max, range, frac);
         w[..m].par_chunks_mut(2048).enumerate().for_each(|(ci, chunk)| {
             let mut finger = Finger::new();
             for (k, wi) in chunk.iter_mut().enumerate() {
@@ -696,25 +733,23 @@ fn run<const SCALED: bool>(grid: &mut Columns, r_max: f32, range: f32, frac: f32
     let mut theta_prev = w_max;
     let mut step = LEVEL_STEP;
     let floor = w_max * (-30.0f32).exp2();
-    let mut deferred: Vec<u32> = Vec::new();
-    let mut finger = Finger::new();
-
-    // Examines live slot `j` (weight `wj`): removes it if it is a local
-    // maximum, returning whether it did.
-    let examine = |xa: &mut Vec<f32>, w: &mut Vec<f32>, finger: &mut Finger, j: usize, wj: f32, check: bool| -> bool {
-        let p = [xa[j], grid.xb[j], grid.xc[j]];
+    // Examines live slot `j` (weight `wj`) of a stripe: removes it if it is a
+    // local maximum, returning whether it did.
+    let examine = |st: &mut Stripe, finger: &mut Finger, j: usize, wj: f32, check: bool| -> bool {
+        let base = st.base;
+        let p = [st.xa[j - base], grid.xb[j], grid.xc[j]];
         let s_j = sp(j, &grid.scale);
         let nruns = grid.runs(j, &p, range, finger).len();
         let runs = &finger.runs[..nruns];
         if check {
-            let pair = Pair::<SCALED>::new(grid, xa, r_max, range, frac);
+            let pair = Pair::<SCALED>::new(grid, st.xa, base, r_max, range, frac);
             // Exclude `j` itself from the comparison.
-            w[j] = f32::NEG_INFINITY;
+            st.w[j - base] = f32::NEG_INFINITY;
             let mut tie = false;
             for &(s, e) in runs {
-                let (gt, eq) = pair.beats(w, &p, s_j, wj, s as usize, e as usize);
+                let (gt, eq) = pair.beats(st.w, &p, s_j, wj, s as usize, e as usize);
                 if gt {
-                    w[j] = wj;
+                    st.w[j - base] = wj;
                     return false;
                 }
                 tie |= eq;
@@ -723,22 +758,31 @@ fn run<const SCALED: bool>(grid: &mut Columns, r_max: f32, range: f32, frac: f32
                 // Equal weight: the smaller caller index goes first.
                 for &(s, e) in runs {
                     for n in s as usize..e as usize {
-                        if w[n] == wj && order[n] < order[j] && pair.lane(&p, s_j, n).0 {
-                            w[j] = wj;
+                        if st.w[n - base] == wj && order[n] < order[j] && pair.lane(&p, s_j, n).0 {
+                            st.w[j - base] = wj;
                             return false;
                         }
                     }
                 }
             }
         }
-        xa[j] = f32::NAN;
-        w[j] = f32::NEG_INFINITY;
-        let pair = Pair::<SCALED>::new(grid, xa, r_max, range, frac);
+        st.xa[j - base] = f32::NAN;
+        st.w[j - base] = f32::NEG_INFINITY;
+        let pair = Pair::<SCALED>::new(grid, st.xa, base, r_max, range, frac);
         for &(s, e) in runs {
-            pair.subtract(w, &p, s_j, s as usize, e as usize);
+            pair.subtract(st.w, &p, s_j, s as usize, e as usize);
         }
         true
     };
+
+    // Stripes of STRIPE_ROWS rows of columns. Examining a slot of stripe k reads and writes
+    // slots of rows kS-1 ..= kS+S only, so stripes two apart never share a slot: the even
+    // stripes run in parallel, then the odd ones. The stripes are fixed by the grid, and each
+    // runs its slots in order, so the result does not depend on the thread count.
+    let row_start = |row: usize| grid.start[row.min(grid.nb) * grid.na] as usize;
+    let stripe_start: Vec<usize> = (0..=grid.nb.div_ceil(STRIPE_ROWS))
+        .map(|k| row_start(k * STRIPE_ROWS))
+        .collect();
 
     while budget > 0 {
         let theta = theta_prev * step;
@@ -783,30 +827,74 @@ fn run<const SCALED: bool>(grid: &mut Columns, r_max: f32, range: f32, frac: f32
         } else {
             step = LEVEL_STEP;
         }
-        while !list.is_empty() && budget > 0 {
-            deferred.clear();
-            for &j in &list {
-                let j = j as usize;
-                let wj = w[j];
-                if wj < theta || wj.is_nan() {
-                    continue;
+        // The level cannot overshoot: at most `list.len() <= budget` removals.
+        while !list.is_empty() {
+            // The list's runs per stripe: (stripe, range in `list`).
+            let mut groups: Vec<(usize, usize, usize)> = Vec::new();
+            let mut k = 0;
+            for (i, &j) in list.iter().enumerate() {
+                while stripe_start[k + 1] <= j as usize {
+                    k += 1;
                 }
-                if examine(&mut xa, &mut w, &mut finger, j, wj, true) {
-                    budget -= 1;
-                    if budget == 0 {
-                        break;
-                    }
-                } else {
-                    deferred.push(j as u32);
+                match groups.last_mut() {
+                    Some(g) if g.0 == k => g.2 = i + 1,
+                    _ => groups.push((k, i, i + 1)),
                 }
             }
-            std::mem::swap(&mut list, &mut deferred);
+            let mut deferred: Vec<(usize, Vec<u32>)> = Vec::with_capacity(groups.len());
+            for phase in 0..2 {
+                // Each stripe of this phase gets its own slots (rows kS-1 ..= kS+S) of `xa`
+                // and the weights, split off in slot order.
+                let mut jobs = Vec::new();
+                let (mut xa_rest, mut w_rest, mut offset) = (&mut xa[..], &mut w[..], 0usize);
+                for &(k, i0, i1) in groups.iter().filter(|g| g.0 % 2 == phase) {
+                    let lo = row_start((k * STRIPE_ROWS).saturating_sub(1));
+                    let hi = row_start((k + 1) * STRIPE_ROWS + 1);
+                    let (_, xa_tail) = std::mem::take(&mut xa_rest).split_at_mut(lo - offset);
+                    let (xa_own, xa_tail) = xa_tail.split_at_mut(hi - lo);
+                    let (_, w_tail) = std::mem::take(&mut w_rest).split_at_mut(lo - offset);
+                    let (w_own, w_tail) = w_tail.split_at_mut(hi - lo);
+                    (xa_rest, w_rest, offset) = (xa_tail, w_tail, hi);
+                    let stripe = Stripe {
+                        base: lo,
+                        xa: xa_own,
+                        w: w_own,
+                    };
+                    jobs.push((k, &list[i0..i1], stripe));
+                }
+                let done: Vec<(usize, usize, Vec<u32>)> = jobs
+                    .into_par_iter()
+                    .map(|(k, items, mut stripe)| {
+                        let mut finger = Finger::new();
+                        let (mut removed, mut later) = (0, Vec::new());
+                        for &j in items {
+                            let wj = stripe.w[j as usize - stripe.base];
+                            if wj < theta || wj.is_nan() {
+                                continue;
+                            }
+                            if examine(&mut stripe, &mut finger, j as usize, wj, true) {
+                                removed += 1;
+                            } else {
+                                later.push(j);
+                            }
+                        }
+                        (k, removed, later)
+                    })
+                    .collect();
+                for (k, removed, later) in done {
+                    budget -= removed;
+                    deferred.push((k, later));
+                }
+            }
+            deferred.sort_unstable_by_key(|d| d.0);
+            list = deferred.into_iter().flat_map(|d| d.1).collect();
         }
         theta_prev = theta;
     }
 
     // Endgame: exact greedy with a lazy max-heap over the live candidates.
     if budget > 0 {
+        let mut finger = Finger::new();
         let mut heap: std::collections::BinaryHeap<HeapEntry> = (0..m)
             .filter(|&j| !xa[j].is_nan())
             .map(|j| HeapEntry {
@@ -823,7 +911,12 @@ fn run<const SCALED: bool>(grid: &mut Columns, r_max: f32, range: f32, frac: f32
                 continue;
             }
             let wj = w[j];
-            examine(&mut xa, &mut w, &mut finger, j, wj, false);
+            let mut all = Stripe {
+                base: 0,
+                xa: &mut xa,
+                w: &mut w,
+            };
+            examine(&mut all, &mut finger, j, wj, false);
             budget -= 1;
         }
     }
@@ -832,6 +925,125 @@ fn run<const SCALED: bool>(grid: &mut Columns, r_max: f32, range: f32, frac: f32
         .filter(|(a, _)| !a.is_nan())
         .map(|(_, &i)| i)
         .collect()
+}
+
+/// Relaxation schedule after elimination: pairs closer than `tau * d_max_ij` push each other
+/// apart, for this many Jacobi iterations per `tau`. Elimination leaves its closest pairs at
+/// about 0.67 `d_max`; measured on a plane (400k points from 4x candidates) this schedule lifts
+/// the relative radius to 0.74 and the mean nearest neighbour from 0.78 to 0.81 `d_max`, moving
+/// each point 1.3 times on average (later iterations move only the few close pairs).
+const RELAX_SCHEDULE: [(f32, usize); 3] = [(0.80, 2), (0.76, 3), (0.74, 6)];
+/// Farthest a point may drift from its eliminated position, in units of its own `d_max`: keeps
+/// the neighbour grid of the start valid and the density field where elimination put it.
+const MAX_DRIFT: f32 = 0.15;
+
+/// Spreads the closest pairs of a blue-noise set apart (raising its relative radius) by moving
+/// points along the domain: `position` gives a state's point, `slide(state, delta)` the state
+/// reached by moving it by the 3D displacement `delta` (the caller keeps it on its surface and
+/// may refuse by returning the state unchanged). `scale` and `area` mean what they mean for
+/// [`eliminate`]. Deterministic and independent of the thread count: each iteration reads only
+/// the previous one's positions, and every sum runs in a fixed order.
+pub fn relax<S, P, M>(states: &mut [S], position: P, slide: M, scale: Option<&[f32]>, area: f64)
+where
+    S: Copy + Send + Sync,
+    P: Fn(&S) -> Vec3 + Sync,
+    M: Fn(&S, Vec3) -> S + Sync,
+{
+    let n = states.len();
+    if n < 2 || !(area > 0.0 && area.is_finite()) {
+        return;
+    }
+    let r_max = (area / (2.0 * 3f64.sqrt() * n as f64)).sqrt() as f32;
+    let start: Vec<Vec3> = states.par_iter().map(&position).collect();
+    let s_max = scale.map_or(1.0, |s| {
+        s.par_iter().map(|&v| sanitize_scale(v)).reduce(|| 0.0f32, f32::max)
+    });
+    // Pairs interact within tau * d_max_ij; each end may have drifted by MAX_DRIFT * d_max.
+    let range = (RELAX_SCHEDULE[0].0 + 2.0 * MAX_DRIFT) * 2.0 * r_max * s_max;
+    if !(range > 0.0 && range.is_finite()) {
+        return;
+    }
+    let grid = Columns::build(&start, scale, range, 2 * n + 16);
+    let slot_scale = |k: usize| grid.scale.get(k).copied().unwrap_or(1.0);
+    let origin: Vec<Vec3> = grid.order.par_iter().map(|&i| start[i as usize]).collect();
+    let mut current = origin.clone();
+    let mut slot_states: Vec<S> = grid.order.par_iter().map(|&i| states[i as usize]).collect();
+    const CHUNK: usize = 1024;
+    // Only the first iteration looks at every point. A point's push can change only when a
+    // point within range moves, and a pair closer than a level's `tau` is closer than the
+    // previous level's too, so later iterations look at the points that pushed or had a
+    // neighbour move.
+    let mut active: Vec<u32> = (0..n as u32).collect();
+    for (tau, iterations) in RELAX_SCHEDULE {
+        for _ in 0..iterations {
+            let pushes: Vec<(u32, Vec3)> = active
+                .par_chunks(CHUNK)
+                .flat_map_iter(|slots| {
+                    let mut finger = Finger::new();
+                    let (grid, current) = (&grid, &current);
+                    slots.iter().filter_map(move |&j| {
+                        let j = j as usize;
+                        let (p, s_j) = (current[j], slot_scale(j));
+                        let mut push = Vec3::ZERO;
+                        for &(s, e) in grid.runs(j, &grid.point(j), range, &mut finger) {
+                            for (k, &q) in current.iter().enumerate().take(e as usize).skip(s as usize) {
+                                let d = p - q;
+                                let d2 = d.length_squared();
+                                let r = tau * r_max * (s_j + slot_scale(k));
+                                if k != j && d2 < r * r && d2 > 0.0 {
+                                    let dist = d2.sqrt();
+                                    push += d * (0.5 * (r - dist) / dist);
+                                }
+                            }
+                        }
+                        (push != Vec3::ZERO).then_some((j as u32, push))
+                    })
+                })
+                .collect();
+            let moves: Vec<(u32, S, Vec3)> = pushes
+                .par_iter()
+                .filter_map(|&(j, push)| {
+                    let moved = slide(&slot_states[j as usize], push);
+                    let q = position(&moved);
+                    let limit = MAX_DRIFT * 2.0 * r_max * slot_scale(j as usize);
+                    (q.distance_squared(origin[j as usize]) <= limit * limit).then_some((j, moved, q))
+                })
+                .collect();
+            if moves.is_empty() {
+                break;
+            }
+            // Neighbours of a moved point, at its old or new position.
+            let touched: Vec<u32> = moves
+                .par_chunks(CHUNK)
+                .flat_map_iter(|chunk| {
+                    let mut finger = Finger::new();
+                    let (grid, current) = (&grid, &current);
+                    chunk.iter().flat_map(move |&(j, _, q)| {
+                        let j = j as usize;
+                        let (p, s_j) = (current[j], slot_scale(j));
+                        let runs: Vec<(u32, u32)> = grid.runs(j, &grid.point(j), range, &mut finger).to_vec();
+                        runs.into_iter().flat_map(move |(s, e)| {
+                            (s..e).filter(move |&k| {
+                                let k = k as usize;
+                                let r = tau * r_max * (s_j + slot_scale(k));
+                                current[k].distance_squared(p) < r * r || current[k].distance_squared(q) < r * r
+                            })
+                        })
+                    })
+                })
+                .collect();
+            for &(j, state, q) in &moves {
+                slot_states[j as usize] = state;
+                current[j as usize] = q;
+            }
+            active = pushes.iter().map(|&(j, _)| j).chain(touched).collect();
+            active.par_sort_unstable();
+            active.dedup();
+        }
+    }
+    for (k, &i) in grid.order.iter().enumerate() {
+        states[i as usize] = slot_states[k];
+    }
 }
 
 /// Relative radius `rho = d_min / d_max` (Lagae and Dutre's measure used by

@@ -17,9 +17,10 @@ use crate::load;
 use crate::paint::{self, Canvas};
 use crate::scene::{CanvasSpec, LayerSpec, Scene, Seg, parse_hex};
 use crate::seed::{self, Count, Density, Mask, Particle, Placement};
-use crate::stroke::{Adjacency, Walk};
+use crate::stroke::Walk;
 use crate::trace::Tracer;
 use crate::view::{self, LayerLook, SurfaceView};
+use crate::walk::Adjacency;
 
 /// Colour of the flow streaks of `Show::Flow`.
 const STREAK_COLOR: Vec3 = Vec3::new(0.02, 0.015, 0.03);
@@ -159,7 +160,7 @@ pub fn prepare(scene: &Scene, progress: Progress) -> Result<Model> {
 
     progress("computing flow");
     let topo = Topology::new(&surface);
-    let adjacency = Adjacency::new(&surface, &topo);
+    let adjacency = Adjacency::new(&surface);
     let guides = Guides::new(guides(scene, &surface)?, &surface, &topo);
     let mut flows: Vec<(FlowMode, FlowField)> = Vec::new();
     for l in &f.layers {
@@ -175,7 +176,7 @@ pub fn prepare(scene: &Scene, progress: Progress) -> Result<Model> {
     let mut layers = Vec::new();
     for (i, (spec, brushes)) in f.layers.iter().zip(layer_brushes).enumerate() {
         let place = placement(scene, &surface, i, spec)?;
-        let particles = seed::seed_layer(&surface, curvature.as_deref(), f.seed, &place);
+        let particles = seed::seed_layer(&surface, &adjacency, curvature.as_deref(), f.seed, &place);
         let source = match spec.color.as_str() {
             "reference" => ColorSource::Reference,
             "base" => ColorSource::Base,

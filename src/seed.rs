@@ -5,7 +5,9 @@
 //! weighted sample elimination (`poisson`), which gives Poisson-disk spacing in 3D (Euclidean, so
 //! thin and touching parts keep their spacing). Soft masks then thin the set further in the
 //! order of a progressive (blue-noise) ranking, so half a mask keeps a sparser blue-noise set
-//! rather than fading strokes.
+//! rather than fading strokes. Last, a short relaxation slides the closest pairs apart along the
+//! surface (`poisson::relax`, `walk::slide`): elimination alone leaves a relative radius of
+//! about 0.67, the relaxation lifts it above 0.70.
 
 use std::sync::Arc;
 
@@ -15,6 +17,7 @@ use rayon::prelude::*;
 use crate::geometry::{Surface, Texture};
 use crate::poisson;
 use crate::rng::{Stream, hash};
+use crate::walk::{self, Adjacency};
 
 /// One stroke particle. 48 bytes.
 ///
@@ -40,8 +43,8 @@ pub struct Particle {
 /// The bits of `Particle::id` that hold the rank within a layer.
 pub const ID_RANK_BITS: u32 = 24;
 
-/// Candidates per kept particle: Yuksel's quality levels off between 3 and 5. Measured here:
-/// ρ ≈ 0.67 with 4 (1M particles on a head scan in 3.1 s), 0.69–0.70 with 5 at 1.5× the time.
+/// Candidates per kept particle: Yuksel's quality levels off between 3 and 5. Measured here
+/// after relaxation, on a head scan: ρ 0.69 with 3, 0.71 with 3.5, 0.73 with 4 (100k particles).
 const CANDIDATES_PER_PARTICLE: f64 = 4.0;
 
 impl Particle {
@@ -184,7 +187,13 @@ struct Candidate {
 }
 
 /// Seeds one layer. Deterministic in (surface, seed, placement), whatever the thread count.
-pub fn seed_layer(surface: &Surface, curvature: Curvature, seed: u64, place: &Placement) -> Vec<Particle> {
+pub fn seed_layer(
+    surface: &Surface,
+    adjacency: &Adjacency,
+    curvature: Curvature,
+    seed: u64,
+    place: &Placement,
+) -> Vec<Particle> {
     debug_assert!(!place.needs_curvature() || curvature.is_some());
     let selected: Vec<u32> = (0..surface.triangles.len() as u32)
         .filter(|&t| place.parts.is_empty() || place.parts.contains(&surface.triangle_part[t as usize]))
@@ -249,28 +258,85 @@ pub fn seed_layer(surface: &Surface, curvature: Curvature, seed: u64, place: &Pl
     let uniform = place.density.is_empty();
     let kept = poisson::eliminate(&points, (!uniform).then_some(&scales[..]), effective, target);
 
-    let kept = if candidates.iter().any(|c| c.mask < 1.0) {
-        thin_by_mask(&kept, &candidates, &points, &scales, effective, &key)
+    // Soft masks thin the set in blue-noise order, so the density follows the mask.
+    let soft = candidates.iter().any(|c| c.mask < 1.0);
+    // ∫ mask / s² dA: the effective area the thinned set covers at its own spacing.
+    let thinned_area =
+        kept.iter().map(|&i| candidates[i as usize].mask as f64).sum::<f64>() / target as f64 * effective;
+    let kept: Vec<u32> = if soft {
+        let field = |f: fn(&Candidate) -> f32| kept.iter().map(|&i| f(&candidates[i as usize])).collect::<Vec<f32>>();
+        let kept_points: Vec<Vec3> = kept.iter().map(|&i| points[i as usize]).collect();
+        thin_by_mask(&field(|c| c.mask), &kept_points, &field(|c| c.scale), effective, &key)
+            .into_iter()
+            .map(|k| kept[k as usize])
+            .collect()
     } else {
         kept
     };
 
-    kept.iter()
-        .enumerate()
-        .map(|(rank, &i)| {
+    // Relaxation moves the particles along the surface (never onto an unselected part or where a
+    // hard mask is zero), so their closest pairs spread apart. Where a soft mask thinned them,
+    // their spacing is 1/√mask wider (bounded, so a faint mask does not make the grid coarse).
+    let mut located: Vec<(u32, Vec2)> = kept
+        .iter()
+        .map(|&i| (candidates[i as usize].triangle, candidates[i as usize].bary))
+        .collect();
+    let spacing: Vec<f32> = kept
+        .iter()
+        .map(|&i| {
             let c = &candidates[i as usize];
-            let (position, normal, _) = surface.point(c.triangle as usize, c.bary);
+            c.scale / c.mask.clamp(1.0 / 16.0, 1.0).sqrt()
+        })
+        .collect();
+    let area = if soft { thinned_area } else { effective };
+    let allowed = |t: usize, bary: Vec2| {
+        (place.parts.is_empty() || place.parts.contains(&surface.triangle_part[t]))
+            && (place.masks.is_empty() || {
+                let (p, n, uv) = surface.point(t, bary);
+                place
+                    .masks
+                    .iter()
+                    .all(|m| mask_value(m, surface, curvature, t, bary, p, n, uv) > 0.0)
+            })
+    };
+    poisson::relax(
+        &mut located,
+        |&(t, bary)| surface.position(t as usize, bary),
+        |&(t, bary), push| {
+            let n = surface.face_normal(t as usize);
+            let along = push - n * push.dot(n);
+            let length = along.length();
+            if length.is_nan() || length <= 0.0 {
+                return (t, bary);
+            }
+            let s = walk::slide(surface, adjacency, t as usize, bary, along / length, length, 0.0);
+            if allowed(s.triangle, s.bary) {
+                (s.triangle as u32, s.bary)
+            } else {
+                (t, bary)
+            }
+        },
+        (!uniform || soft).then_some(&spacing[..]),
+        area,
+    );
+
+    located
+        .iter()
+        .zip(&kept)
+        .enumerate()
+        .map(|(rank, (&(triangle, bary), &i))| {
+            let (position, normal, _) = surface.point(triangle as usize, bary);
             let mut p = Particle {
                 position,
                 normal,
-                triangle: c.triangle,
-                bary: c.bary,
+                triangle,
+                bary,
                 id: (place.layer as u32) << ID_RANK_BITS | rank as u32,
                 layer: place.layer,
-                part: surface.triangle_part[c.triangle as usize],
+                part: surface.triangle_part[triangle as usize],
                 size: 1.0,
             };
-            p.size = c.scale * (1.0 + place.size_variation * p.stream(seed, 1).signed());
+            p.size = candidates[i as usize].scale * (1.0 + place.size_variation * p.stream(seed, 1).signed());
             p
         })
         .collect()
@@ -359,22 +425,15 @@ fn mask_value(
     }
 }
 
-/// Keeps particle i when its mask value exceeds its progressive rank (0 = most important): the
-/// ranks come from eliminating the kept set down by halves, so every prefix is itself blue noise.
-fn thin_by_mask(
-    kept: &[u32],
-    candidates: &[Candidate],
-    points: &[Vec3],
-    scales: &[f32],
-    area: f64,
-    key: &[u64],
-) -> Vec<u32> {
-    let n = kept.len();
+/// Keeps particle k when its mask value exceeds its progressive rank (0 = most important): the
+/// ranks come from eliminating the set down by halves, so every prefix is itself blue noise.
+fn thin_by_mask(masks: &[f32], points: &[Vec3], scales: &[f32], area: f64, key: &[u64]) -> Vec<u32> {
+    let n = points.len();
     let mut threshold = vec![0.0f32; n];
     let mut current: Vec<u32> = (0..n as u32).collect();
     while current.len() > 1 {
-        let pts: Vec<Vec3> = current.iter().map(|&i| points[kept[i as usize] as usize]).collect();
-        let sc: Vec<f32> = current.iter().map(|&i| scales[kept[i as usize] as usize]).collect();
+        let pts: Vec<Vec3> = current.iter().map(|&i| points[i as usize]).collect();
+        let sc: Vec<f32> = current.iter().map(|&i| scales[i as usize]).collect();
         let half = current.len() / 2;
         let survivors = poisson::eliminate(&pts, Some(&sc), area, half);
         let mut survive = vec![false; current.len()];
@@ -391,10 +450,8 @@ fn thin_by_mask(
         }
         current = survivors.iter().map(|&s| current[s as usize]).collect();
     }
-    kept.iter()
-        .zip(&threshold)
-        .filter(|&(&i, &th)| candidates[i as usize].mask > th)
-        .map(|(&i, _)| i)
+    (0..n as u32)
+        .filter(|&k| masks[k as usize] > threshold[k as usize])
         .collect()
 }
 
@@ -507,7 +564,7 @@ mod tests {
             size_variation: 0.3,
             ..Placement::uniform(0, vec![], Count::Amount(4000))
         };
-        let ps = seed_layer(&s, None, 7, &place);
+        let ps = seed_layer(&s, &Adjacency::new(&s), None, 7, &place);
         assert_eq!(ps.len(), 4000);
         let left = ps.iter().filter(|p| p.position.x < 0.5).count() as f32;
         assert!(
@@ -527,9 +584,9 @@ mod tests {
         let s = uneven_square();
         let a = Placement::uniform(0, vec![], Count::Spacing(0.05));
         let b = Placement::uniform(1, vec![], Count::Spacing(0.05));
-        let pa = seed_layer(&s, None, 3, &a);
-        assert_eq!(pa, seed_layer(&s, None, 3, &a));
-        let pb = seed_layer(&s, None, 3, &b);
+        let pa = seed_layer(&s, &Adjacency::new(&s), None, 3, &a);
+        assert_eq!(pa, seed_layer(&s, &Adjacency::new(&s), None, 3, &a));
+        let pb = seed_layer(&s, &Adjacency::new(&s), None, 3, &b);
         assert!(pa.iter().all(|p| pb.iter().all(|q| q.id != p.id)));
         assert_eq!(std::mem::size_of::<Particle>(), 48);
         // Spacing is the densest-packing distance: count = area / (d² √3 / 2).

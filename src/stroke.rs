@@ -5,61 +5,16 @@
 //! its direction into the new triangle's plane. It stops at open boundaries, at sharp creases
 //! and where the field turns sharply, so a stroke never jumps across a fold.
 
-use std::collections::HashMap;
-
 use glam::{Vec2, Vec3};
 
-use crate::flow::{FlowField, Topology};
+use crate::flow::FlowField;
 use crate::geometry::Surface;
 use crate::seed::Particle;
 use crate::trace::Tracer;
+use crate::walk::{self, Adjacency, SlideEnd};
 
 /// Most points a path holds (both halves and the centre).
 pub const MAX_POINTS: usize = 9;
-
-/// Triangle neighbours across each edge (edge k runs from corner k to corner k + 1).
-pub struct Adjacency {
-    across: Vec<[u32; 3]>,
-}
-
-const NONE: u32 = u32::MAX;
-
-impl Adjacency {
-    /// Links triangles sharing an edge of welded vertices, where exactly two triangles share it.
-    pub fn new(surface: &Surface, topo: &Topology) -> Adjacency {
-        let mut edges: HashMap<(u32, u32), (u32, u32)> = HashMap::with_capacity(surface.triangles.len() * 2);
-        let mut across = vec![[NONE; 3]; surface.triangles.len()];
-        let mut shared: HashMap<(u32, u32), u8> = HashMap::new();
-        for (t, tri) in surface.triangles.iter().enumerate() {
-            let w = tri.map(|i| topo.welded[i as usize]);
-            for k in 0..3 {
-                let (a, b) = (w[k], w[(k + 1) % 3]);
-                let key = (a.min(b), a.max(b));
-                *shared.entry(key).or_insert(0) += 1;
-                match edges.get(&key) {
-                    Some(&(t2, k2)) => {
-                        across[t][k] = t2;
-                        across[t2 as usize][k2 as usize] = t as u32;
-                    }
-                    None => {
-                        edges.insert(key, (t as u32, k as u32));
-                    }
-                }
-            }
-        }
-        // Non-manifold edges (three or more triangles) link nothing: the walk stops there.
-        for (t, tri) in surface.triangles.iter().enumerate() {
-            let w = tri.map(|i| topo.welded[i as usize]);
-            for k in 0..3 {
-                let (a, b) = (w[k], w[(k + 1) % 3]);
-                if shared[&(a.min(b), a.max(b))] != 2 {
-                    across[t][k] = NONE;
-                }
-            }
-        }
-        Adjacency { across }
-    }
-}
 
 /// The surface as strokes walk on it: triangles, their neighbours, and the BVH for stepping
 /// from the open edge of one part onto the surface of another right beside it.
@@ -134,63 +89,34 @@ pub fn trace(walk: &Walk, flow: &FlowField, p: &Particle, dir: Vec3, length: f32
 
 /// Walks up to `steps` steps of world length `step` from the particle; returns the points reached.
 fn walk_from(walk: &Walk, flow: &FlowField, p: &Particle, dir: Vec3, step: f32, steps: usize) -> Vec<(Vec3, Vec3)> {
-    let (surface, adjacency) = (walk.surface, walk.adjacency);
+    let surface = walk.surface;
     let mut out = Vec::with_capacity(steps);
     let (mut t, mut bary, mut d) = (p.triangle as usize, p.bary, dir);
     'steps: for _ in 0..steps {
         let mut remaining = step;
-        // A step may cross several small triangles.
-        for _ in 0..64 {
-            let [a, b, c] = surface.triangles[t].map(|i| surface.positions[i as usize]);
-            let (e1, e2) = (b - a, c - a);
-            // Barycentric velocity (du, dv) of direction d within the triangle's plane.
-            let (g11, g12, g22) = (e1.dot(e1), e1.dot(e2), e2.dot(e2));
-            let det = g11 * g22 - g12 * g12;
-            if det <= 0.0 {
-                break 'steps;
-            }
-            let (r1, r2) = (d.dot(e1), d.dot(e2));
-            let vel = Vec2::new(g22 * r1 - g12 * r2, g11 * r2 - g12 * r1) / det;
-            let w0 = 1.0 - bary.x - bary.y;
-            // Distance along d to each edge: where a barycentric weight reaches zero.
-            let mut exit = (f32::INFINITY, 3usize);
-            for (weight, rate, edge) in [(w0, -(vel.x + vel.y), 1usize), (bary.x, vel.x, 2), (bary.y, vel.y, 0)] {
-                if rate < 0.0 {
-                    let s = -weight / rate;
-                    if s < exit.0 {
-                        exit = (s.max(0.0), edge);
+        // At most a few hops from one part onto another within a step.
+        for _ in 0..4 {
+            let s = walk::slide(surface, walk.adjacency, t, bary, d, remaining, MIN_TURN_COS);
+            (t, bary, d) = (s.triangle, s.bary, s.dir);
+            match s.end {
+                SlideEnd::Arrived => break,
+                SlideEnd::Crease => break 'steps,
+                SlideEnd::OpenEdge { remaining: left } => {
+                    // An open edge: carry on over the other part lying right there, if one does.
+                    let n_old = surface.face_normal(t);
+                    let (pos, _, _) = surface.point(t, bary);
+                    let Some((t2, b2)) = walk.hop(pos, n_old, surface.triangle_part[t], step) else {
+                        break 'steps;
+                    };
+                    let n_new = surface.face_normal(t2);
+                    if n_old.dot(n_new) < MIN_TURN_COS {
+                        break 'steps;
                     }
+                    (t, bary) = (t2, b2);
+                    d = (d - n_new * d.dot(n_new)).try_normalize().unwrap_or(d);
+                    remaining = left;
                 }
             }
-            if exit.0 >= remaining {
-                bary += vel * remaining;
-                break;
-            }
-            bary += vel * exit.0;
-            remaining -= exit.0;
-            let next = adjacency.across[t][exit.1];
-            let n_old = surface.face_normal(t);
-            let pos = a + e1 * bary.x + e2 * bary.y;
-            if next == NONE {
-                // An open edge: carry on over the other part lying right there, if one does.
-                let Some((t2, b2)) = walk.hop(pos, n_old, surface.triangle_part[t], step) else {
-                    break 'steps;
-                };
-                let n_new = surface.face_normal(t2);
-                if n_old.dot(n_new) < MIN_TURN_COS {
-                    break 'steps;
-                }
-                (t, bary) = (t2, b2);
-                d = (d - n_new * d.dot(n_new)).try_normalize().unwrap_or(d);
-                continue;
-            }
-            let n_new = surface.face_normal(next as usize);
-            if n_old.dot(n_new) < MIN_TURN_COS {
-                break 'steps;
-            }
-            t = next as usize;
-            bary = barycentric(surface, t, pos);
-            d = (d - n_new * d.dot(n_new)).try_normalize().unwrap_or(d);
         }
         let (pos, n, _) = surface.point(t, bary);
         out.push((pos, n));
@@ -202,22 +128,6 @@ fn walk_from(walk: &Walk, flow: &FlowField, p: &Particle, dir: Vec3, step: f32, 
         d = f;
     }
     out
-}
-
-/// Barycentric (u, v) of `p` projected into triangle `t`, clamped inside it.
-fn barycentric(surface: &Surface, t: usize, p: Vec3) -> Vec2 {
-    let [a, b, c] = surface.triangles[t].map(|i| surface.positions[i as usize]);
-    let (e1, e2, q) = (b - a, c - a, p - a);
-    let (g11, g12, g22) = (e1.dot(e1), e1.dot(e2), e2.dot(e2));
-    let det = (g11 * g22 - g12 * g12).max(1e-30);
-    let (r1, r2) = (q.dot(e1), q.dot(e2));
-    let mut uv = Vec2::new(g22 * r1 - g12 * r2, g11 * r2 - g12 * r1) / det;
-    uv = uv.max(Vec2::ZERO);
-    let s = uv.x + uv.y;
-    if s > 1.0 {
-        uv /= s;
-    }
-    uv
 }
 
 #[cfg(test)]
@@ -282,10 +192,9 @@ mod tests {
     #[test]
     fn paths_follow_rings_around_a_cylinder_across_the_seam() {
         let s = tube();
-        let topo = Topology::new(&s);
-        let adj = Adjacency::new(&s, &topo);
+        let adj = Adjacency::new(&s);
         let tracer = Tracer::new(&s);
-        let field = flow::compute(&topo, FlowMode::CurvatureMax);
+        let field = flow::compute(&flow::Topology::new(&s), FlowMode::CurvatureMax);
         // A particle next to the seam column (angle 0), halfway up.
         let t = (30 * 96) * 2;
         let p = particle_at(&s, t);
@@ -309,10 +218,9 @@ mod tests {
     #[test]
     fn paths_stop_at_open_boundaries() {
         let s = tube();
-        let topo = Topology::new(&s);
-        let adj = Adjacency::new(&s, &topo);
+        let adj = Adjacency::new(&s);
         let tracer = Tracer::new(&s);
-        let field = flow::compute(&topo, FlowMode::CurvatureMin);
+        let field = flow::compute(&flow::Topology::new(&s), FlowMode::CurvatureMin);
         // Near the bottom rim, walking along the axis: one half is cut short.
         let p = particle_at(&s, 2 * 10);
         let d = field.at(&s, 20, p.bary, p.normal);
@@ -347,9 +255,8 @@ mod tests {
             ("low".into(), Mat4::IDENTITY, m0),
             ("high".into(), Mat4::IDENTITY, m1),
         ]);
-        let topo = Topology::new(&s);
-        let (adj, tracer) = (Adjacency::new(&s, &topo), Tracer::new(&s));
-        let field = flow::compute(&topo, FlowMode::CurvatureMin);
+        let (adj, tracer) = (Adjacency::new(&s), Tracer::new(&s));
+        let field = flow::compute(&flow::Topology::new(&s), FlowMode::CurvatureMin);
         // Start near the top rim of the lower tube and walk up the axis across the join.
         let t = (58 * 96) * 2 + 11;
         let p = particle_at(&s, t);

@@ -6,6 +6,7 @@ mod common;
 use glam::{Mat4, Vec2, Vec3};
 use impasto::geometry::{MeshData, Part, Surface, Vertices};
 use impasto::seed::{self, Count, Density, Mask, Placement, Region, Shape};
+use impasto::walk::Adjacency;
 
 fn part() -> Part {
     Part {
@@ -95,7 +96,7 @@ fn density_ignores_triangle_sizes_and_uvs() {
         areas_spread(&s)
     );
     let place = Placement::uniform(0, vec![], Count::Amount(12_000));
-    let ps = seed::seed_layer(&s, None, 11, &place);
+    let ps = seed::seed_layer(&s, &Adjacency::new(&s), None, 11, &place);
     assert!((ps.len() as f32 - 12_000.0).abs() <= 120.0, "{}", ps.len());
     assert_even(&ps);
     assert!(
@@ -103,15 +104,16 @@ fn density_ignores_triangle_sizes_and_uvs() {
             .all(|p| p.position.z == 0.0 && (0.0..=1.0).contains(&p.position.x))
     );
     let st = seed::stats(&s, &[], &ps);
-    // Issue 3 asks for ρ ≥ 0.70; sample elimination from 4× candidates reaches ≈ 0.67 (see `seed`).
-    assert!(st.relative_radius >= 0.64, "relative radius {}", st.relative_radius);
+    assert!(st.relative_radius >= 0.70, "relative radius {}", st.relative_radius);
+    eprintln!("graded square: {st:?}");
     assert!(
         st.density_cv < 0.03,
         "density CV across triangle sizes {}",
         st.density_cv
     );
     // UVs are never read: crowding them into a corner changes nothing at all.
-    let with_uvs = seed::seed_layer(&graded_square(true), None, 11, &place);
+    let crowded = graded_square(true);
+    let with_uvs = seed::seed_layer(&crowded, &Adjacency::new(&crowded), None, 11, &place);
     assert_eq!(ps, with_uvs);
 }
 
@@ -199,17 +201,18 @@ fn retriangulating_the_surface_keeps_density_and_spacing() {
     let place = Placement::uniform(0, vec![], Count::Spacing(0.05));
     let a = uv_sphere(90, 180);
     let b = icosphere(5);
-    let pa = seed::seed_layer(&a, None, 5, &place);
-    let pb = seed::seed_layer(&b, None, 5, &place);
+    let pa = seed::seed_layer(&a, &Adjacency::new(&a), None, 5, &place);
+    let pb = seed::seed_layer(&b, &Adjacency::new(&b), None, 5, &place);
     let (sa, sb) = (seed::stats(&a, &[], &pa), seed::stats(&b, &[], &pb));
     let density = |s: &seed::SeedStats| s.count as f64 / s.area;
     assert!((density(&sa) / density(&sb) - 1.0).abs() < 0.01, "{sa:?} {sb:?}");
     assert!((sa.relative_radius - sb.relative_radius).abs() < 0.08, "{sa:?} {sb:?}");
     assert!(
-        sa.relative_radius >= 0.64 && sb.relative_radius >= 0.64,
+        sa.relative_radius >= 0.70 && sb.relative_radius >= 0.70,
         "{sa:?} {sb:?}"
     );
     assert!((sa.mean_nearest - sb.mean_nearest).abs() < 0.02, "{sa:?} {sb:?}");
+    eprintln!("uv sphere: {sa:?}\nicosphere: {sb:?}");
     // Every particle is on the surface (the flat triangles sit within their sagitta of the sphere).
     for p in pa.iter().chain(&pb) {
         assert!((p.position.length() - 1.0).abs() < 2e-3, "{}", p.position.length());
@@ -229,7 +232,7 @@ fn same_particles_whatever_the_thread_count() {
             .num_threads(n)
             .build()
             .unwrap()
-            .install(|| seed::seed_layer(&s, None, 9, &place))
+            .install(|| seed::seed_layer(&s, &Adjacency::new(&s), None, 9, &place))
     };
     assert_eq!(run(1), run(2));
 }
@@ -253,7 +256,7 @@ fn density_regions_and_soft_masks() {
         }],
         ..Placement::uniform(0, vec![], Count::Spacing(0.02))
     };
-    let ps = seed::seed_layer(&s, None, 1, &place);
+    let ps = seed::seed_layer(&s, &Adjacency::new(&s), None, 1, &place);
     let inside = |p: &&seed::Particle| (p.position - Vec3::new(0.3, 0.5, 0.0)).length() < 0.13;
     let far = |p: &&seed::Particle| p.position.x > 0.6;
     let din = ps.iter().filter(inside).count() as f32 / (std::f32::consts::PI * 0.13 * 0.13);
@@ -274,7 +277,7 @@ fn density_regions_and_soft_masks() {
         masks: vec![Mask::Region(ramp)],
         ..Placement::uniform(0, vec![], Count::Spacing(0.01))
     };
-    let ps = seed::seed_layer(&s, None, 1, &masked);
+    let ps = seed::seed_layer(&s, &Adjacency::new(&s), None, 1, &masked);
     let band =
         |lo: f32, hi: f32| ps.iter().filter(|p| p.position.x >= lo && p.position.x < hi).count() as f32 / (hi - lo);
     let full = band(0.0, 0.25);
@@ -307,9 +310,15 @@ fn density_regions_and_soft_masks() {
 fn one_layer_changing_leaves_others_identical() {
     let s = uv_sphere(30, 60);
     let a = Placement::uniform(0, vec![], Count::Amount(3000));
-    let before = seed::seed_layer(&s, None, 4, &a);
-    let _other = seed::seed_layer(&s, None, 4, &Placement::uniform(1, vec![], Count::Amount(777)));
-    assert_eq!(before, seed::seed_layer(&s, None, 4, &a));
+    let before = seed::seed_layer(&s, &Adjacency::new(&s), None, 4, &a);
+    let _other = seed::seed_layer(
+        &s,
+        &Adjacency::new(&s),
+        None,
+        4,
+        &Placement::uniform(1, vec![], Count::Amount(777)),
+    );
+    assert_eq!(before, seed::seed_layer(&s, &Adjacency::new(&s), None, 4, &a));
     assert!(before.iter().all(|p| p.id >> seed::ID_RANK_BITS == 0));
 }
 
@@ -319,7 +328,13 @@ fn real_head_scan_is_seeded_evenly() {
         return;
     };
     let s = Surface::assemble(impasto::load::load_mesh_file(&path).unwrap());
-    let ps = seed::seed_layer(&s, None, 3, &Placement::uniform(0, vec![], Count::Amount(50_000)));
+    let ps = seed::seed_layer(
+        &s,
+        &Adjacency::new(&s),
+        None,
+        3,
+        &Placement::uniform(0, vec![], Count::Amount(50_000)),
+    );
     assert_eq!(ps.len(), 50_000);
     let st = seed::stats(&s, &[], &ps);
     // Euclidean spacing thins folds a little (hair curls), so small triangles hold slightly fewer.
@@ -346,7 +361,7 @@ fn vertex_colour_and_curvature_masks() {
         masks: vec![Mask::VertexColor(0)],
         ..Placement::uniform(0, vec![], Count::Spacing(0.01))
     };
-    let ps = seed::seed_layer(&s, None, 2, &place);
+    let ps = seed::seed_layer(&s, &Adjacency::new(&s), None, 2, &place);
     let left = ps.iter().filter(|p| p.position.x < 0.25).count();
     let right = ps.iter().filter(|p| p.position.x > 0.75).count();
     assert!(left > 5 * right.max(1), "left {left}, right {right}");
@@ -359,6 +374,9 @@ fn vertex_colour_and_curvature_masks() {
         masks: vec![Mask::Curvature { convex, scale: 0.5 }],
         ..Placement::uniform(0, vec![], Count::Amount(2000))
     };
-    assert_eq!(seed::seed_layer(&sphere, Some(&h), 2, &with(true)).len(), 2000);
-    assert!(seed::seed_layer(&sphere, Some(&h), 2, &with(false)).is_empty());
+    assert_eq!(
+        seed::seed_layer(&sphere, &Adjacency::new(&sphere), Some(&h), 2, &with(true)).len(),
+        2000
+    );
+    assert!(seed::seed_layer(&sphere, &Adjacency::new(&sphere), Some(&h), 2, &with(false)).is_empty());
 }

@@ -1,0 +1,198 @@
+//! Moving a point along the surface: triangle neighbours across edges, and sliding from one
+//! triangle into the next.
+//!
+//! Edges are matched through vertices welded by exact position, so UV seams (split vertices)
+//! do not stop a walk; open edges and non-manifold edges (three or more triangles) do. Stroke
+//! tracing and particle relaxation both slide this way.
+
+use glam::{Vec2, Vec3};
+use rayon::prelude::*;
+
+use crate::geometry::Surface;
+
+/// Triangle neighbours across each edge (edge k runs from corner k to corner k + 1).
+pub struct Adjacency {
+    across: Vec<[u32; 3]>,
+}
+
+const NONE: u32 = u32::MAX;
+
+impl Adjacency {
+    /// Links triangles sharing an edge of welded vertices, where exactly two triangles share it.
+    /// Built by sorting (welding, then edges) rather than hashing: ~0.1 s per million triangles.
+    pub fn new(surface: &Surface) -> Adjacency {
+        let welded = weld(&surface.positions);
+        let mut edges: Vec<(u64, u32)> = surface
+            .triangles
+            .par_iter()
+            .enumerate()
+            .flat_map_iter(|(t, tri)| {
+                let w = tri.map(|i| welded[i as usize]);
+                (0..3).filter_map(move |k| {
+                    let (a, b) = (w[k], w[(k + 1) % 3]);
+                    (a != b).then(|| ((a.min(b) as u64) << 32 | a.max(b) as u64, (t as u32) << 2 | k as u32))
+                })
+            })
+            .collect();
+        edges.par_sort_unstable();
+        let mut across = vec![[NONE; 3]; surface.triangles.len()];
+        let mut i = 0;
+        while i < edges.len() {
+            let mut j = i + 1;
+            while j < edges.len() && edges[j].0 == edges[i].0 {
+                j += 1;
+            }
+            if j - i == 2 {
+                let (h0, h1) = (edges[i].1, edges[i + 1].1);
+                across[(h0 >> 2) as usize][(h0 & 3) as usize] = h1 >> 2;
+                across[(h1 >> 2) as usize][(h1 & 3) as usize] = h0 >> 2;
+            }
+            i = j;
+        }
+        Adjacency { across }
+    }
+
+    /// The triangle across edge `edge` of `t`, if exactly one other triangle shares it.
+    pub fn across(&self, t: usize, edge: usize) -> Option<usize> {
+        let n = self.across[t][edge];
+        (n != NONE).then_some(n as usize)
+    }
+}
+
+/// Welded vertex index per vertex: the smallest index holding the same position bits.
+fn weld(positions: &[Vec3]) -> Vec<u32> {
+    let mut keyed: Vec<([u32; 3], u32)> = positions
+        .par_iter()
+        .enumerate()
+        .map(|(i, p)| (p.to_array().map(f32::to_bits), i as u32))
+        .collect();
+    keyed.par_sort_unstable();
+    let mut welded = vec![0u32; positions.len()];
+    let mut first = 0;
+    for (k, &(key, i)) in keyed.iter().enumerate() {
+        if k == 0 || key != keyed[k - 1].0 {
+            first = i;
+        }
+        welded[i as usize] = first;
+    }
+    welded
+}
+
+/// How a slide ended.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum SlideEnd {
+    /// The whole length was travelled.
+    Arrived,
+    /// An open edge was reached with `remaining` length left.
+    OpenEdge { remaining: f32 },
+    /// The next triangle turns by more than the allowed angle (or is degenerate).
+    Crease,
+}
+
+/// A point on the surface with the direction it travels in (a unit tangent of its triangle).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Slide {
+    pub triangle: usize,
+    pub bary: Vec2,
+    pub dir: Vec3,
+    pub end: SlideEnd,
+}
+
+/// Slides `length` from barycentric `bary` of triangle `t` along the unit tangent `dir`,
+/// crossing edges into neighbouring triangles (at most 64) and turning the direction into each
+/// new triangle's plane. Stops before a triangle whose face normal turns from the last one by
+/// more than `acos(min_turn_cos)`.
+pub fn slide(
+    surface: &Surface,
+    adjacency: &Adjacency,
+    t: usize,
+    bary: Vec2,
+    dir: Vec3,
+    length: f32,
+    min_turn_cos: f32,
+) -> Slide {
+    let (mut t, mut bary, mut d) = (t, bary, dir);
+    let mut remaining = length;
+    for _ in 0..64 {
+        let [a, b, c] = surface.triangles[t].map(|i| surface.positions[i as usize]);
+        let (e1, e2) = (b - a, c - a);
+        // Barycentric velocity (du, dv) of direction d within the triangle's plane.
+        let (g11, g12, g22) = (e1.dot(e1), e1.dot(e2), e2.dot(e2));
+        let det = g11 * g22 - g12 * g12;
+        if det <= 0.0 {
+            return Slide {
+                triangle: t,
+                bary,
+                dir: d,
+                end: SlideEnd::Crease,
+            };
+        }
+        let (r1, r2) = (d.dot(e1), d.dot(e2));
+        let vel = Vec2::new(g22 * r1 - g12 * r2, g11 * r2 - g12 * r1) / det;
+        let w0 = 1.0 - bary.x - bary.y;
+        // Distance along d to each edge: where a barycentric weight reaches zero.
+        let mut exit = (f32::INFINITY, 3usize);
+        for (weight, rate, edge) in [(w0, -(vel.x + vel.y), 1usize), (bary.x, vel.x, 2), (bary.y, vel.y, 0)] {
+            if rate < 0.0 {
+                let s = -weight / rate;
+                if s < exit.0 {
+                    exit = (s.max(0.0), edge);
+                }
+            }
+        }
+        if exit.0 >= remaining {
+            return Slide {
+                triangle: t,
+                bary: clamp_bary(bary + vel * remaining),
+                dir: d,
+                end: SlideEnd::Arrived,
+            };
+        }
+        bary = clamp_bary(bary + vel * exit.0);
+        remaining -= exit.0;
+        let Some(next) = adjacency.across(t, exit.1) else {
+            return Slide {
+                triangle: t,
+                bary,
+                dir: d,
+                end: SlideEnd::OpenEdge { remaining },
+            };
+        };
+        let n_new = surface.face_normal(next);
+        if surface.face_normal(t).dot(n_new) < min_turn_cos {
+            return Slide {
+                triangle: t,
+                bary,
+                dir: d,
+                end: SlideEnd::Crease,
+            };
+        }
+        let pos = a + e1 * bary.x + e2 * bary.y;
+        t = next;
+        bary = barycentric(surface, t, pos);
+        d = (d - n_new * d.dot(n_new)).try_normalize().unwrap_or(d);
+    }
+    Slide {
+        triangle: t,
+        bary,
+        dir: d,
+        end: SlideEnd::Arrived,
+    }
+}
+
+/// Barycentrics pulled back inside the triangle (rounding at an edge can step just outside).
+fn clamp_bary(uv: Vec2) -> Vec2 {
+    let uv = uv.max(Vec2::ZERO);
+    let s = uv.x + uv.y;
+    if s > 1.0 { uv / s } else { uv }
+}
+
+/// Barycentric (u, v) of `p` projected into triangle `t`, clamped inside it.
+pub fn barycentric(surface: &Surface, t: usize, p: Vec3) -> Vec2 {
+    let [a, b, c] = surface.triangles[t].map(|i| surface.positions[i as usize]);
+    let (e1, e2, q) = (b - a, c - a, p - a);
+    let (g11, g12, g22) = (e1.dot(e1), e1.dot(e2), e2.dot(e2));
+    let det = (g11 * g22 - g12 * g12).max(1e-30);
+    let (r1, r2) = (q.dot(e1), q.dot(e2));
+    clamp_bary(Vec2::new(g22 * r1 - g12 * r2, g11 * r2 - g12 * r1) / det)
+}
