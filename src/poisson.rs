@@ -352,6 +352,28 @@ impl Columns {
         &f.runs[..k]
     }
 
+    /// Slot runs within `range` (<= `h`) of `p` along `c` in the 3x3 columns around it, by binary
+    /// search in each column: for scalar loops, which gain nothing from scanning whole rows.
+    fn near_runs(&self, p: &[f32; 3], range: f32, runs: &mut [(u32, u32); 9]) -> usize {
+        let (ca, cb) = self.cell_of(p);
+        let (clo, chi) = (p[2] - range, p[2] + range);
+        let mut k = 0;
+        for b in cb.saturating_sub(1)..=(cb + 1).min(self.nb - 1) {
+            for a in ca.saturating_sub(1)..=(ca + 1).min(self.na - 1) {
+                let col = b * self.na + a;
+                let (s, e) = (self.start[col] as usize, self.start[col + 1] as usize);
+                let c = &self.xc[s..e];
+                let lo = c.partition_point(|&v| v < clo);
+                let hi = lo + c[lo..].partition_point(|&v| v <= chi);
+                if hi > lo {
+                    runs[k] = ((s + lo) as u32, (s + hi) as u32);
+                    k += 1;
+                }
+            }
+        }
+        k
+    }
+
     /// Relative position (0..1) of slot `j` within column `col`.
     #[inline(always)]
     fn rel_in_column(&self, j: usize, col: usize) -> f32 {
@@ -929,10 +951,12 @@ fn run<const SCALED: bool>(grid: &mut Columns, r_max: f32, range: f32, frac: f32
 
 /// Relaxation schedule after elimination: pairs closer than `tau * d_max_ij` push each other
 /// apart, for this many Jacobi iterations per `tau`. Elimination leaves its closest pairs at
-/// about 0.67 `d_max`; measured on a plane (400k points from 4x candidates) this schedule lifts
-/// the relative radius to 0.74 and the mean nearest neighbour from 0.78 to 0.81 `d_max`, moving
-/// each point 1.3 times on average (later iterations move only the few close pairs).
-const RELAX_SCHEDULE: [(f32, usize); 3] = [(0.80, 2), (0.76, 3), (0.74, 6)];
+/// about 0.67 `d_max`. Measured with 4x candidates: relative radius 0.75 on a plane with
+/// triangle areas spread over 10^6, 0.74-0.76 on spheres, 0.73 / 0.71 / 0.71 for 100k / 300k /
+/// 1M points on a head scan (what is left there are pairs facing each other across thin parts,
+/// which sliding along the surface cannot part); mean nearest neighbour 0.78 -> 0.80 `d_max`.
+/// A second iteration at 0.80 gains 0.003 for 40% more time.
+const RELAX_SCHEDULE: [(f32, usize); 3] = [(0.80, 1), (0.76, 3), (0.74, 6)];
 /// Farthest a point may drift from its eliminated position, in units of its own `d_max`: keeps
 /// the neighbour grid of the start valid and the density field where elimination put it.
 const MAX_DRIFT: f32 = 0.15;
@@ -979,13 +1003,14 @@ where
             let pushes: Vec<(u32, Vec3)> = active
                 .par_chunks(CHUNK)
                 .flat_map_iter(|slots| {
-                    let mut finger = Finger::new();
+                    let mut runs = [(0, 0); 9];
                     let (grid, current) = (&grid, &current);
                     slots.iter().filter_map(move |&j| {
                         let j = j as usize;
                         let (p, s_j) = (current[j], slot_scale(j));
                         let mut push = Vec3::ZERO;
-                        for &(s, e) in grid.runs(j, &grid.point(j), range, &mut finger) {
+                        let nruns = grid.near_runs(&grid.point(j), range, &mut runs);
+                        for &(s, e) in &runs[..nruns] {
                             for (k, &q) in current.iter().enumerate().take(e as usize).skip(s as usize) {
                                 let d = p - q;
                                 let d2 = d.length_squared();
@@ -1012,33 +1037,44 @@ where
             if moves.is_empty() {
                 break;
             }
-            // Neighbours of a moved point, at its old or new position.
-            let touched: Vec<u32> = moves
-                .par_chunks(CHUNK)
-                .flat_map_iter(|chunk| {
-                    let mut finger = Finger::new();
-                    let (grid, current) = (&grid, &current);
-                    chunk.iter().flat_map(move |&(j, _, q)| {
-                        let j = j as usize;
-                        let (p, s_j) = (current[j], slot_scale(j));
-                        let runs: Vec<(u32, u32)> = grid.runs(j, &grid.point(j), range, &mut finger).to_vec();
-                        runs.into_iter().flat_map(move |(s, e)| {
-                            (s..e).filter(move |&k| {
-                                let k = k as usize;
-                                let r = tau * r_max * (s_j + slot_scale(k));
-                                current[k].distance_squared(p) < r * r || current[k].distance_squared(q) < r * r
-                            })
-                        })
+            // Neighbours of a moved point, at its old or new position (when most points
+            // moved, simply all of them).
+            let touched: Vec<u32> = if moves.len() * 4 > n {
+                Vec::new()
+            } else {
+                moves
+                    .par_chunks(CHUNK)
+                    .flat_map_iter(|chunk| {
+                        let mut runs = [(0, 0); 9];
+                        let mut near = Vec::new();
+                        for &(j, _, q) in chunk {
+                            let j = j as usize;
+                            let (p, s_j) = (current[j], slot_scale(j));
+                            let nruns = grid.near_runs(&grid.point(j), range, &mut runs);
+                            for &(s, e) in &runs[..nruns] {
+                                near.extend((s..e).filter(|&k| {
+                                    let r = tau * r_max * (s_j + slot_scale(k as usize));
+                                    let c = current[k as usize];
+                                    c.distance_squared(p) < r * r || c.distance_squared(q) < r * r
+                                }));
+                            }
+                        }
+                        near
                     })
-                })
-                .collect();
+                    .collect()
+            };
+            let everyone = moves.len() * 4 > n;
             for &(j, state, q) in &moves {
                 slot_states[j as usize] = state;
                 current[j as usize] = q;
             }
-            active = pushes.iter().map(|&(j, _)| j).chain(touched).collect();
-            active.par_sort_unstable();
-            active.dedup();
+            if everyone {
+                active = (0..n as u32).collect();
+            } else {
+                active = pushes.iter().map(|&(j, _)| j).chain(touched).collect();
+                active.par_sort_unstable();
+                active.dedup();
+            }
         }
     }
     for (k, &i) in grid.order.iter().enumerate() {
