@@ -1,6 +1,8 @@
 //! Procedural oil-paint brush profiles (bristle streaks, ragged ends) and fast sampling of them.
 
 use image::{DynamicImage, GrayImage, ImageEncoder, Luma};
+
+use crate::lanes::{LANES, Lanes};
 use std::io::Write;
 use std::path::{Path, PathBuf};
 
@@ -644,6 +646,61 @@ impl Brush {
         let x = ((u * w as f32) as usize).min(w - 1);
         let y = (((1.0 - v) * h as f32) as usize).min(h - 1);
         self.opacity.get(y * w + x).copied().unwrap_or(0.0)
+    }
+}
+
+/// A brush laid out for sampling many pixels at once: texel `i` packs the four bilinear taps of
+/// the square whose top-left is `i` (`i`, `i + 1`, `i + w`, `i + w + 1`) as 8-bit opacities in one
+/// `u32`, so a sample is one load instead of four, and the whole 64 × 160 profile is 40 KiB instead
+/// of 160 KiB (four f32 taps). 8 bits lose nothing for the generated profiles, which are 8-bit
+/// images. Always at least 2 × 2 (a 1-pixel-wide or -high brush is repeated to 2).
+pub(crate) struct PackedBrush {
+    width: u32,
+    height: u32,
+    taps: Vec<u32>,
+}
+
+impl PackedBrush {
+    pub(crate) fn new(b: &Brush) -> PackedBrush {
+        let (bw, bh) = (b.width as usize, b.height as usize);
+        let (w, h) = (bw.max(2), bh.max(2));
+        // Opacity at (x, y) of the repeated brush in 0..=255; an inconsistent brush reads 0 where
+        // it has no pixel.
+        let at = |x: usize, y: usize| {
+            let (x, y) = (x.min(w - 1) % bw.max(1), y.min(h - 1) % bh.max(1));
+            let o = b.opacity.get(y * bw + x).copied().unwrap_or(0.0);
+            (o.clamp(0.0, 1.0) * 255.0).round() as u32
+        };
+        let taps = (0..w * h)
+            .map(|i| {
+                let (x, y) = (i % w, i / w);
+                at(x, y) | at(x + 1, y) << 8 | at(x, y + 1) << 16 | at(x + 1, y + 1) << 24
+            })
+            .collect();
+        PackedBrush {
+            width: w as u32,
+            height: h as u32,
+            taps,
+        }
+    }
+
+    /// Bilinear opacity at `LANES` points (`u` across, `v` along), mapped as in [`Brush::sample`]
+    /// but with `u` and `v` clamped into [0, 1]: callers mask the points outside themselves.
+    #[inline(always)]
+    pub(crate) fn sample_lanes<V: Lanes>(&self, u: V, v: V) -> V {
+        let (w, h) = (self.width as f32, self.height as f32);
+        let (zero, one) = (V::splat(0.0), V::splat(1.0));
+        let x = (u.max(zero).min(one) * V::splat(w) - V::splat(0.5)).max(zero);
+        let y = ((one - v.max(zero).min(one)) * V::splat(h) - V::splat(0.5)).max(zero);
+        let x0 = x.floor().min(V::splat(w - 2.0));
+        let y0 = y.floor().min(V::splat(h - 2.0));
+        let (fx, fy) = ((x - x0).min(one), (y - y0).min(one));
+        let at = (y0 * V::splat(w) + x0).to_i32();
+        let q: [u32; LANES] = std::array::from_fn(|l| self.taps.get(at[l] as usize).copied().unwrap_or(0));
+        let [t00, t01, t10, t11] = V::bytes(&q);
+        let top = t00 + (t01 - t00) * fx;
+        let bot = t10 + (t11 - t10) * fx;
+        (top + (bot - top) * fy) * V::splat(1.0 / 255.0)
     }
 }
 

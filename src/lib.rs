@@ -11,6 +11,8 @@ pub mod flow;
 pub mod geometry;
 pub mod head;
 pub mod impasto;
+/// The compositor's lanes; crate-private because the AVX2 build is sound only behind detection.
+mod lanes;
 pub mod light;
 pub mod load;
 pub mod output;

@@ -4,17 +4,28 @@
 //! in global painter's order, so the result is the same whatever the thread count. Binning is what
 //! makes it fast: on this machine alpha-over ran at 0.22–0.26 G blends/s for blocks at random places
 //! and 1.5–1.9 G/s for blocks kept within a tile (NOTES-crates.md).
+//!
+//! Within a tile each row of a stroke is painted `LANES` pixels at a time, every step written lane
+//! by lane over arrays with no branch per pixel, so the compiler keeps the lanes in vector
+//! registers; the tile is held as planes (red, green, blue, height, id) so a lane step is one load
+//! and one store per plane. Where the CPU has AVX2 the same code is compiled for it. The per-pixel
+//! loop this replaced (nearest segment, bilinear sample and blend, branching on each) ran at 25 ns
+//! per covered pixel on one core; a painted pixel was a coin toss to the branch predictor.
 
 use glam::{Vec2, Vec3};
 use rayon::prelude::*;
 
-use crate::brush::Brush;
+use crate::brush::{Brush, PackedBrush};
+use crate::lanes::{LANES, Lanes, Order, Portable};
 use crate::rng::{Stream, hash};
 use crate::stroke::MAX_POINTS;
 use crate::view::{ScreenStroke, SurfaceView};
 
-/// Tile edge in pixels.
+/// Tile edge in pixels; also the row stride of a tile's planes.
 const TILE: usize = 64;
+
+/// Offsets of the lanes from the first, as f32.
+const LANE_OFFSETS: [f32; LANES] = [0.0, 1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0];
 
 /// Entries of `LOAD` over v ∈ [0, 1].
 const LOAD_STEPS: usize = 257;
@@ -159,6 +170,29 @@ pub fn background_strokes(
 
 /// Paints `strokes` (already in painter's order) into `canvas`.
 pub fn paint(strokes: &[ScreenStroke], brushes: &[Brush], canvas: &mut Canvas) {
+    paint_with(Isa::detect(), strokes, brushes, canvas);
+}
+
+/// Which build of the tile painter runs: one source, compiled plain and for AVX2. Both round every
+/// operation alike (Rust never fuses a multiply and an add), so they give the same bytes.
+#[derive(Clone, Copy)]
+enum Isa {
+    Portable,
+    #[cfg(target_arch = "x86_64")]
+    Avx2,
+}
+
+impl Isa {
+    fn detect() -> Isa {
+        #[cfg(target_arch = "x86_64")]
+        if is_x86_feature_detected!("avx2") {
+            return Isa::Avx2;
+        }
+        Isa::Portable
+    }
+}
+
+fn paint_with(isa: Isa, strokes: &[ScreenStroke], brushes: &[Brush], canvas: &mut Canvas) {
     let (w, h) = (canvas.width as usize, canvas.height as usize);
     let (tx, ty) = (w.div_ceil(TILE), h.div_ceil(TILE));
     let mut bins: Vec<Vec<u32>> = vec![Vec::new(); tx * ty];
@@ -175,6 +209,7 @@ pub fn paint(strokes: &[ScreenStroke], brushes: &[Brush], canvas: &mut Canvas) {
             }
         }
     }
+    let packed: Vec<PackedBrush> = brushes.iter().map(PackedBrush::new).collect();
     let tiles: Vec<TileBuf> = (0..tx * ty)
         .into_par_iter()
         .map(|t| {
@@ -182,10 +217,7 @@ pub fn paint(strokes: &[ScreenStroke], brushes: &[Brush], canvas: &mut Canvas) {
             let (x0, y0) = (bx * TILE, by * TILE);
             let (tw, th) = (TILE.min(w - x0), TILE.min(h - y0));
             let mut tile = TileBuf::load(canvas, x0, y0, tw, th);
-            for &i in &bins[t] {
-                let s = &strokes[i as usize];
-                tile.sweep(s, &brushes[s.brush as usize]);
-            }
+            tile.paint(isa, &bins[t], strokes, &packed);
             tile
         })
         .collect();
@@ -205,8 +237,11 @@ fn footprint(s: &ScreenStroke) -> (Vec2, Vec2) {
     (lo - Vec2::splat(s.half_width), hi + Vec2::splat(s.half_width))
 }
 
-/// The x range on the row at height `y` within `r` of the polyline `pts`: the union of each
-/// segment's capsule, each convex, so a hull of their intervals. `None` when the row misses.
+/// The x range on the row at height `y` that a stroke along `pts` of half width `r` can paint: the
+/// union of each segment's band and a disc at each inner joint, each convex, so a hull of their
+/// intervals. The ends take no disc: past them v leaves [0, 1] and `sweep` paints nothing (for a
+/// straight stroke the discs were a sixth of the span). `None` when the row misses.
+#[inline(always)]
 fn row_span(pts: &[Vec2], r: f32, y: f32) -> Option<(f32, f32)> {
     let (mut lo, mut hi) = (f32::INFINITY, f32::NEG_INFINITY);
     let mut cover = |a: f32, b: f32| {
@@ -215,7 +250,7 @@ fn row_span(pts: &[Vec2], r: f32, y: f32) -> Option<(f32, f32)> {
             hi = hi.max(b);
         }
     };
-    for p in pts {
+    for p in &pts[1..pts.len() - 1] {
         let dy = y - p.y;
         if dy.abs() <= r {
             let h = (r * r - dy * dy).sqrt();
@@ -256,126 +291,239 @@ fn row_span(pts: &[Vec2], r: f32, y: f32) -> Option<(f32, f32)> {
     (lo <= hi).then_some((lo, hi))
 }
 
-/// A tile's pixels, copied out of the canvas so tiles can be painted independently.
+/// A tile's pixels, copied out of the canvas so tiles can be painted independently: one plane per
+/// channel, row `y` at `y * TILE`, and `LANES` pixels of slack at the end so a lane step starting
+/// on the last pixel stays inside (lanes past a row's span write back what they read).
 struct TileBuf {
     x0: usize,
     y0: usize,
     w: usize,
     h: usize,
-    color: Vec<Vec3>,
+    red: Vec<f32>,
+    green: Vec<f32>,
+    blue: Vec<f32>,
     height: Vec<f32>,
     id: Vec<u32>,
 }
 
+/// A stroke ready to sweep across a tile: its centre line as segments, and its constants per pixel.
+struct Sweep {
+    segments: [Segment; MAX_POINTS - 1],
+    n: usize,
+    inv_len: f32,
+    inv_wid: f32,
+    half_width2: f32,
+    /// A dry brush deposits only where the profile is strong: on the bristles, in broken streaks.
+    /// Paint is (profile − floor) · gain, at least 0; floor 0 and gain 1 when loaded.
+    dry_floor: f32,
+    dry_gain: f32,
+}
+
+/// One segment of a centre line: start, unit direction, length and arc length at its start, pixels.
+#[derive(Clone, Copy, Default)]
+struct Segment {
+    a: Vec2,
+    dir: Vec2,
+    len: f32,
+    start: f32,
+}
+
+impl Sweep {
+    /// `None` for a stroke of no length.
+    fn new(s: &ScreenStroke) -> Option<Sweep> {
+        let pts = s.points();
+        let n = pts.len() - 1;
+        let mut segments = [Segment::default(); MAX_POINTS - 1];
+        let mut total = 0.0;
+        for (k, seg) in segments[..n].iter_mut().enumerate() {
+            let d = pts[k + 1] - pts[k];
+            let len = d.length();
+            *seg = Segment {
+                a: pts[k],
+                dir: if len > 0.0 { d / len } else { Vec2::X },
+                len,
+                start: total,
+            };
+            total += len;
+        }
+        let dry_floor = 0.85 * s.dry;
+        (total > 0.0).then_some(Sweep {
+            segments,
+            n,
+            inv_len: 1.0 / total,
+            inv_wid: 0.5 / s.half_width,
+            half_width2: s.half_width * s.half_width,
+            dry_floor,
+            dry_gain: 1.0 / (1.0 - dry_floor),
+        })
+    }
+
+    /// For the pixel centres `(x + lane, y)`: squared distance to the nearest point of the centre
+    /// line, arc length there, and signed distance across. The end segments extend past their ends
+    /// so the brush's own ends shape the stroke's.
+    #[inline(always)]
+    fn nearest<V: Lanes>(&self, x: f32, y: f32) -> (V, V, V) {
+        let px = V::splat(x) + V::load(&LANE_OFFSETS);
+        let (mut best, mut along, mut across) = (V::splat(f32::MAX), V::splat(0.0), V::splat(0.0));
+        for (k, seg) in self.segments[..self.n].iter().enumerate() {
+            let (dx, dy) = (V::splat(seg.dir.x), V::splat(seg.dir.y));
+            let (qx, qy) = (px - V::splat(seg.a.x), V::splat(y - seg.a.y));
+            let mut t = qx * dx + qy * dy;
+            if k > 0 {
+                t = t.max(V::splat(0.0));
+            }
+            if k + 1 < self.n {
+                t = t.min(V::splat(seg.len));
+            }
+            let (ex, ey) = (qx - dx * t, qy - dy * t);
+            let d2 = ex * ex + ey * ey;
+            let nearer = d2.compare(Order::Lt, best);
+            best = V::select(nearer, d2, best);
+            along = V::select(nearer, V::splat(seg.start) + t, along);
+            across = V::select(nearer, dx * qy - dy * qx, across);
+        }
+        (best, along, across)
+    }
+}
+
+/// The `LANES` entries of `plane` from `i`.
+#[inline(always)]
+fn lanes<T>(plane: &mut [T], i: usize) -> &mut [T; LANES] {
+    plane[i..].first_chunk_mut().expect("tile planes end in LANES of slack")
+}
+
 impl TileBuf {
     fn load(c: &Canvas, x0: usize, y0: usize, w: usize, h: usize) -> TileBuf {
+        let n = TILE * TILE + LANES;
         let mut t = TileBuf {
             x0,
             y0,
             w,
             h,
-            color: Vec::with_capacity(w * h),
-            height: Vec::with_capacity(w * h),
-            id: Vec::with_capacity(w * h),
+            red: vec![0.0; n],
+            green: vec![0.0; n],
+            blue: vec![0.0; n],
+            height: vec![0.0; n],
+            id: vec![0; n],
         };
-        for y in y0..y0 + h {
-            let row = y * c.width as usize;
-            t.color.extend_from_slice(&c.color[row + x0..row + x0 + w]);
-            t.height.extend_from_slice(&c.height_map[row + x0..row + x0 + w]);
-            t.id.extend_from_slice(&c.stroke_id[row + x0..row + x0 + w]);
+        for y in 0..h {
+            let (row, at) = ((y0 + y) * c.width as usize + x0, y * TILE);
+            for x in 0..w {
+                let color = c.color[row + x];
+                (t.red[at + x], t.green[at + x], t.blue[at + x]) = (color.x, color.y, color.z);
+                t.height[at + x] = c.height_map[row + x];
+                t.id[at + x] = c.stroke_id[row + x];
+            }
         }
         t
     }
 
     fn store(&self, c: &mut Canvas) {
         for y in 0..self.h {
-            let row = (self.y0 + y) * c.width as usize + self.x0;
-            c.color[row..row + self.w].copy_from_slice(&self.color[y * self.w..(y + 1) * self.w]);
-            c.height_map[row..row + self.w].copy_from_slice(&self.height[y * self.w..(y + 1) * self.w]);
-            c.stroke_id[row..row + self.w].copy_from_slice(&self.id[y * self.w..(y + 1) * self.w]);
+            let (row, at) = ((self.y0 + y) * c.width as usize + self.x0, y * TILE);
+            for x in 0..self.w {
+                let i = at + x;
+                c.color[row + x] = Vec3::new(self.red[i], self.green[i], self.blue[i]);
+                c.height_map[row + x] = self.height[i];
+                c.stroke_id[row + x] = self.id[i];
+            }
+        }
+    }
+
+    /// The strokes `order` indexes into `strokes`, in that order, built for `isa`.
+    fn paint(&mut self, isa: Isa, order: &[u32], strokes: &[ScreenStroke], brushes: &[PackedBrush]) {
+        match isa {
+            Isa::Portable => self.paint_strokes::<Portable>(order, strokes, brushes),
+            // SAFETY: `Isa::detect` chose AVX2 only where the CPU has it.
+            #[cfg(target_arch = "x86_64")]
+            Isa::Avx2 => unsafe { self.paint_strokes_avx2(order, strokes, brushes) },
+        }
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    fn paint_strokes_avx2(&mut self, order: &[u32], strokes: &[ScreenStroke], brushes: &[PackedBrush]) {
+        self.paint_strokes::<crate::lanes::Avx2>(order, strokes, brushes);
+    }
+
+    #[inline(always)]
+    fn paint_strokes<V: Lanes>(&mut self, order: &[u32], strokes: &[ScreenStroke], brushes: &[PackedBrush]) {
+        let load = &*LOAD;
+        for &i in order {
+            let s = &strokes[i as usize];
+            if let Some(sweep) = Sweep::new(s) {
+                self.sweep::<V>(s, &sweep, &brushes[s.brush as usize], load);
+            }
         }
     }
 
     /// The brush swept along the stroke's centre line: v runs along it by arc length (0 at the
     /// landing end, 1 at the lifting end), u across it by signed distance (0.5 on the line).
-    fn sweep(&mut self, s: &ScreenStroke, brush: &Brush) {
-        let pts = s.points();
-        let n = pts.len() - 1;
-        // Segment directions, lengths and arc length at their starts.
-        let mut seg = [(Vec2::ZERO, 0.0f32, 0.0f32); MAX_POINTS];
-        let mut total = 0.0;
-        for k in 0..n {
-            let d = pts[k + 1] - pts[k];
-            let l = d.length();
-            seg[k] = (if l > 0.0 { d / l } else { Vec2::X }, l, total);
-            total += l;
-        }
-        if total <= 0.0 {
-            return;
-        }
+    #[inline(always)]
+    fn sweep<V: Lanes>(&mut self, s: &ScreenStroke, sweep: &Sweep, brush: &PackedBrush, load: &[f32; LOAD_STEPS]) {
         let (lo, hi) = footprint(s);
         let x_start = (lo.x.floor().max(self.x0 as f32) as usize).max(self.x0);
         let y_start = (lo.y.floor().max(self.y0 as f32) as usize).max(self.y0);
         let x_end = ((hi.x.ceil() as isize).min((self.x0 + self.w) as isize)).max(0) as usize;
         let y_end = ((hi.y.ceil() as isize).min((self.y0 + self.h) as isize)).max(0) as usize;
-        let (inv_len, inv_wid) = (1.0 / total, 0.5 / s.half_width);
-        let hw2 = s.half_width * s.half_width;
-        // A dry brush deposits only where the profile is strong: on the bristles, in broken streaks.
-        let dry_floor = 0.85 * s.dry;
         for y in y_start..y_end {
             // Only the pixels of this row within the half width of the centre line can take paint:
             // about a third of the bounding box for a slanted stroke (benches/paint.rs).
-            let Some((lo_x, hi_x)) = row_span(&pts[..=n], s.half_width, y as f32 + 0.5) else {
+            let Some((lo_x, hi_x)) = row_span(s.points(), s.half_width, y as f32 + 0.5) else {
                 continue;
             };
             let xs = (lo_x - 0.5).floor().max(x_start as f32) as usize;
             let xe = ((hi_x - 0.5).ceil() + 1.0).min(x_end as f32).max(xs as f32) as usize;
-            for x in xs..xe {
-                let p = Vec2::new(x as f32 + 0.5, y as f32 + 0.5);
-                // Nearest point on the centre line; the end segments extend past their ends so
-                // the brush's own ends shape the stroke's.
-                let mut best = (f32::MAX, 0.0f32, 0.0f32);
-                for (k, &(dir, l, start)) in seg[..n].iter().enumerate() {
-                    let q = p - pts[k];
-                    let mut t = q.dot(dir);
-                    if k > 0 {
-                        t = t.max(0.0);
-                    }
-                    if k + 1 < n {
-                        t = t.min(l);
-                    }
-                    let across = dir.perp_dot(q);
-                    let d2 = (q - dir * t).length_squared();
-                    if d2 < best.0 {
-                        best = (d2, start + t, across);
-                    }
-                }
-                if best.0 > hw2 {
-                    continue;
-                }
-                let v = best.1 * inv_len;
-                let u = 0.5 + best.2 * inv_wid;
-                if !(0.0..=1.0).contains(&u) || !(0.0..=1.0).contains(&v) {
-                    continue;
-                }
-                let mut paint = brush.sample(u, v);
-                if dry_floor > 0.0 {
-                    paint = ((paint - dry_floor) / (1.0 - dry_floor)).max(0.0);
-                }
-                let a = paint * s.opacity;
-                if a <= 1e-3 {
-                    continue;
-                }
-                let i = (y - self.y0) * self.w + (x - self.x0);
-                self.color[i] = self.color[i] * (1.0 - a) + s.color * a;
-                // Paint sits half on the paint below: old relief shows through, thick strokes build up.
-                let top = s.thickness * paint.sqrt() * LOAD[(v * (LOAD_STEPS - 1) as f32) as usize];
-                self.height[i] = self.height[i] * (1.0 - a) + a * (top + 0.5 * self.height[i]);
-                if a > 0.5 {
-                    self.id[i] = s.id;
-                }
+            for x in (xs..xe).step_by(LANES) {
+                self.paint_lanes::<V>(s, sweep, brush, load, x, y, xe);
             }
         }
+    }
+
+    /// Pixels `x..x + LANES` of row `y` (those before `end`) under the stroke.
+    #[allow(clippy::too_many_arguments)]
+    #[inline(always)]
+    fn paint_lanes<V: Lanes>(
+        &mut self,
+        s: &ScreenStroke,
+        sweep: &Sweep,
+        brush: &PackedBrush,
+        load: &[f32; LOAD_STEPS],
+        x: usize,
+        y: usize,
+        end: usize,
+    ) {
+        let (best, along, across) = sweep.nearest::<V>(x as f32 + 0.5, y as f32 + 0.5);
+        let (zero, one) = (V::splat(0.0), V::splat(1.0));
+        let v = along * V::splat(sweep.inv_len);
+        let u = V::splat(0.5) + across * V::splat(sweep.inv_wid);
+        let inside = V::load(&LANE_OFFSETS).compare(Order::Lt, V::splat((end - x) as f32))
+            & best.compare(Order::Le, V::splat(sweep.half_width2))
+            & u.compare(Order::Ge, zero)
+            & u.compare(Order::Le, one)
+            & v.compare(Order::Ge, zero)
+            & v.compare(Order::Le, one);
+        let paint = ((brush.sample_lanes(u, v) - V::splat(sweep.dry_floor)) * V::splat(sweep.dry_gain)).max(zero);
+        let a = paint * V::splat(s.opacity);
+        let on = inside & a.compare(Order::Gt, V::splat(1e-3));
+        let keep = one - a;
+        let step = (v.max(zero).min(one) * V::splat((LOAD_STEPS - 1) as f32)).to_i32();
+        let ridge: [f32; LANES] = std::array::from_fn(|l| load[step[l].clamp(0, LOAD_STEPS as i32 - 1) as usize]);
+        // Paint sits half on the paint below: old relief shows through, thick strokes build up.
+        let top = V::splat(s.thickness) * paint.sqrt() * V::load(&ridge);
+        let i = (y - self.y0) * TILE + (x - self.x0);
+        for (plane, paint) in [
+            (&mut self.red, s.color.x),
+            (&mut self.green, s.color.y),
+            (&mut self.blue, s.color.z),
+        ] {
+            let old = V::load(lanes(plane, i));
+            V::select(on, old * keep + V::splat(paint) * a, old).store(lanes(plane, i));
+        }
+        let old = V::load(lanes(&mut self.height, i));
+        V::select(on, old * keep + a * (top + V::splat(0.5) * old), old).store(lanes(&mut self.height, i));
+        let id = lanes(&mut self.id, i);
+        *id = V::select_u32(on & a.compare(Order::Gt, V::splat(0.5)), s.id, id);
     }
 }
 
@@ -384,42 +532,117 @@ mod tests {
     use super::*;
     use crate::rng::Stream;
 
-    /// Distance from `p` to the polyline.
-    fn distance(pts: &[Vec2], p: Vec2) -> f32 {
-        pts.windows(2)
-            .map(|w| {
-                let d = w[1] - w[0];
-                let t = ((p - w[0]).dot(d) / d.length_squared().max(1e-12)).clamp(0.0, 1.0);
-                (p - (w[0] + d * t)).length()
-            })
-            .fold(f32::INFINITY, f32::min)
+    /// A stroke along `pts` of half width `r` with the given paint, brush 0.
+    fn stroke(pts: &[Vec2], r: f32, color: Vec3, dry: f32, id: u32) -> ScreenStroke {
+        let mut path = [Vec2::ZERO; MAX_POINTS];
+        path[..pts.len()].copy_from_slice(pts);
+        ScreenStroke {
+            path,
+            len: pts.len() as u8,
+            half_width: r,
+            color,
+            opacity: 0.9,
+            thickness: 1.0,
+            dry,
+            brush: 0,
+            id,
+            layer: 0,
+            depth: 0.0,
+        }
+    }
+
+    /// A random polyline of 2 to 8 points around (50, 50) with steps up to 8 px.
+    fn polyline(s: &mut Stream) -> Vec<Vec2> {
+        let n = 2 + s.below(7) as usize;
+        let mut pts = vec![Vec2::new(50.0 + 20.0 * s.signed(), 50.0 + 20.0 * s.signed())];
+        for _ in 1..n {
+            let last = pts[pts.len() - 1];
+            pts.push(last + Vec2::new(8.0 * s.signed(), 8.0 * s.signed()));
+        }
+        pts
     }
 
     #[test]
-    fn row_spans_hold_every_pixel_near_the_centre_line() {
+    fn row_spans_hold_every_pixel_the_sweep_can_paint() {
         let mut s = Stream::new(11);
+        let mut checked = 0;
         for _ in 0..200 {
-            let n = 2 + s.below(7) as usize;
-            let mut pts = vec![Vec2::new(50.0 + 20.0 * s.signed(), 50.0 + 20.0 * s.signed())];
-            for _ in 1..n {
-                let last = pts[pts.len() - 1];
-                pts.push(last + Vec2::new(8.0 * s.signed(), 8.0 * s.signed()));
-            }
+            let pts = polyline(&mut s);
             let r = 0.5 + 6.0 * s.f32();
+            let Some(sweep) = Sweep::new(&stroke(&pts, r, Vec3::ONE, 0.0, 1)) else {
+                continue;
+            };
             for y in 0..100 {
                 let yc = y as f32 + 0.5;
                 let span = row_span(&pts, r, yc);
-                for x in 0..100 {
-                    let p = Vec2::new(x as f32 + 0.5, yc);
-                    if distance(&pts, p) <= r {
-                        let (lo, hi) = span.unwrap_or_else(|| panic!("row {y} missed a covered pixel"));
+                for x0 in (0..100).step_by(LANES) {
+                    let (d2, along, _) = sweep.nearest::<Portable>(x0 as f32 + 0.5, yc);
+                    let (d2, along) = (d2.to_array(), along.to_array());
+                    for l in 0..LANES {
+                        let v = along[l] * sweep.inv_len;
+                        if d2[l] > r * r || !(0.0..=1.0).contains(&v) {
+                            continue;
+                        }
+                        let (x, px) = (x0 + l, x0 as f32 + 0.5 + l as f32);
+                        let (lo, hi) = span.unwrap_or_else(|| panic!("row {y} missed pixel {x}"));
                         assert!(
-                            p.x >= lo - 1e-3 && p.x <= hi + 1e-3,
+                            px >= lo - 1e-3 && px <= hi + 1e-3,
                             "pixel {x},{y} outside span {lo}..{hi}"
                         );
+                        checked += 1;
                     }
                 }
             }
         }
+        assert!(checked > 10_000, "{checked} pixels checked");
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[test]
+    fn portable_and_avx2_builds_paint_the_same_bytes() {
+        if !matches!(Isa::detect(), Isa::Avx2) {
+            return;
+        }
+        let brushes = [Brush::from_gray(
+            "general-1",
+            &crate::brush::generate(crate::brush::BrushKind::General, 1),
+        )];
+        let mut s = Stream::new(5);
+        let strokes: Vec<ScreenStroke> = (0..400)
+            .map(|i| {
+                let pts: Vec<Vec2> = polyline(&mut s).iter().map(|p| *p * 1.3).collect();
+                let color = Vec3::new(s.f32(), s.f32(), s.f32());
+                stroke(
+                    &pts,
+                    1.0 + 7.0 * s.f32(),
+                    color,
+                    if i % 3 == 0 { s.f32() } else { 0.0 },
+                    i + 1,
+                )
+            })
+            .collect();
+        let canvas = || Canvas {
+            width: 150,
+            height: 130,
+            color: vec![Vec3::splat(0.5); 150 * 130],
+            height_map: vec![0.0; 150 * 130],
+            stroke_id: vec![0; 150 * 130],
+        };
+        let (mut plain, mut avx2) = (canvas(), canvas());
+        paint_with(Isa::Portable, &strokes, &brushes, &mut plain);
+        paint_with(Isa::Avx2, &strokes, &brushes, &mut avx2);
+        let bits = |c: &Canvas| {
+            let colors = c.color.iter().flat_map(|v| v.to_array()).map(f32::to_bits);
+            let heights = c.height_map.iter().map(|h| h.to_bits());
+            colors
+                .chain(heights)
+                .chain(c.stroke_id.iter().copied())
+                .collect::<Vec<u32>>()
+        };
+        assert!(
+            plain.stroke_id.iter().filter(|&&i| i != 0).count() > 5000,
+            "too little painted"
+        );
+        assert!(bits(&plain) == bits(&avx2), "the two builds differ");
     }
 }
