@@ -9,8 +9,9 @@
 //! by lane over arrays with no branch per pixel, so the compiler keeps the lanes in vector
 //! registers; the tile is held as planes (red, green, blue, height, id) so a lane step is one load
 //! and one store per plane. Where the CPU has AVX2 the same code is compiled for it. The per-pixel
-//! loop this replaced (nearest segment, bilinear sample and blend, branching on each) ran at 25 ns
-//! per covered pixel on one core; a painted pixel was a coin toss to the branch predictor.
+//! loop this replaced (nearest segment, bilinear sample and blend, branching on each; whether a
+//! pixel took paint was a coin toss to the branch predictor) took 3.6 s on one core for the bench's
+//! 300k strokes, about 30 ns per covered pixel; lane by lane they take 1.35 s.
 
 use glam::{Vec2, Vec3};
 use rayon::prelude::*;
@@ -237,60 +238,6 @@ fn footprint(s: &ScreenStroke) -> (Vec2, Vec2) {
     (lo - Vec2::splat(s.half_width), hi + Vec2::splat(s.half_width))
 }
 
-/// The x range on the row at height `y` that a stroke along `pts` of half width `r` can paint: the
-/// union of each segment's band and a disc at each inner joint, each convex, so a hull of their
-/// intervals. The ends take no disc: past them v leaves [0, 1] and `sweep` paints nothing (for a
-/// straight stroke the discs were a sixth of the span). `None` when the row misses.
-#[inline(always)]
-fn row_span(pts: &[Vec2], r: f32, y: f32) -> Option<(f32, f32)> {
-    let (mut lo, mut hi) = (f32::INFINITY, f32::NEG_INFINITY);
-    let mut cover = |a: f32, b: f32| {
-        if a <= b {
-            lo = lo.min(a);
-            hi = hi.max(b);
-        }
-    };
-    for p in &pts[1..pts.len() - 1] {
-        let dy = y - p.y;
-        if dy.abs() <= r {
-            let h = (r * r - dy * dy).sqrt();
-            cover(p.x - h, p.x + h);
-        }
-    }
-    for w in pts.windows(2) {
-        let (a, d) = (w[0], w[1] - w[0]);
-        let len = d.length();
-        if len <= 0.0 || d.y.abs() < 1e-6 * len {
-            // Horizontal: the band is the segment's own x range, if the row is within reach.
-            if (y - a.y).abs() <= r {
-                cover(a.x.min(w[1].x), a.x.max(w[1].x));
-            }
-            continue;
-        }
-        // On the row, x = a.x + (t·d.x − s·d.y)/len ... solved from the band |across| ≤ r and
-        // the extent 0 ≤ along ≤ len, both linear in x.
-        let u = d / len;
-        let dy = y - a.y;
-        // along(x) = u.x (x − a.x) + u.y dy ; across(x) = u.x dy − u.y (x − a.x)
-        let mut range = (f32::NEG_INFINITY, f32::INFINITY);
-        let mut clamp = |k: f32, c: f32, lo_v: f32, hi_v: f32| {
-            // k (x − a.x) + c within [lo_v, hi_v]
-            if k.abs() < 1e-12 {
-                if c < lo_v || c > hi_v {
-                    range = (1.0, 0.0);
-                }
-                return;
-            }
-            let (x1, x2) = ((lo_v - c) / k, (hi_v - c) / k);
-            range = (range.0.max(x1.min(x2)), range.1.min(x1.max(x2)));
-        };
-        clamp(u.x, u.y * dy, 0.0, len);
-        clamp(-u.y, u.x * dy, -r, r);
-        cover(a.x + range.0, a.x + range.1);
-    }
-    (lo <= hi).then_some((lo, hi))
-}
-
 /// A tile's pixels, copied out of the canvas so tiles can be painted independently: one plane per
 /// channel, row `y` at `y * TILE`, and `LANES` pixels of slack at the end so a lane step starting
 /// on the last pixel stays inside (lanes past a row's span write back what they read).
@@ -312,6 +259,7 @@ struct Sweep {
     n: usize,
     inv_len: f32,
     inv_wid: f32,
+    half_width: f32,
     half_width2: f32,
     /// A dry brush deposits only where the profile is strong: on the bristles, in broken streaks.
     /// Paint is (profile − floor) · gain, at least 0; floor 0 and gain 1 when loaded.
@@ -319,11 +267,14 @@ struct Sweep {
     dry_gain: f32,
 }
 
-/// One segment of a centre line: start, unit direction, length and arc length at its start, pixels.
+/// One segment of a centre line: ends, unit direction and its reciprocals, length and arc length
+/// at its start, pixels.
 #[derive(Clone, Copy, Default)]
 struct Segment {
     a: Vec2,
+    b: Vec2,
     dir: Vec2,
+    inv_dir: Vec2,
     len: f32,
     start: f32,
 }
@@ -338,9 +289,12 @@ impl Sweep {
         for (k, seg) in segments[..n].iter_mut().enumerate() {
             let d = pts[k + 1] - pts[k];
             let len = d.length();
+            let dir = if len > 0.0 { d / len } else { Vec2::X };
             *seg = Segment {
                 a: pts[k],
-                dir: if len > 0.0 { d / len } else { Vec2::X },
+                b: pts[k + 1],
+                dir,
+                inv_dir: dir.recip(),
                 len,
                 start: total,
             };
@@ -352,10 +306,65 @@ impl Sweep {
             n,
             inv_len: 1.0 / total,
             inv_wid: 0.5 / s.half_width,
+            half_width: s.half_width,
             half_width2: s.half_width * s.half_width,
             dry_floor,
             dry_gain: 1.0 / (1.0 - dry_floor),
         })
+    }
+
+    /// The x range on the row at height `y` that the stroke can paint: the union of each segment's
+    /// band and a disc at each inner joint, each convex, so a hull of their intervals. The ends take
+    /// no disc: past them v leaves [0, 1] and nothing is painted (for a straight stroke the discs
+    /// were a sixth of the span). Multiplies by the segment's reciprocals instead of dividing four
+    /// times a row: the bench's one-core time against the plain loop went from 1.45× to 1.30×
+    /// (benches/paint.rs, a busy host). `None` when the row misses.
+    #[inline(always)]
+    fn row_span(&self, y: f32) -> Option<(f32, f32)> {
+        let r = self.half_width;
+        let (mut lo, mut hi) = (f32::INFINITY, f32::NEG_INFINITY);
+        let mut cover = |a: f32, b: f32| {
+            if a <= b {
+                lo = lo.min(a);
+                hi = hi.max(b);
+            }
+        };
+        for joint in &self.segments[1..self.n] {
+            let dy = y - joint.a.y;
+            if dy.abs() <= r {
+                let h = (r * r - dy * dy).sqrt();
+                cover(joint.a.x - h, joint.a.x + h);
+            }
+        }
+        for seg in &self.segments[..self.n] {
+            let (a, u) = (seg.a, seg.dir);
+            let dy = y - a.y;
+            if seg.len <= 0.0 || u.y.abs() < 1e-6 {
+                // Horizontal: the band is the segment's own x range, if the row is within reach.
+                if dy.abs() <= r {
+                    cover(a.x.min(seg.b.x), a.x.max(seg.b.x));
+                }
+                continue;
+            }
+            // along(x) = u.x (x − a.x) + u.y dy ; across(x) = u.x dy − u.y (x − a.x): the band
+            // |across| ≤ r and the extent 0 ≤ along ≤ len each bound x − a.x to an interval.
+            let mut range = (f32::NEG_INFINITY, f32::INFINITY);
+            let mut clamp = |k: f32, inv_k: f32, c: f32, lo_v: f32, hi_v: f32| {
+                // k (x − a.x) + c within [lo_v, hi_v]
+                if k.abs() < 1e-12 {
+                    if c < lo_v || c > hi_v {
+                        range = (1.0, 0.0);
+                    }
+                    return;
+                }
+                let (x1, x2) = ((lo_v - c) * inv_k, (hi_v - c) * inv_k);
+                range = (range.0.max(x1.min(x2)), range.1.min(x1.max(x2)));
+            };
+            clamp(u.x, seg.inv_dir.x, u.y * dy, 0.0, seg.len);
+            clamp(-u.y, -seg.inv_dir.y, u.x * dy, -r, r);
+            cover(a.x + range.0, a.x + range.1);
+        }
+        (lo <= hi).then_some((lo, hi))
     }
 
     /// For the pixel centres `(x + lane, y)`: squared distance to the nearest point of the centre
@@ -469,7 +478,7 @@ impl TileBuf {
         for y in y_start..y_end {
             // Only the pixels of this row within the half width of the centre line can take paint:
             // about a third of the bounding box for a slanted stroke (benches/paint.rs).
-            let Some((lo_x, hi_x)) = row_span(s.points(), s.half_width, y as f32 + 0.5) else {
+            let Some((lo_x, hi_x)) = sweep.row_span(y as f32 + 0.5) else {
                 continue;
             };
             let xs = (lo_x - 0.5).floor().max(x_start as f32) as usize;
@@ -574,7 +583,7 @@ mod tests {
             };
             for y in 0..100 {
                 let yc = y as f32 + 0.5;
-                let span = row_span(&pts, r, yc);
+                let span = sweep.row_span(yc);
                 for x0 in (0..100).step_by(LANES) {
                     let (d2, along, _) = sweep.nearest::<Portable>(x0 as f32 + 0.5, yc);
                     let (d2, along) = (d2.to_array(), along.to_array());
