@@ -5,10 +5,10 @@
 //! makes it fast: on this machine alpha-over ran at 0.22–0.26 G blends/s for blocks at random places
 //! and 1.5–1.9 G/s for blocks kept within a tile (NOTES-crates.md).
 //!
-//! Within a tile each row of a stroke is painted `LANES` pixels at a time, every step written lane
-//! by lane over arrays with no branch per pixel, so the compiler keeps the lanes in vector
-//! registers; the tile is held as planes (red, green, blue, height, id) so a lane step is one load
-//! and one store per plane. Where the CPU has AVX2 the same code is compiled for it. The per-pixel
+//! Within a tile each row of a stroke is painted `LANES` pixels at a time, every step one operation
+//! on all lanes (`lanes`: an array, or an AVX2 register where the CPU has it) with no branch per
+//! pixel; the tile is held as planes (red, green, blue, height, id) so a lane step is one load and
+//! one store per plane. The per-pixel
 //! loop this replaced (nearest segment, bilinear sample and blend, branching on each; whether a
 //! pixel took paint was a coin toss to the branch predictor) took 3.6 s on one core for the bench's
 //! 300k strokes, about 30 ns per covered pixel; lane by lane they take 1.35 s.
