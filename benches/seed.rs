@@ -1,6 +1,7 @@
 //! Seeding benchmarks: 100k and 1M blue-noise particles on a real head scan
 //! (`../shared/meshes/snowden.obj`, 109k triangles) and on a copy subdivided twice (1.75M
-//! triangles). Throughput is reported in particles per second. Skipped when the mesh is absent.
+//! triangles). Throughput is reported in particles per second (triangles per second for the
+//! adjacency). Skipped when the mesh is absent.
 
 mod common;
 
@@ -18,6 +19,12 @@ fn seeding(c: &mut Criterion) {
     let mut g = c.benchmark_group("seed");
     g.sample_size(10);
     for (name, surface) in [("snowden-109k", &scan), ("snowden-1.75M", &fine)] {
+        // The triangle adjacency the relaxation slides on is built once per model (the strokes
+        // walk on it too); timed on its own.
+        g.throughput(Throughput::Elements(surface.triangles.len() as u64));
+        g.bench_function(format!("{name}/adjacency"), |b| {
+            b.iter(|| black_box(Adjacency::new(surface)))
+        });
         let adjacency = Adjacency::new(surface);
         for n in [100_000u32, 1_000_000] {
             g.throughput(Throughput::Elements(n as u64));

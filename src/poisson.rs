@@ -1360,6 +1360,31 @@ mod tests {
     }
 
     #[test]
+    fn relaxation_parts_the_closest_pairs() {
+        let pts = plane(80_000, 7);
+        let n = 20_000;
+        let kept = pick(&pts, &eliminate(&pts, None, 1.0, n));
+        let before = relative_radius(&kept, 1.0);
+        let mut moved = kept.clone();
+        // The unit square z = 0: slide within it, clamped at its border.
+        let inside = |p: Vec3| p.clamp(Vec3::ZERO, Vec3::new(1.0, 1.0, 0.0));
+        relax(&mut moved, |p| *p, |p, push| inside(*p + push), None, 1.0);
+        let after = relative_radius(&moved, 1.0);
+        assert!(before < 0.69 && after >= 0.72, "rho {before} -> {after}");
+        let drift = kept.iter().zip(&moved).map(|(a, b)| a.distance(*b)).fold(0.0, f32::max);
+        let d_max = (2.0 / (3f64.sqrt() * n as f64)).sqrt() as f32;
+        assert!(drift <= MAX_DRIFT * d_max * 1.0001, "drift {drift} vs d_max {d_max}");
+        // The same on one thread.
+        let mut again = kept.clone();
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(1)
+            .build()
+            .unwrap()
+            .install(|| relax(&mut again, |p| *p, |p, push| inside(*p + push), None, 1.0));
+        assert_eq!(moved, again);
+    }
+
+    #[test]
     fn degenerate_inputs() {
         let v = Vec3::new(0.3, -2.0, 5.0);
         // Coincident points, all identical.

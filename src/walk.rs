@@ -196,3 +196,85 @@ pub fn barycentric(surface: &Surface, t: usize, p: Vec3) -> Vec2 {
     let (r1, r2) = (q.dot(e1), q.dot(e2));
     clamp_bary(Vec2::new(g22 * r1 - g12 * r2, g11 * r2 - g12 * r1) / det)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::geometry::{MeshData, Part, Vertices};
+    use glam::Mat4;
+
+    /// The unit square z = 0 as an n×n grid, its right half a separate vertex block whose left
+    /// column repeats the left half's right column exactly (a UV seam at x = 0.5).
+    fn seamed_square(n: u32) -> Surface {
+        let mut m = MeshData::new(vec![Part {
+            name: "sq".into(),
+            base_color: Vec3::ONE,
+            texture: None,
+        }]);
+        for half in 0..2 {
+            let cols = n / 2;
+            let mut p = Vec::new();
+            for j in 0..=n {
+                for i in 0..=cols {
+                    p.push(Vec3::new((half * cols + i) as f32 / n as f32, j as f32 / n as f32, 0.0));
+                }
+            }
+            let row = cols + 1;
+            let mut tris = Vec::new();
+            for j in 0..n {
+                for i in 0..cols {
+                    let a = j * row + i;
+                    tris.push([a, a + 1, a + row + 1]);
+                    tris.push([a, a + row + 1, a + row]);
+                }
+            }
+            m.append(0, Vertices::new(&p), tris);
+        }
+        Surface::assemble(vec![("sq".into(), Mat4::IDENTITY, m)])
+    }
+
+    fn locate(s: &Surface, p: Vec3) -> (usize, Vec2) {
+        (0..s.triangles.len())
+            .map(|t| (t, barycentric(s, t, p)))
+            .min_by(|a, b| {
+                let d = |x: &(usize, Vec2)| s.position(x.0, x.1).distance(p);
+                d(a).total_cmp(&d(b))
+            })
+            .unwrap()
+    }
+
+    #[test]
+    fn seams_link_and_borders_stay_open() {
+        let s = seamed_square(8);
+        let adj = Adjacency::new(&s);
+        let open = (0..s.triangles.len())
+            .flat_map(|t| (0..3).map(move |e| (t, e)))
+            .filter(|&(t, e)| adj.across(t, e).is_none())
+            .count();
+        // Only the square's outline is open: 4 sides of 8 edges each.
+        assert_eq!(open, 32);
+    }
+
+    #[test]
+    fn slides_the_exact_length_across_a_seam_and_stops_at_the_border() {
+        let s = seamed_square(8);
+        let adj = Adjacency::new(&s);
+        let (t, bary) = locate(&s, Vec3::new(0.2, 0.33, 0.0));
+        let dir = Vec3::new(1.0, 0.5, 0.0).normalize();
+        let end = slide(&s, &adj, t, bary, dir, 0.5, 0.9);
+        assert_eq!(end.end, SlideEnd::Arrived);
+        let reached = s.position(end.triangle, end.bary);
+        assert!(
+            reached.distance(Vec3::new(0.2, 0.33, 0.0) + dir * 0.5) < 1e-5,
+            "{reached}"
+        );
+        assert!(reached.x > 0.5, "the slide crossed the seam");
+
+        let end = slide(&s, &adj, t, bary, Vec3::X, 1.0, 0.9);
+        let SlideEnd::OpenEdge { remaining } = end.end else {
+            panic!("{:?}", end.end)
+        };
+        assert!((remaining - 0.2).abs() < 1e-5, "{remaining}");
+        assert!((s.position(end.triangle, end.bary).x - 1.0).abs() < 1e-5);
+    }
+}
