@@ -380,3 +380,53 @@ fn vertex_colour_and_curvature_masks() {
     );
     assert!(seed::seed_layer(&sphere, &Adjacency::new(&sphere), Some(&h), 2, &with(false)).is_empty());
 }
+
+/// Relaxation slides particles along the surface, but never off the layer's parts or into a
+/// hard mask's zero: here the two parts share the seam's vertices, so the walk could cross.
+#[test]
+fn relaxation_keeps_to_the_layer_parts_and_masks() {
+    let named = |name: &str| Part {
+        name: name.into(),
+        ..part()
+    };
+    let mut m = MeshData::new(vec![named("left"), named("right")]);
+    for (k, x0) in [0.0f32, 0.5].into_iter().enumerate() {
+        let p = [
+            Vec3::new(x0, 0.0, 0.0),
+            Vec3::new(x0 + 0.5, 0.0, 0.0),
+            Vec3::new(x0 + 0.5, 1.0, 0.0),
+            Vec3::new(x0, 1.0, 0.0),
+        ];
+        m.append(k as u16, Vertices::new(&p), [[0, 1, 2], [0, 2, 3]]);
+    }
+    let s = Surface::assemble(vec![("m".into(), Mat4::IDENTITY, m)]);
+    let adjacency = Adjacency::new(&s);
+    let left = Placement::uniform(0, vec![0], Count::Amount(20_000));
+    let ps = seed::seed_layer(&s, &adjacency, None, 3, &left);
+    assert_eq!(ps.len(), 20_000);
+    let bad: Vec<_> = ps
+        .iter()
+        .filter(|p| !(p.part == 0 && p.position.x <= 0.5))
+        .take(3)
+        .collect();
+    assert!(bad.is_empty(), "a particle left part 0: {bad:?}");
+    // A hard-edged region mask over both parts: nothing may slide out of it.
+    let disc = Region {
+        shape: Shape::Sphere {
+            centre: Vec3::new(0.5, 0.5, 0.0),
+            radius: 0.3,
+        },
+        falloff: 0.0,
+        invert: false,
+    };
+    let masked = Placement {
+        masks: vec![Mask::Region(disc)],
+        ..Placement::uniform(1, vec![], Count::Amount(2000))
+    };
+    let ps = seed::seed_layer(&s, &adjacency, None, 3, &masked);
+    assert_eq!(ps.len(), 2000);
+    assert!(
+        ps.iter().all(|p| disc.weight(p.position) > 0.0),
+        "a particle left the mask"
+    );
+}
