@@ -16,8 +16,11 @@
 //! Speed, 1M kept of 4M uniform candidates on a unit sphere, release build,
 //! 2-core dev VM (another job often running beside), medians: **2.1 s** (grid
 //! build 0.16 s, initial weights 0.27 s on 2 threads, elimination 1.7 s
-//! single-threaded); a 1x1 plane 1.1 s; 100k of 400k 0.21 s. This misses the
-//! 1 s goal by about 2x. On this VM a random memory access costs ~160 ns, which
+//! single-threaded); a 1x1 plane 1.1 s; 100k of 400k 0.21 s. The sweep now runs
+//! stripes of rows in parallel (see `run`); on the 1.75M-triangle head with the
+//! VM's second core mostly taken by other jobs it measured 4.5 s with 2 threads
+//! against 5.6 s with 1 (grid 0.3 s, weights 1.1 s, sweep 3.1 s), relaxation
+//! another 1.3 s. This misses the 1 s goal. On this VM a random memory access costs ~160 ns, which
 //! decided most of the design. Each row below was measured on the sphere job:
 //! * lazy bucket queue (f32-bit keys, 10 mantissa bits) over a column grid:
 //!   11.2 s, 13.9M pops; binary search in the sphere's tall rim columns was
@@ -36,8 +39,12 @@
 //! * a 3-stage software prefetch along the candidate list: no gain (2.25 s vs
 //!   2.12 s without), removed.
 //!
+//! * sweeping each stripe until it settles before the next round: no gain
+//!   within the noise, not kept.
+//!
 //! Initial weights are computed in parallel (rayon), each one a fixed-order
-//! sum, so results do not depend on the thread count.
+//! sum, and the sweep's stripes are fixed by the grid, so results do not depend
+//! on the thread count.
 
 use glam::{BVec4A, Vec3, Vec4};
 use rayon::prelude::*;
