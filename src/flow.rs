@@ -1,12 +1,28 @@
 //! The tangent flow field: a unit line field per vertex from principal curvature, smoothed on the mesh.
 //!
 //! It never reads UVs: vertices split at UV seams are welded by position first, so the field is
-//! continuous across seams. A line field (θ ≡ θ + π) is smoothed by aligning each neighbour's
-//! direction to the vertex's own before averaging.
+//! continuous across seams. The field is the minimiser of Knöppel et al.'s smoothness energy with
+//! parallel transport plus a data term (see `LineSystem`), found by conjugate gradients.
+//!
+//! Why conjugate gradients: `benches/flow.rs`, one criterion run on two shared cores (medians;
+//! the whole field, topology included; smoothness = mean angle between neighbouring lines,
+//! alignment = mean angle to the confident curvature directions). The exact solve is better than
+//! the Jacobi rounds the field used before (which had converged: 100 or 1000 rounds change
+//! nothing), but its factor grows faster than the mesh; gradients reach its field in 16–20 rounds,
+//! faster than the Jacobi rounds, in linear memory and without a dependency.
+//!
+//! | head scan, smoothing | time | smoothness | alignment | from the exact solve |
+//! |---|---|---|---|---|
+//! | 54.6k vertices, conjugate gradients | 97.6 ms | 8.18° | 2.30° | 0.09° |
+//! | 54.6k, 30 Jacobi rounds with sign alignment | 130 ms | 8.86° | 3.57° | 6.3° |
+//! | 54.6k, sparse Cholesky (faer) | 215 ms | 8.19° | 2.30° | 0 |
+//! | 3.5M, conjugate gradients | 7.97 s | 7.00° | 2.80° | 0.17° |
+//! | 3.5M, Jacobi | 11.3 s | 8.79° | 4.59° | 7.7° |
+//! | 3.5M, sparse Cholesky | 47.5 s (one solve), 8 GB | 6.99° | 2.80° | 0 |
 
 use std::collections::HashMap;
 
-use glam::{Mat3, Vec2, Vec3};
+use glam::{DVec2, Mat3, Vec2, Vec3};
 use rayon::prelude::*;
 
 use crate::geometry::Surface;
@@ -119,7 +135,7 @@ pub struct FlowField {
 /// Principal curvature directions after Rusinkiewicz 2004 ("Estimating curvatures and their
 /// derivatives on triangle meshes"): a second fundamental form fitted per face to the change of
 /// the vertex normals along its edges, averaged to the vertices by area, smoothed over neighbours
-/// to tame scan noise; then the line field is smoothed where the curvature does not decide.
+/// to tame scan noise; then the smoothest line field that follows them where they are confident.
 pub fn compute(topo: &Topology, mode: FlowMode) -> FlowField {
     compute_guided(topo, mode, &Guides::default())
 }
@@ -128,53 +144,75 @@ pub fn compute(topo: &Topology, mode: FlowMode) -> FlowField {
 /// that beats the curvature's where it applies, then the smoothing blends guided and free
 /// regions into one line field.
 pub fn compute_guided(topo: &Topology, mode: FlowMode, guides: &Guides) -> FlowField {
-    let n = topo.positions.len();
-    let mean_edge = {
-        let (sum, count) = (0..n).fold((0.0f64, 0usize), |(s, c), v| {
-            let p = topo.positions[v];
-            let ring = topo.ring(v);
-            (
-                s + ring
-                    .iter()
-                    .map(|&j| (topo.positions[j as usize] - p).length() as f64)
-                    .sum::<f64>(),
-                c + ring.len(),
-            )
-        });
-        (sum / count.max(1) as f64) as f32
-    };
-    let tensors = curvature_tensors(topo);
-    let (dir, conf): (Vec<Vec3>, Vec<f32>) = (0..n)
-        .into_par_iter()
-        .map(|v| principal(topo.normals[v], tensors[v], mode, mean_edge))
-        .unzip();
-    let scale = {
-        let mut c: Vec<f32> = conf.to_vec();
-        c.sort_by(f32::total_cmp);
-        c.get(c.len() / 2).copied().unwrap_or(0.0).max(1e-12)
-    };
-    // Data per vertex: the curvature direction (weight up to CURVATURE_WEIGHT) and any guides,
-    // averaged as line directions (doubled angles in the vertex's tangent plane).
-    let (data, weight): (Vec<Vec3>, Vec<f32>) = (0..n)
-        .into_par_iter()
-        .map(|v| {
-            let nv = topo.normals[v];
-            let mut terms = vec![(dir[v], (conf[v] / scale).min(CURVATURE_WEIGHT))];
-            if let Some(parts) = &guides.vertex_parts {
-                terms.extend(guides.list.iter().filter_map(|g| g.at(topo.positions[v], nv, parts[v])));
-            }
-            line_mean(nv, &terms)
-        })
-        .unzip();
-    let mut field = data.clone();
-    smooth_lines(topo, &mut field, &data, &weight, 30);
+    let terms = DataTerms::new(topo, mode, guides);
+    let mut field = LineSystem::new(topo, &terms.direction, &terms.weight).field(topo);
     if let Some(parts) = &guides.vertex_parts {
-        let (data, weight) = borrow_across_parts(topo, parts, guides, &field, &data, &weight, mean_edge);
-        smooth_lines(topo, &mut field, &data, &weight, 15);
+        let (data, weight) = borrow_across_parts(topo, parts, guides, &field, &terms, mean_edge(topo));
+        field = LineSystem::new(topo, &data, &weight).field(topo);
     }
     let tangent = topo.welded.iter().map(|&w| field[w as usize]).collect();
-    let confidence = topo.welded.iter().map(|&w| conf[w as usize]).collect();
+    let confidence = topo.welded.iter().map(|&w| terms.confidence[w as usize]).collect();
     FlowField { tangent, confidence }
+}
+
+/// What the field follows at each welded vertex, and how strongly: the chosen principal
+/// direction (weight up to `CURVATURE_WEIGHT` where the curvature is confident) and any guides,
+/// averaged as lines.
+pub struct DataTerms {
+    /// A unit tangent line per welded vertex.
+    pub direction: Vec<Vec3>,
+    /// Its pull, against one neighbour's (0: the neighbours alone decide).
+    pub weight: Vec<f32>,
+    /// The curvature's confidence per welded vertex, as in `FlowField::confidence`.
+    pub confidence: Vec<f32>,
+}
+
+impl DataTerms {
+    pub fn new(topo: &Topology, mode: FlowMode, guides: &Guides) -> DataTerms {
+        let mean_edge = mean_edge(topo);
+        let tensors = curvature_tensors(topo);
+        let (dir, confidence): (Vec<Vec3>, Vec<f32>) = (0..topo.positions.len())
+            .into_par_iter()
+            .map(|v| principal(topo.normals[v], tensors[v], mode, mean_edge))
+            .unzip();
+        let scale = {
+            let mut c: Vec<f32> = confidence.to_vec();
+            c.sort_by(f32::total_cmp);
+            c.get(c.len() / 2).copied().unwrap_or(0.0).max(1e-12)
+        };
+        let (direction, weight) = (0..topo.positions.len())
+            .into_par_iter()
+            .map(|v| {
+                let nv = topo.normals[v];
+                let mut terms = vec![(dir[v], (confidence[v] / scale).min(CURVATURE_WEIGHT))];
+                if let Some(parts) = &guides.vertex_parts {
+                    terms.extend(guides.list.iter().filter_map(|g| g.at(topo.positions[v], nv, parts[v])));
+                }
+                line_mean(nv, &terms)
+            })
+            .unzip();
+        DataTerms {
+            direction,
+            weight,
+            confidence,
+        }
+    }
+}
+
+/// The mean length of the welded edges.
+fn mean_edge(topo: &Topology) -> f32 {
+    let (sum, count) = (0..topo.positions.len()).fold((0.0f64, 0usize), |(s, c), v| {
+        let p = topo.positions[v];
+        let ring = topo.ring(v);
+        (
+            s + ring
+                .iter()
+                .map(|&j| (topo.positions[j as usize] - p).length() as f64)
+                .sum::<f64>(),
+            c + ring.len(),
+        )
+    });
+    (sum / count.max(1) as f64) as f32
 }
 
 /// How far (in mean edge lengths, at least) an unguided part looks for a guided part's field.
@@ -183,17 +221,15 @@ const BORROW_REACH_EDGES: f32 = 12.0;
 /// Parts no guide covers take the field of the nearest guided surface within reach, so separate
 /// meshes (eyebrows on skin, a collar under a beard) flow into each other at their borders.
 /// Returns the data terms with the borrowed directions blended in.
-#[allow(clippy::too_many_arguments)]
 fn borrow_across_parts(
     topo: &Topology,
     parts: &[u16],
     guides: &Guides,
     field: &[Vec3],
-    data: &[Vec3],
-    weight: &[f32],
+    terms: &DataTerms,
     mean_edge: f32,
 ) -> (Vec<Vec3>, Vec<f32>) {
-    use std::collections::HashMap;
+    let (data, weight) = (&terms.direction, &terms.weight);
     let all = guides.list.iter().any(|g| g.parts.is_empty());
     let guided = |p: u16| all || guides.list.iter().any(|g| g.parts.contains(&p));
     let reach = mean_edge * BORROW_REACH_EDGES;
@@ -523,25 +559,162 @@ fn principal(n: Vec3, m: Mat3, mode: FlowMode, mean_edge: f32) -> (Vec3, f32) {
     (dir, (k1 - k2).abs() * mean_edge)
 }
 
-/// Jacobi smoothing of a line field: each vertex takes the weighted mean of its data direction
-/// and its neighbours' current directions, each flipped to agree in sign with its own.
-fn smooth_lines(topo: &Topology, dir: &mut Vec<Vec3>, data: &[Vec3], weight: &[f32], rounds: usize) {
-    for _ in 0..rounds {
-        let next: Vec<Vec3> = (0..dir.len())
+/// The normal equations (L + W) z = W q of the line field's energy, after Knöppel et al. 2013
+/// ("Globally Optimal Direction Fields", with a data term in place of their eigenproblem): each
+/// welded vertex's line is the complex number z = e^{2iθ} in its own tangent frame, and the field
+/// minimises Σ_edges |z_i − r_ij z_j|² + Σ_v w_v |z_v − q_v|², where r_ij carries a line from j's
+/// frame to i's (the difference of the angles the two frames make with their shared edge,
+/// doubled) and q_v is the data line. L + W is Hermitian, and positive definite where data pulls.
+/// Where lines disagree the minimiser shrinks |z|, so uncertain vertices pull their neighbours less.
+pub struct LineSystem {
+    /// Per welded vertex: the diagonal of L + W, its valence plus its data weight (plus 1e-9,
+    /// which keeps a part without any data definite).
+    pub diagonal: Vec<f64>,
+    /// Per entry k of `Topology::neighbours`, of vertex v and neighbour j: r_vj as (re, im); the
+    /// matrix holds −r_vj there.
+    pub transport: Vec<DVec2>,
+    /// W q per welded vertex.
+    pub target: Vec<DVec2>,
+    /// q per welded vertex, where the descent starts.
+    data: Vec<DVec2>,
+}
+
+/// Conjugate gradients stop when the preconditioned residual has shrunk by this factor: on the
+/// head scan that takes 16 rounds and lands a mean 0.09° from the exact solve.
+const GRADIENT_TOLERANCE: f64 = 1e-3;
+/// At most this many rounds, a bound for parts with almost no data (3.5M vertices take 20).
+const GRADIENT_ROUNDS: usize = 500;
+/// Vertices per partial sum: fixed, so sums do not depend on the thread count.
+const SUM_CHUNK: usize = 4096;
+
+fn complex_mul(a: DVec2, b: DVec2) -> DVec2 {
+    DVec2::new(a.x * b.x - a.y * b.y, a.x * b.y + a.y * b.x)
+}
+
+/// Vertex `v`'s tangent frame, in which its line is measured.
+fn frame(topo: &Topology, v: usize) -> (Vec3, Vec3) {
+    let t1 = any_tangent(topo.normals[v]);
+    (t1, topo.normals[v].cross(t1))
+}
+
+/// e^{iα} for the angle α of `d` in `frame` (1 where `d` has no tangent part).
+fn unit_in(frame: (Vec3, Vec3), d: Vec3) -> DVec2 {
+    DVec2::new(d.dot(frame.0) as f64, d.dot(frame.1) as f64).normalize_or(DVec2::X)
+}
+
+/// e^{2iα}: the line of angle α, doubled.
+fn doubled(u: DVec2) -> DVec2 {
+    complex_mul(u, u)
+}
+
+/// Σ re(conj(a) b), summed in fixed chunks.
+fn real_dot(a: &[DVec2], b: &[DVec2]) -> f64 {
+    let partial: Vec<f64> = a
+        .par_chunks(SUM_CHUNK)
+        .zip(b.par_chunks(SUM_CHUNK))
+        .map(|(a, b)| a.iter().zip(b).map(|(x, y)| x.dot(*y)).sum::<f64>())
+        .collect();
+    partial.iter().sum()
+}
+
+impl LineSystem {
+    /// The system for data lines `data` (unit tangents per welded vertex) pulling with `weight`.
+    pub fn new(topo: &Topology, data: &[Vec3], weight: &[f32]) -> LineSystem {
+        let n = topo.positions.len();
+        let frames: Vec<(Vec3, Vec3)> = (0..n).into_par_iter().map(|v| frame(topo, v)).collect();
+        let transport = (0..n)
             .into_par_iter()
-            .map(|v| {
-                let own = dir[v];
-                let d = data[v];
-                let mut sum = if d.dot(own) < 0.0 { -d } else { d } * weight[v];
-                for &j in topo.ring(v) {
-                    let o = dir[j as usize];
-                    sum += if o.dot(own) < 0.0 { -o } else { o };
-                }
-                let n = topo.normals[v];
-                (sum - n * sum.dot(n)).try_normalize().unwrap_or(own)
+            .flat_map_iter(|v| {
+                let p = topo.positions[v];
+                let frames = &frames;
+                topo.ring(v).iter().map(move |&j| {
+                    let edge = topo.positions[j as usize] - p;
+                    // e^{i(α_v − α_j)}: the edge's angle in v's frame less its angle in j's.
+                    let turn = complex_mul(
+                        unit_in(frames[v], edge),
+                        unit_in(frames[j as usize], edge) * DVec2::new(1.0, -1.0),
+                    );
+                    doubled(turn)
+                })
             })
             .collect();
-        *dir = next;
+        let diagonal = (0..n)
+            .map(|v| topo.ring(v).len() as f64 + weight[v] as f64 + 1e-9)
+            .collect();
+        let data: Vec<DVec2> = (0..n)
+            .into_par_iter()
+            .map(|v| doubled(unit_in(frames[v], data[v])))
+            .collect();
+        let target = data.iter().zip(weight).map(|(q, &w)| *q * w as f64).collect();
+        LineSystem {
+            diagonal,
+            transport,
+            target,
+            data,
+        }
+    }
+
+    /// out = (L + W) x.
+    fn apply(&self, topo: &Topology, x: &[DVec2], out: &mut [DVec2]) {
+        out.par_iter_mut().enumerate().for_each(|(v, out)| {
+            let entries = topo.offsets[v] as usize..topo.offsets[v + 1] as usize;
+            *out = entries.fold(x[v] * self.diagonal[v], |sum, k| {
+                sum - complex_mul(self.transport[k], x[topo.neighbours[k] as usize])
+            });
+        });
+    }
+
+    /// The minimiser z by conjugate gradients from the data, preconditioned by the diagonal.
+    pub fn solve(&self, topo: &Topology) -> Vec<DVec2> {
+        let n = self.data.len();
+        let mut z = self.data.clone();
+        let mut ap = vec![DVec2::ZERO; n];
+        self.apply(topo, &z, &mut ap);
+        let mut r: Vec<DVec2> = self.target.iter().zip(&ap).map(|(b, a)| *b - *a).collect();
+        let mut y = vec![DVec2::ZERO; n];
+        let precondition = |r: &[DVec2], y: &mut [DVec2]| {
+            y.par_iter_mut()
+                .zip(r)
+                .zip(&self.diagonal)
+                .for_each(|((y, r), d)| *y = *r / *d)
+        };
+        precondition(&r, &mut y);
+        let mut p = y.clone();
+        let mut rho = real_dot(&r, &y);
+        let stop = rho * GRADIENT_TOLERANCE * GRADIENT_TOLERANCE;
+        for _ in 0..GRADIENT_ROUNDS {
+            if rho <= stop || rho <= 0.0 {
+                break;
+            }
+            self.apply(topo, &p, &mut ap);
+            let alpha = rho / real_dot(&p, &ap);
+            z.par_iter_mut().zip(&p).for_each(|(z, p)| *z += *p * alpha);
+            r.par_iter_mut().zip(&ap).for_each(|(r, ap)| *r -= *ap * alpha);
+            precondition(&r, &mut y);
+            let next = real_dot(&r, &y);
+            let beta = next / rho;
+            rho = next;
+            p.par_iter_mut().zip(&y).for_each(|(p, y)| *p = *y + *p * beta);
+        }
+        z
+    }
+
+    /// The unit tangent of each welded vertex's line z (its data line where z vanishes).
+    pub fn lines(&self, topo: &Topology, z: &[DVec2]) -> Vec<Vec3> {
+        (0..z.len())
+            .into_par_iter()
+            .map(|v| {
+                let z = if z[v].length() > 1e-12 { z[v] } else { self.data[v] };
+                let (t1, t2) = frame(topo, v);
+                let half = 0.5 * z.to_angle();
+                (t1 * half.cos() as f32 + t2 * half.sin() as f32).normalize()
+            })
+            .collect()
+    }
+
+    /// The solved field as unit tangents per welded vertex.
+    fn field(&self, topo: &Topology) -> Vec<Vec3> {
+        self.lines(topo, &self.solve(topo))
     }
 }
 
@@ -723,6 +896,29 @@ mod tests {
         let axis = |vs: &[usize]| vs.iter().map(|&v| f.tangent[v].dot(Vec3::Y).abs()).sum::<f32>() / vs.len() as f32;
         assert!(axis(&near) > 0.9, "near the feature: {}", axis(&near));
         assert!(axis(&far) < 0.1, "far from it: {}", axis(&far));
+    }
+
+    #[test]
+    fn lines_pulled_at_one_rim_fill_the_whole_tube() {
+        // Axis lines pull at the bottom rim only; everywhere else the data says "round the tube"
+        // with no weight. The smoothest field carries the axis over all 40 rows.
+        let s = tube();
+        let topo = Topology::new(&s);
+        let rim = |v: usize| topo.positions[v].y < -1.95;
+        let data: Vec<Vec3> = (0..topo.positions.len())
+            .map(|v| {
+                if rim(v) {
+                    Vec3::Y
+                } else {
+                    topo.normals[v].cross(Vec3::Y)
+                }
+            })
+            .collect();
+        let weight: Vec<f32> = (0..data.len()).map(|v| if rim(v) { 1.0 } else { 0.0 }).collect();
+        let system = LineSystem::new(&topo, &data, &weight);
+        let lines = system.lines(&topo, &system.solve(&topo));
+        let worst = lines.iter().map(|t| t.dot(Vec3::Y).abs()).fold(1.0f32, f32::min);
+        assert!(worst > 0.999, "a line strays from the axis: |t·axis| = {worst}");
     }
 
     #[test]

@@ -257,8 +257,8 @@ fn angular_error(s: &Analytic, mode: FlowMode) -> f32 {
 }
 
 fn assert_follows_principal_directions(s: &Analytic) {
-    let errors = [FlowMode::CurvatureMax, FlowMode::CurvatureMin].map(|m| (m, angular_error(s, m)));
-    for (mode, err) in errors {
+    for mode in [FlowMode::CurvatureMax, FlowMode::CurvatureMin] {
+        let err = angular_error(s, mode);
         assert!(
             err < 5.0,
             "{} {mode:?}: mean angular error {err:.2}° (limit 5°)",
@@ -328,4 +328,16 @@ fn fields_are_smooth_and_continuous_across_seams() {
             );
         }
     }
+}
+
+#[test]
+fn the_field_does_not_depend_on_the_thread_count() {
+    // The torus has 24.6k welded vertices: several chunks of the solver's sums.
+    let s = torus();
+    let topo = Topology::new(&s.surface);
+    let on = |threads: usize| {
+        let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+        pool.install(|| flow::compute(&topo, FlowMode::CurvatureMin).tangent)
+    };
+    assert!(on(1) == on(3), "1 and 3 threads must give the same field");
 }
