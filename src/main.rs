@@ -93,19 +93,20 @@ enum Command {
         #[arg(long)]
         stats: bool,
     },
-    /// Compute the tangent flow field of a mesh and write it as a PLY mesh (x y z tx ty tz confidence per vertex).
+    /// Compute the tangent flow field of a mesh or scene and write it as a PLY mesh (x y z tx ty tz confidence per vertex).
     #[command(
-        after_help = "INPUT is a bare mesh, in its own units; scene files are not supported yet.\nThe PLY keeps the mesh's vertices and triangles, so a viewer shows the field on the surface.\n\nExample:\n  impasto flow bust.obj --mode curvature-max -o bust-flow.ply"
+        after_help = "A bare mesh is in its own units, without guides. A scene is the whole model in world units, steered by the\nscene's guides; with --mode scene (its default) each vertex takes the field of the layer that paints its part,\nexactly as a render does. The PLY keeps the vertices and triangles, so a viewer shows the field on the surface.\n\nExamples:\n  impasto flow bust.obj --mode curvature-max -o bust-flow.ply\n  impasto flow scenes/portrait.toml -o portrait-flow.ply"
     )]
     Flow {
-        /// Mesh (.obj, .gltf, .glb).
+        /// Scene file or mesh (.obj, .gltf, .glb).
         input: PathBuf,
         /// Output PLY.
         #[arg(short, long)]
         output: PathBuf,
-        /// The principal direction to follow: along the form (min) or around it (max).
-        #[arg(long, default_value = "curvature-min", value_parser = ["curvature-min", "curvature-max"])]
-        mode: String,
+        /// The principal direction to follow, along the form (min) or around it (max), or each
+        /// layer's own (scene; only for a scene file). Default: scene for a scene, curvature-min for a mesh.
+        #[arg(long, value_parser = ["curvature-min", "curvature-max", "scene"])]
+        mode: Option<String>,
     },
     /// Write the built-in brush catalogue (9 greyscale PNG profiles) into a folder.
     Brushes {
@@ -133,7 +134,7 @@ fn run(cli: Cli) -> Result<(), Error> {
             }
             Ok(())
         }
-        Command::Flow { input, output, mode } => flow(&input, &output, &mode),
+        Command::Flow { input, output, mode } => flow(&input, &output, mode.as_deref()),
         Command::Particles {
             input,
             output,
@@ -304,20 +305,35 @@ fn particles(
     Ok(())
 }
 
-/// `impasto flow`: the flow field of a bare mesh as a PLY mesh, for inspecting what strokes will follow.
-fn flow(input: &Path, out: &Path, mode: &str) -> Result<(), Error> {
+/// `impasto flow`: the flow field of a mesh or of a scene's model as a PLY mesh, for inspecting
+/// what strokes will follow.
+fn flow(input: &Path, out: &Path, mode: Option<&str>) -> Result<(), Error> {
     use impasto::flow::{self, FlowMode, Topology};
     use impasto::geometry::Surface;
-    let mode = FlowMode::parse(mode)
-        .ok_or_else(|| Error::Usage(format!("--mode {mode}: expected curvature-min or curvature-max")))?;
-    if !is_mesh_path(input) {
-        return Err(Error::mesh(
-            input,
-            "`impasto flow` reads only meshes (.obj, .gltf, .glb); scene files are not supported yet",
-        ));
-    }
-    let surface = Surface::assemble(impasto::load::load_mesh_file(input)?);
-    let field = flow::compute(&Topology::new(&surface), mode);
+    let curvature = mode.and_then(FlowMode::parse);
+    let (surface, field) = if is_mesh_path(input) {
+        if mode == Some("scene") {
+            return Err(Error::Usage(format!(
+                "--mode scene takes a scene file (.toml), whose layers and guides it follows; {} is a bare mesh, which renders with curvature-min and no guides: use --mode curvature-min or curvature-max",
+                input.display()
+            )));
+        }
+        let surface = Surface::assemble(impasto::load::load_mesh_file(input)?);
+        let field = flow::compute(&Topology::new(&surface), curvature.unwrap_or(FlowMode::CurvatureMin));
+        (surface, field)
+    } else {
+        let scene = Scene::load(input, &[])?;
+        let (surface, _) = impasto::render::load_surface(&scene)?;
+        let topo = Topology::new(&surface);
+        let field = match curvature {
+            Some(mode) => flow::compute_guided(&topo, mode, &impasto::render::scene_guides(&scene, &surface, &topo)?),
+            None => {
+                let flows = impasto::render::layer_flows(&scene, &surface, &topo)?;
+                impasto::render::painted_field(&scene, &surface, &flows)?
+            }
+        };
+        (surface, field)
+    };
     output::write_atomic(out, &output::encode_flow_ply(&surface, &field))
 }
 

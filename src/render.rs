@@ -160,14 +160,7 @@ pub fn prepare(scene: &Scene, progress: Progress) -> Result<Model> {
     progress("computing flow");
     let topo = Topology::new(&surface);
     let adjacency = Adjacency::new(&surface, &topo);
-    let guides = Guides::new(guides(scene, &surface)?, &surface, &topo);
-    let mut flows: Vec<(FlowMode, FlowField)> = Vec::new();
-    for l in &f.layers {
-        let mode = FlowMode::parse(&l.flow).unwrap_or(FlowMode::CurvatureMin);
-        if !flows.iter().any(|(m, _)| *m == mode) {
-            flows.push((mode, flow::compute_guided(&topo, mode, &guides)));
-        }
-    }
+    let flows = layer_flows(scene, &surface, &topo)?;
     stages.lap("flow");
 
     progress("seeding particles");
@@ -275,6 +268,58 @@ pub fn load_surface(scene: &Scene) -> Result<(Surface, Vec3)> {
         }
     }
     Ok((Surface::assemble(placed), up))
+}
+
+/// The flow fields the layers follow, one per flow mode they use, steered by the scene's guides.
+pub fn layer_flows(scene: &Scene, surface: &Surface, topo: &Topology) -> Result<Vec<(FlowMode, FlowField)>> {
+    let guides = scene_guides(scene, surface, topo)?;
+    let mut flows: Vec<(FlowMode, FlowField)> = Vec::new();
+    for l in &scene.file.layers {
+        let mode = FlowMode::parse(&l.flow).unwrap_or(FlowMode::CurvatureMin);
+        if !flows.iter().any(|(m, _)| *m == mode) {
+            flows.push((mode, flow::compute_guided(topo, mode, &guides)));
+        }
+    }
+    Ok(flows)
+}
+
+/// The scene's flow guides, resolved against the model.
+pub fn scene_guides(scene: &Scene, surface: &Surface, topo: &Topology) -> Result<Guides> {
+    Ok(Guides::new(guides(scene, surface)?, surface, topo))
+}
+
+/// The field the strokes on each vertex follow: that of the last layer painting the vertex's
+/// part (it lies on top); vertices of parts no layer paints take the first layer's. `flows` are
+/// those of `layer_flows`.
+pub fn painted_field(scene: &Scene, surface: &Surface, flows: &[(FlowMode, FlowField)]) -> Result<FlowField> {
+    let mut part_flow = vec![0usize; surface.parts.len()];
+    for (i, spec) in scene.file.layers.iter().enumerate() {
+        let mode = FlowMode::parse(&spec.flow).unwrap_or(FlowMode::CurvatureMin);
+        let k = flows.iter().position(|(m, _)| *m == mode).unwrap_or(0);
+        let parts = part_indices(
+            scene,
+            surface,
+            &spec.parts,
+            &[Seg::Key("layer"), Seg::Index(i), Seg::Key("parts")],
+        )?;
+        for (p, slot) in part_flow.iter_mut().enumerate() {
+            if parts.is_empty() || parts.contains(&(p as u16)) {
+                *slot = k;
+            }
+        }
+    }
+    let mut vertex_flow = vec![0usize; surface.positions.len()];
+    for (tri, &part) in surface.triangles.iter().zip(&surface.triangle_part) {
+        for &v in tri {
+            vertex_flow[v as usize] = part_flow[part as usize];
+        }
+    }
+    let (tangent, confidence) = vertex_flow
+        .iter()
+        .enumerate()
+        .map(|(v, &k)| (flows[k].1.tangent[v], flows[k].1.confidence[v]))
+        .unzip();
+    Ok(FlowField { tangent, confidence })
 }
 
 /// Per-vertex mean curvature, computed only when some layer has a curvature mask.

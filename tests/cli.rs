@@ -298,36 +298,125 @@ fn flow_command_writes_the_field_as_a_ply_mesh() {
         .output()
         .unwrap();
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
-    let bytes = std::fs::read(&ply).unwrap();
-    let (header, body) = split_ply(&bytes);
+    let loaded = impasto::geometry::Surface::assemble(impasto::load::load_mesh_file(&obj).unwrap());
+    assert_eq!(loaded.positions.len(), 6);
+    for t in read_flow_ply(&std::fs::read(&ply).unwrap(), &loaded.positions, 8) {
+        assert!((t.length() - 1.0).abs() < 1e-4);
+    }
+    let truncated = dir.join("cut.obj");
+    std::fs::write(&truncated, "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\nf 2 3 9").unwrap();
+    for (input, expect) in [
+        (dir.join("missing.obj"), vec!["missing.obj"]),
+        (truncated, vec!["cut.obj", "vertex 9"]),
+        (dir.join("missing.toml"), vec!["missing.toml"]),
+    ] {
+        assert_fails_cleanly(&["flow", input.to_str().unwrap()], &dir.join("bad.ply"), &expect);
+    }
+    assert_fails_cleanly(
+        &["flow", obj.to_str().unwrap(), "--mode", "scene"],
+        &dir.join("bad.ply"),
+        &[
+            "--mode scene takes a scene file (.toml)",
+            "octa.obj",
+            "--mode curvature-min",
+        ],
+    );
+}
+
+/// The tangents of a flow PLY, after checking that its header declares `positions.len()` vertices
+/// and `faces` triangles with the documented properties, that it holds `positions`, that every
+/// confidence is non-negative and every face a triangle of valid indices.
+fn read_flow_ply(bytes: &[u8], positions: &[glam::Vec3], faces: usize) -> Vec<glam::Vec3> {
+    let (header, body) = split_ply(bytes);
+    let n = positions.len();
     let vertex_props = ["x", "y", "z", "tx", "ty", "tz", "confidence"]
         .map(|p| format!("property float {p}\n"))
         .concat();
     assert!(
-        header.contains(&format!("element vertex 6\n{vertex_props}element face 8\n"))
+        header.contains(&format!("element vertex {n}\n{vertex_props}element face {faces}\n"))
             && header.contains("property list uchar uint vertex_indices\n"),
         "{header}"
     );
-    let (vertices, faces) = body.split_at(6 * 28);
-    assert_eq!(faces.len(), 8 * 13);
-    for rec in vertices.chunks_exact(28) {
-        let f = |i: usize| f32::from_le_bytes(rec[i * 4..i * 4 + 4].try_into().unwrap());
-        assert!((glam::Vec3::new(f(0), f(1), f(2)).length() - 1.0).abs() < 1e-6);
-        assert!((glam::Vec3::new(f(3), f(4), f(5)).length() - 1.0).abs() < 1e-4);
-        assert!(f(6) >= 0.0);
-    }
-    for rec in faces.chunks_exact(13) {
+    assert_eq!(body.len(), n * 28 + faces * 13);
+    let (vertices, triangles) = body.split_at(n * 28);
+    for rec in triangles.chunks_exact(13) {
         let index = |k: usize| u32::from_le_bytes(rec[1 + 4 * k..5 + 4 * k].try_into().unwrap());
-        assert!(rec[0] == 3 && (0..3).all(|k| index(k) < 6));
+        assert!(rec[0] == 3 && (0..3).all(|k| (index(k) as usize) < n));
     }
-    let truncated = dir.join("cut.obj");
-    std::fs::write(&truncated, "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\nf 2 3 9").unwrap();
-    let scene = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/portrait.toml");
-    for (input, expect) in [
-        (dir.join("missing.obj"), vec!["missing.obj"]),
-        (truncated, vec!["cut.obj", "vertex 9"]),
-        (scene, vec!["portrait.toml", "only meshes"]),
-    ] {
-        assert_fails_cleanly(&["flow", input.to_str().unwrap()], &dir.join("bad.ply"), &expect);
+    vertices
+        .chunks_exact(28)
+        .zip(positions)
+        .map(|(rec, p)| {
+            let f = |i: usize| f32::from_le_bytes(rec[i * 4..i * 4 + 4].try_into().unwrap());
+            assert_eq!(glam::Vec3::new(f(0), f(1), f(2)), *p, "the positions are the model's");
+            assert!(f(6) >= 0.0, "confidence {}", f(6));
+            glam::Vec3::new(f(3), f(4), f(5))
+        })
+        .collect()
+}
+
+#[test]
+fn flow_of_a_scene_is_the_field_its_layers_paint_with() {
+    let dir = common::scratch("cli-flow-scene");
+    // Skin follows curvature-min steered by a guide circling a point on the brow; hair follows
+    // curvature-max; the eyes and the rest are painted by no layer.
+    let scene_path = dir.join("s.toml");
+    std::fs::write(
+        &scene_path,
+        "[[mesh]]\nbuiltin = \"head\"\n\n\
+         [[layer]]\nname = \"skin\"\nparts = [\"skin\"]\nspacing = 0.02\nsize = 0.01\n\n\
+         [[layer]]\nname = \"hair\"\nparts = [\"hair\"]\nspacing = 0.02\nsize = 0.01\nflow = \"curvature-max\"\n\n\
+         [[guide]]\naround = [0.0, 0.06, 0.09]\nparts = [\"skin\"]\nradius = 0.03\n",
+    )
+    .unwrap();
+    let scene = impasto::Scene::load(&scene_path, &[]).unwrap();
+    let model = impasto::prepare(&scene, &|_| {}).unwrap();
+    let field = |mode: impasto::flow::FlowMode| &model.flows.iter().find(|(m, _)| *m == mode).unwrap().1.tangent;
+    let (min, max) = (
+        field(impasto::flow::FlowMode::CurvatureMin),
+        field(impasto::flow::FlowMode::CurvatureMax),
+    );
+    let mut part = vec![0u16; model.surface.positions.len()];
+    for (t, &p) in model.surface.triangles.iter().zip(&model.surface.triangle_part) {
+        for &v in t {
+            part[v as usize] = p;
+        }
     }
+    let hair = model.surface.part_index("hair").unwrap() as u16;
+    let run = |extra: &[&str], name: &str| {
+        let ply = dir.join(name);
+        let out = impasto()
+            .arg("flow")
+            .arg(&scene_path)
+            .args(extra)
+            .arg("-o")
+            .arg(&ply)
+            .output()
+            .unwrap();
+        assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+        read_flow_ply(
+            &std::fs::read(&ply).unwrap(),
+            &model.surface.positions,
+            model.surface.triangles.len(),
+        )
+    };
+    let painted = run(&[], "scene.ply");
+    assert_eq!(painted, run(&["--mode", "scene"], "explicit.ply"));
+    for (v, t) in painted.iter().enumerate() {
+        let expected = if part[v] == hair { max[v] } else { min[v] };
+        assert_eq!(*t, expected, "vertex {v} (part {}) has not the render's field", part[v]);
+    }
+    // The two modes really differ on the hair, so the test can tell them apart.
+    let hair_vertices: Vec<usize> = (0..part.len()).filter(|&v| part[v] == hair).collect();
+    let crossing = hair_vertices
+        .iter()
+        .filter(|&&v| min[v].dot(max[v]).abs() < 0.5)
+        .count();
+    assert!(
+        crossing * 2 > hair_vertices.len(),
+        "{crossing} of {}",
+        hair_vertices.len()
+    );
+    // One mode for the whole model, still steered by the scene's guide.
+    assert_eq!(&run(&["--mode", "curvature-max"], "max.ply"), max);
 }
