@@ -69,6 +69,7 @@ pub fn assert_matches_reference(name: &str, actual: &image::RgbImage, tolerance:
             marks.put_pixel(x, y, image::Rgb(a.0.map(|v| v / 4)));
         }
     }
+    eprintln!("{name}: {outliers} pixels beyond {tolerance} (allowed {max_outliers})");
     if outliers > max_outliers {
         let mut sheet = image::RgbImage::new(w * 3, h);
         image::imageops::replace(&mut sheet, &expected, 0, 0);
