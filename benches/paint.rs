@@ -29,7 +29,7 @@ use std::time::{Duration, Instant};
 
 use criterion::{Criterion, SamplingMode, criterion_group, criterion_main};
 use glam::{Vec2, Vec3};
-use impasto::brush::{self, Brush, BrushKind};
+use impasto::brush::{Brush, BrushKind};
 use impasto::paint::{self, Canvas};
 use impasto::rng::{Stream, hash};
 use impasto::view::ScreenStroke;
@@ -44,9 +44,7 @@ const SAMPLES: usize = 10;
 /// The workload: straight strokes at random places and angles, width 8–12 px, length 32–48 px,
 /// random colour, one of the three `general` brushes; the list order is the painter's order.
 fn workload() -> (Vec<ScreenStroke>, Vec<Brush>) {
-    let brushes = (1..=3)
-        .map(|v| Brush::from_gray(&format!("general-{v}"), &brush::generate(BrushKind::General, v)))
-        .collect();
+    let brushes = (1..=3).map(|v| Brush::generated(BrushKind::General, v)).collect();
     let strokes = (0..STROKES)
         .map(|i| {
             let mut s = Stream::new(hash(&[0x9A17, i as u64]));
@@ -165,18 +163,21 @@ fn brush_pixmap(b: &Brush) -> Pixmap {
 /// `b` box-filtered by 4 in both directions (its size must divide by 4).
 fn prescaled(b: &Brush) -> Brush {
     let (w, h) = (b.width as usize / 4, b.height as usize / 4);
-    let opacity = (0..w * h)
-        .map(|i| {
-            let (x, y) = (i % w * 4, i / w * 4);
-            let rows = (y..y + 4).map(|r| b.opacity[r * b.width as usize + x..][..4].iter().sum::<f32>());
-            rows.sum::<f32>() / 16.0
-        })
-        .collect();
+    let boxed = |plane: &[f32]| -> Vec<f32> {
+        (0..w * h)
+            .map(|i| {
+                let (x, y) = (i % w * 4, i / w * 4);
+                let rows = (y..y + 4).map(|r| plane[r * b.width as usize + x..][..4].iter().sum::<f32>());
+                rows.sum::<f32>() / 16.0
+            })
+            .collect()
+    };
     Brush {
         name: format!("{}-prescaled", b.name),
         width: w as u32,
         height: h as u32,
-        opacity,
+        opacity: boxed(&b.opacity),
+        relief: boxed(&b.relief),
     }
 }
 

@@ -266,6 +266,8 @@ struct Bristle {
     /// Sideways wander amplitude and noise seed.
     wander: f32,
     seed: u32,
+    /// Height of its ridge of paint relative to the fullest bristle.
+    crest: f32,
 }
 
 struct Stroke {
@@ -315,6 +317,7 @@ impl Stroke {
                 tone: 1.0 - p.streak * r(8).powi(3),
                 wander: spacing * lerp(0.15, 0.5, r(9)) * (1.0 + 1.5 * smoothstep(0.7, 1.0, outer)),
                 seed: hash2(seed, 1000 + i),
+                crest: lerp(0.75, 1.0, r(10)),
             });
         }
         Stroke {
@@ -353,12 +356,12 @@ impl Stroke {
         land * taper
     }
 
-    /// Opacity at an image point (pixel units, y down).
-    fn eval(&self, x: f32, y: f32) -> f32 {
+    /// Opacity and height (0..1 of [`HEIGHT_RANGE`]) at an image point (pixel units, y down).
+    fn eval(&self, x: f32, y: f32) -> (f32, f32) {
         let p = &self.p;
         let t = self.t_of(y);
         if !(-0.02..=1.02).contains(&t) {
-            return 0.0;
+            return (0.0, 0.0);
         }
         let tc = t.clamp(0.0, 1.0);
         let centre = self.w * 0.5 + p.bend * (4.0 * (tc - 0.5) * (tc - 0.5) - 0.33);
@@ -369,7 +372,7 @@ impl Stroke {
         let half = (self.hw * env * wob).max(0.5);
         let s = (x - centre) / half;
         if s.abs() > 1.6 {
-            return 0.0;
+            return (0.0, 0.0);
         }
         // Bristles splay and thin out toward the lift.
         let lift = smoothstep(p.taper_start.min(0.7), 1.0, tc);
@@ -377,6 +380,9 @@ impl Stroke {
         let min_sig = 1.1 / half;
         let mut density = 0.0;
         let mut tone_sum = 0.0;
+        // The crest of the bristle lane the point is on: a bristle's ridge of paint is narrower
+        // than the streak it leaves, so grooves open between neighbours.
+        let mut ridge: f32 = 0.0;
         for b in &self.bristles {
             if t < b.t0 - 0.01 || t > b.t1 {
                 continue;
@@ -400,6 +406,8 @@ impl Stroke {
             let q = d / sig;
             let k = (1.0 - q * q) * (1.0 - q * q) * land;
             density += k;
+            let qh = (q / 0.65).min(1.0);
+            ridge = ridge.max((1.0 - qh * qh) * (1.0 - qh * qh) * land * b.crest);
             // Paint clumps along each bristle make the streaks flicker a little.
             let clump = 1.0 - 0.2 * p.streak * noise1(b.seed ^ 0x55, tc * 9.0);
             tone_sum += k * b.tone * clump;
@@ -412,7 +420,7 @@ impl Stroke {
         let lt = tc - 0.07 * noise1(self.seed ^ 0xb10b, s * 3.0 + 3.0);
         let blob = (1.0 - smoothstep(0.02, p.land_len + 0.08, lt)) * (1.0 - smoothstep(0.85, 1.05, s.abs()));
         if density + blob <= 0.0 {
-            return 0.0;
+            return (0.0, 0.0);
         }
         // Blob paint is full-toned; mix it with the bristles' streak tone.
         let tone = (tone_sum + blob) / (density + blob);
@@ -438,51 +446,81 @@ impl Stroke {
         let tooth =
             0.7 * noise2(self.seed ^ 0x7007, x * 0.7, y * 0.07) + 0.3 * noise2(self.seed ^ 0x7008, x * 1.4, y * 0.2);
         let speck = smoothstep(dryness - 0.08, dryness + 0.08, tooth);
-        cover * tone * load * speck
+        let opacity = cover * tone * load * speck;
+        // Height: the bristle ridges, filled in where the landing pushed paint out, scored by the
+        // fine grooves, piled up at the landing end and thinner where the bristles lift off; zero
+        // where there is no paint, as the derived height of an opacity-only brush is.
+        let filled = lerp(ridge, 1.0, blob.min(1.0));
+        let relief = lerp(0.4, 1.2, filled) * (1.0 - 0.4 * groove) * (1.0 - 0.45 * lift) * landing_ridge(lt);
+        (opacity, (opacity.sqrt() * relief / HEIGHT_RANGE).min(1.0))
     }
 
-    fn render(&self) -> GrayImage {
+    fn render(&self) -> BrushImages {
         const SS: u32 = 4;
         let (w, h) = (self.w as u32, self.h as u32);
-        let mut img = GrayImage::new(w, h);
+        let (mut opacity, mut height) = (GrayImage::new(w, h), GrayImage::new(w, h));
         let inv = 1.0 / (SS * SS) as f32;
+        let level = |v: f32| Luma([((v * inv).clamp(0.0, 1.0) * 255.0 + 0.5) as u8]);
         for py in 0..h {
             for px in 0..w {
                 // Keep the outermost pixels black whatever the noise did.
                 if px < 2 || py < 2 || px + 2 >= w || py + 2 >= h {
                     continue;
                 }
-                let mut acc = 0.0;
+                let (mut o, mut z) = (0.0, 0.0);
                 for sy in 0..SS {
                     for sx in 0..SS {
                         let x = px as f32 + (sx as f32 + 0.5) / SS as f32;
                         let y = py as f32 + (sy as f32 + 0.5) / SS as f32;
-                        acc += self.eval(x, y);
+                        let (so, sz) = self.eval(x, y);
+                        (o, z) = (o + so, z + sz);
                     }
                 }
-                let v = (acc * inv).clamp(0.0, 1.0);
-                img.put_pixel(px, py, Luma([(v * 255.0 + 0.5) as u8]));
+                // No paint, no height (the root of a trace of paint would round up to some).
+                let o = level(o);
+                opacity.put_pixel(px, py, o);
+                height.put_pixel(px, py, if o[0] == 0 { o } else { level(z) });
             }
         }
-        img
+        BrushImages { opacity, height }
     }
 }
 
-/// Generate the opacity profile of one brush. Deterministic in `(kind, variant)`.
+/// Paint units of a white height pixel. A brush keeps its height profile in 0..1 of this; a loaded
+/// body stands about 1 unit (grey 128), the ridge where the paint piles at the landing end up to 2.
+pub const HEIGHT_RANGE: f32 = 2.0;
+
+/// The pile of paint near the landing end (t ≈ 0.08) on a body of 1, `t` along the stroke
+/// (0 = landing): it shapes both the generated height profiles and the derived ones.
+fn landing_ridge(t: f32) -> f32 {
+    1.0 + 0.6 * (-((t - 0.08) * 12.0).powi(2)).exp()
+}
+
+/// The two profiles of a generated brush, same size, 8-bit greyscale, laid out alike (the stroke
+/// runs from the bottom row, where the brush lands, to the top row, where it lifts).
+#[derive(Clone, Debug, PartialEq)]
+pub struct BrushImages {
+    /// White = opaque paint, black = none.
+    pub opacity: GrayImage,
+    /// Paint height, white = [`HEIGHT_RANGE`] paint units, black = none.
+    pub height: GrayImage,
+}
+
+/// Generate the opacity and height profiles of one brush. Deterministic in `(kind, variant)`.
 ///
-/// Greyscale opacity, white = opaque paint, black = transparent. The stroke runs along
-/// the y axis from the bottom row (where the brush lands) to the top row (where it lifts);
-/// its width runs across x. A black margin (the outer 2 px exactly 0) lets bilinear
-/// sampling fade to nothing at the border.
+/// The stroke runs along the y axis from the bottom row (where the brush lands) to the top row
+/// (where it lifts); its width runs across x. A black margin (the outer 2 px exactly 0) lets
+/// bilinear sampling fade to nothing at the border. The height has ridges along the bristles with
+/// grooves between them, a thick ridge of piled paint near the landing end, and thins at the lift.
 ///
 /// Variants 1, 2 and 3 are the catalogued ones (as-is, broad and loaded, narrow and dry);
 /// any other number cycles through those characters with fresh noise.
-pub fn generate(kind: BrushKind, variant: u32) -> GrayImage {
+pub fn generate(kind: BrushKind, variant: u32) -> BrushImages {
     Stroke::new(kind, variant).render()
 }
 
-/// All nine catalogued profiles: `general-1..3`, `long-1..3`, `short-1..3`, in that order.
-pub fn catalogue() -> Vec<(String, GrayImage)> {
+/// All nine catalogued brushes: `general-1..3`, `long-1..3`, `short-1..3`, in that order.
+pub fn catalogue() -> Vec<(String, BrushImages)> {
     let mut out = Vec::with_capacity(9);
     for kind in [BrushKind::General, BrushKind::Long, BrushKind::Short] {
         for v in 1..=3 {
@@ -492,27 +530,45 @@ pub fn catalogue() -> Vec<(String, GrayImage)> {
     out
 }
 
-/// Write every catalogue profile as `<name>.png` into `dir` (created if needed).
+/// Where the height profile of the brush image `path` lives: `NAME.height.EXT` beside `NAME.EXT`.
+pub fn height_path(path: &Path) -> PathBuf {
+    let ext = path
+        .extension()
+        .map(|e| e.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    path.with_extension(format!("height.{ext}"))
+}
+
+/// Write every catalogue brush into `dir` (created if needed): `<name>.png` and, beside it,
+/// `<name>.height.png`.
 ///
-/// Each file is written to `<name>.png.tmp` and then renamed, so a reader never sees a
-/// half-written brush. Returns the final paths in catalogue order.
+/// Each file is written to `<file>.tmp` and then renamed, so a reader never sees a half-written
+/// brush. Returns the final paths in catalogue order, each opacity profile before its height.
 pub fn write_catalogue(dir: &Path) -> std::io::Result<Vec<PathBuf>> {
     std::fs::create_dir_all(dir)?;
-    let mut paths = Vec::with_capacity(9);
-    for (name, img) in catalogue() {
+    let mut paths = Vec::with_capacity(18);
+    for (name, images) in catalogue() {
         let path = dir.join(format!("{name}.png"));
-        let tmp = dir.join(format!("{name}.png.tmp"));
-        let result = write_png(&tmp, &img).and_then(|()| {
-            std::fs::rename(&tmp, &path)
-                .map_err(|e| std::io::Error::new(e.kind(), format!("renaming to {}: {e}", path.display())))
-        });
-        if let Err(e) = result {
-            let _ = std::fs::remove_file(&tmp);
-            return Err(e);
-        }
-        paths.push(path);
+        let height = height_path(&path);
+        write_png_atomically(&path, &images.opacity)?;
+        write_png_atomically(&height, &images.height)?;
+        paths.extend([path, height]);
     }
     Ok(paths)
+}
+
+fn write_png_atomically(path: &Path, img: &GrayImage) -> std::io::Result<()> {
+    let mut tmp = path.as_os_str().to_owned();
+    tmp.push(".tmp");
+    let tmp = PathBuf::from(tmp);
+    let result = write_png(&tmp, img).and_then(|()| {
+        std::fs::rename(&tmp, path)
+            .map_err(|e| std::io::Error::new(e.kind(), format!("renaming to {}: {e}", path.display())))
+    });
+    if result.is_err() {
+        let _ = std::fs::remove_file(&tmp);
+    }
+    result
 }
 
 fn write_png(path: &Path, img: &GrayImage) -> std::io::Result<()> {
@@ -526,47 +582,88 @@ fn write_png(path: &Path, img: &GrayImage) -> std::io::Result<()> {
     f.sync_all().map_err(named)
 }
 
-/// A brush profile ready for sampling: opacity in 0..1, row-major, row 0 = top of image.
+/// A brush ready for sampling: its opacity (0..1) and height (0..1 of [`HEIGHT_RANGE`] paint
+/// units) profiles, each row-major, row 0 = top of image, `width × height` values.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Brush {
     pub name: String,
     pub width: u32,
     pub height: u32,
     pub opacity: Vec<f32>,
+    /// Height of the paint the brush lays down where it is opaque; a dry stroke lays less.
+    pub relief: Vec<f32>,
 }
 
 impl Brush {
-    /// Wrap a greyscale profile (white = opaque).
-    pub fn from_gray(name: &str, img: &GrayImage) -> Brush {
+    /// A catalogue brush, `<kind>-<variant>`, with its generated height profile.
+    pub fn generated(kind: BrushKind, variant: u32) -> Brush {
+        let images = generate(kind, variant);
+        let plane = |img: &GrayImage| img.as_raw().iter().map(|&p| p as f32 / 255.0).collect();
         Brush {
-            name: name.to_string(),
-            width: img.width(),
-            height: img.height(),
-            opacity: img.as_raw().iter().map(|&p| p as f32 / 255.0).collect(),
+            name: format!("{}-{variant}", kind.name()),
+            width: images.opacity.width(),
+            height: images.opacity.height(),
+            opacity: plane(&images.opacity),
+            relief: plane(&images.height),
         }
     }
 
-    /// Load a user-supplied brush PNG (any colour type or bit depth).
+    /// A brush of an opacity profile alone: its height derived, so that any image paints.
+    ///
+    /// The paint stands as the square root of its opacity (thin where translucent), piled up by
+    /// the landing ridge near the landing end: the height every brush had before brushes carried one.
+    pub fn from_opacity(name: &str, width: u32, height: u32, opacity: Vec<f32>) -> Brush {
+        let rows = height.max(1) as f32;
+        let relief = opacity
+            .iter()
+            .enumerate()
+            .map(|(i, &o)| {
+                let v = 1.0 - ((i / width.max(1) as usize) as f32 + 0.5) / rows;
+                (o.max(0.0).sqrt() * landing_ridge(v) / HEIGHT_RANGE).min(1.0)
+            })
+            .collect();
+        Brush {
+            name: name.to_string(),
+            width,
+            height,
+            opacity,
+            relief,
+        }
+    }
+
+    /// Load a user-supplied brush PNG (any colour type or bit depth), with its height profile
+    /// from [`height_path`] when that file exists, else derived ([`Brush::from_opacity`]).
     ///
     /// Colour is reduced to luma. If the image has a meaningful alpha channel (not all
     /// opaque) it is multiplied in; if moreover the visible pixels are all one shade (a
     /// plain silhouette, e.g. black paint on transparency), alpha alone is the opacity,
-    /// since the shade carries no shape. The brush is named after the file stem.
+    /// since the shade carries no shape. A height file is read as luma (any bit depth; alpha
+    /// ignored) and must have the brush's size. The brush is named after the file stem.
     pub fn from_png_file(path: &Path) -> Result<Brush, String> {
-        let fail = |what: String| format!("cannot load brush {}: {what}", path.display());
-        let img = image::ImageReader::open(path)
-            .map_err(|e| fail(e.to_string()))?
-            .with_guessed_format()
-            .map_err(|e| fail(e.to_string()))?
-            .decode()
-            .map_err(|e| fail(e.to_string()))?;
+        let img = read_image(path).map_err(|e| format!("cannot load brush {}: {e}", path.display()))?;
         let name = path
             .file_stem()
             .map(|s| s.to_string_lossy().into_owned())
             .unwrap_or_default();
-        let brush = Self::from_dynamic(&name, &img);
+        let mut brush = Self::from_dynamic(&name, &img);
         if brush.width == 0 || brush.height == 0 || brush.opacity.iter().all(|&o| o < 0.5 / 255.0) {
-            return Err(fail("brush image is empty".to_string()));
+            return Err(format!("cannot load brush {}: brush image is empty", path.display()));
+        }
+        let height_file = height_path(path);
+        if height_file.exists() {
+            let fail = |what: String| format!("cannot load height profile {}: {what}", height_file.display());
+            let img = read_image(&height_file).map_err(fail)?;
+            if (img.width(), img.height()) != (brush.width, brush.height) {
+                return Err(fail(format!(
+                    "it is {}×{} pixels, its brush {} is {}×{}",
+                    img.width(),
+                    img.height(),
+                    path.display(),
+                    brush.width,
+                    brush.height
+                )));
+            }
+            brush.relief = img.to_luma32f().into_raw().iter().map(|h| h.clamp(0.0, 1.0)).collect();
         }
         Ok(brush)
     }
@@ -592,12 +689,7 @@ impl Brush {
         } else {
             px.chunks_exact(2).map(|p| p[0].clamp(0.0, 1.0)).collect()
         };
-        Brush {
-            name: name.to_string(),
-            width,
-            height,
-            opacity,
-        }
+        Brush::from_opacity(name, width, height, opacity)
     }
 
     /// Bilinear opacity at `u` across the width and `v` along the stroke, both in [0, 1].
@@ -609,13 +701,24 @@ impl Brush {
     /// an inconsistent hand-built `Brush`.
     #[inline]
     pub fn sample(&self, u: f32, v: f32) -> f32 {
+        self.bilinear(&self.opacity, u, v)
+    }
+
+    /// Bilinear height (0..1 of [`HEIGHT_RANGE`]) at `u`, `v`, as [`Brush::sample`] samples opacity.
+    #[inline]
+    pub fn sample_relief(&self, u: f32, v: f32) -> f32 {
+        self.bilinear(&self.relief, u, v)
+    }
+
+    #[inline]
+    fn bilinear(&self, plane: &[f32], u: f32, v: f32) -> f32 {
         if !(0.0..=1.0).contains(&u) || !(0.0..=1.0).contains(&v) {
             return 0.0;
         }
         let w = self.width as usize;
         let h = self.height as usize;
         if w < 2 || h < 2 {
-            return self.sample_degenerate(u, v);
+            return self.sample_degenerate(plane, u, v);
         }
         // Continuous pixel coordinates. Below the first pixel centre they clamp to 0; `x0`
         // stops at w - 2 so that `x0 + 1` is always a column, and the fraction is capped at
@@ -628,7 +731,7 @@ impl Brush {
         let fy = (y - y0 as f32).min(1.0);
         // One range check covers all four taps (two rows of two, `w` apart).
         let i = y0 * w + x0;
-        let Some(q) = self.opacity.get(i..i + w + 2) else {
+        let Some(q) = plane.get(i..i + w + 2) else {
             return 0.0;
         };
         let top = q[0] + (q[1] - q[0]) * fx;
@@ -638,43 +741,57 @@ impl Brush {
 
     /// Nearest-pixel fallback for 1-pixel-wide or -high brushes (cold path).
     #[cold]
-    fn sample_degenerate(&self, u: f32, v: f32) -> f32 {
+    fn sample_degenerate(&self, plane: &[f32], u: f32, v: f32) -> f32 {
         let (w, h) = (self.width as usize, self.height as usize);
         if w == 0 || h == 0 {
             return 0.0;
         }
         let x = ((u * w as f32) as usize).min(w - 1);
         let y = (((1.0 - v) * h as f32) as usize).min(h - 1);
-        self.opacity.get(y * w + x).copied().unwrap_or(0.0)
+        plane.get(y * w + x).copied().unwrap_or(0.0)
     }
 }
 
+/// Decodes an image file of any format `image` reads, guessing the format from its bytes.
+fn read_image(path: &Path) -> Result<DynamicImage, String> {
+    image::ImageReader::open(path)
+        .map_err(|e| e.to_string())?
+        .with_guessed_format()
+        .map_err(|e| e.to_string())?
+        .decode()
+        .map_err(|e| e.to_string())
+}
+
 /// A brush laid out for sampling many pixels at once: texel `i` packs the four bilinear taps of
-/// the square whose top-left is `i` (`i`, `i + 1`, `i + w`, `i + w + 1`) as 8-bit opacities in one
-/// `u32`, so a sample is one load instead of four, and the whole 64 × 160 profile is 40 KiB instead
-/// of 160 KiB (four f32 taps). 8 bits lose nothing for the generated profiles, which are 8-bit
-/// images. Always at least 2 × 2 (a 1-pixel-wide or -high brush is repeated to 2).
+/// the square whose top-left is `i` (`i`, `i + 1`, `i + w`, `i + w + 1`) as 8-bit values in one
+/// `u32`, opacity in `taps[i][0]` and height in `taps[i][1]`, so a sample of both is one 8-byte
+/// load instead of eight, and the whole 64 × 160 profile is 80 KiB instead of 320 KiB (eight f32
+/// taps). 8 bits lose nothing for the generated profiles, which are 8-bit images. Always at least
+/// 2 × 2 (a 1-pixel-wide or -high brush is repeated to 2).
 pub(crate) struct PackedBrush {
     width: u32,
     height: u32,
-    taps: Vec<u32>,
+    taps: Vec<[u32; 2]>,
 }
 
 impl PackedBrush {
     pub(crate) fn new(b: &Brush) -> PackedBrush {
         let (bw, bh) = (b.width as usize, b.height as usize);
         let (w, h) = (bw.max(2), bh.max(2));
-        // Opacity at (x, y) of the repeated brush in 0..=255; an inconsistent brush reads 0 where
-        // it has no pixel.
-        let at = |x: usize, y: usize| {
+        // A plane's value at (x, y) of the repeated brush in 0..=255; an inconsistent brush reads 0
+        // where it has no pixel.
+        let at = |plane: &[f32], x: usize, y: usize| {
             let (x, y) = (x.min(w - 1) % bw.max(1), y.min(h - 1) % bh.max(1));
-            let o = b.opacity.get(y * bw + x).copied().unwrap_or(0.0);
+            let o = plane.get(y * bw + x).copied().unwrap_or(0.0);
             (o.clamp(0.0, 1.0) * 255.0).round() as u32
+        };
+        let quad = |plane: &[f32], x: usize, y: usize| {
+            at(plane, x, y) | at(plane, x + 1, y) << 8 | at(plane, x, y + 1) << 16 | at(plane, x + 1, y + 1) << 24
         };
         let taps = (0..w * h)
             .map(|i| {
                 let (x, y) = (i % w, i / w);
-                at(x, y) | at(x + 1, y) << 8 | at(x, y + 1) << 16 | at(x + 1, y + 1) << 24
+                [quad(&b.opacity, x, y), quad(&b.relief, x, y)]
             })
             .collect();
         PackedBrush {
@@ -684,10 +801,11 @@ impl PackedBrush {
         }
     }
 
-    /// Bilinear opacity at `LANES` points (`u` across, `v` along), mapped as in [`Brush::sample`]
-    /// but with `u` and `v` clamped into [0, 1]: callers mask the points outside themselves.
+    /// Bilinear opacity and height at `LANES` points (`u` across, `v` along), mapped as in
+    /// [`Brush::sample`] but with `u` and `v` clamped into [0, 1]: callers mask the points outside
+    /// themselves.
     #[inline(always)]
-    pub(crate) fn sample_lanes<V: Lanes>(&self, u: V, v: V) -> V {
+    pub(crate) fn sample_lanes<V: Lanes>(&self, u: V, v: V) -> (V, V) {
         let (w, h) = (self.width as f32, self.height as f32);
         let (zero, one) = (V::splat(0.0), V::splat(1.0));
         let x = (u.max(zero).min(one) * V::splat(w) - V::splat(0.5)).max(zero);
@@ -696,11 +814,13 @@ impl PackedBrush {
         let y0 = y.floor().min(V::splat(h - 2.0));
         let (fx, fy) = ((x - x0).min(one), (y - y0).min(one));
         let at = (y0 * V::splat(w) + x0).to_i32();
-        let q: [u32; LANES] = std::array::from_fn(|l| self.taps.get(at[l] as usize).copied().unwrap_or(0));
-        let [t00, t01, t10, t11] = V::bytes(&q);
-        let top = t00 + (t01 - t00) * fx;
-        let bot = t10 + (t11 - t10) * fx;
-        (top + (bot - top) * fy) * V::splat(1.0 / 255.0)
+        let q: [[u32; 2]; LANES] = std::array::from_fn(|l| self.taps.get(at[l] as usize).copied().unwrap_or([0, 0]));
+        let mix = |[t00, t01, t10, t11]: [V; 4]| {
+            let top = t00 + (t01 - t00) * fx;
+            let bot = t10 + (t11 - t10) * fx;
+            (top + (bot - top) * fy) * V::splat(1.0 / 255.0)
+        };
+        (mix(V::bytes(&q.map(|t| t[0]))), mix(V::bytes(&q.map(|t| t[1]))))
     }
 }
 
@@ -724,24 +844,31 @@ mod tests {
         (0..img.width()).filter(|&x| px(img, x, y) > 0.5).count() as u32
     }
 
+    /// The pixels of the middle rows (35% to 60% down) inside the opaque span of their row
+    /// (opacity > 0.5), 4 px away from its edges.
+    fn body_interior(img: &GrayImage) -> Vec<(u32, u32)> {
+        let h = img.height();
+        let mut out = Vec::new();
+        for y in (h * 35 / 100)..(h * 60 / 100) {
+            let inside: Vec<u32> = (0..img.width()).filter(|&x| px(img, x, y) > 0.5).collect();
+            if let (Some(&l), Some(&r)) = (inside.first(), inside.last()) {
+                out.extend(((l + 4)..r.saturating_sub(4)).map(|x| (x, y)));
+            }
+        }
+        out
+    }
+
     /// Streak measure over the middle rows: mean |difference| between horizontal
     /// neighbours (across the stroke) and between vertical neighbours (along it), taken
     /// inside the opaque span of each row, 4 px away from its edges. Streaks running along
     /// the stroke make the first clearly larger than zero and than the second; a smooth
     /// shape has both near zero in its interior.
     fn streak_measure(img: &GrayImage) -> (f32, f32) {
-        let h = img.height();
         let (mut across, mut along, mut n) = (0.0, 0.0, 0u32);
-        for y in (h * 35 / 100)..(h * 60 / 100) {
-            let inside: Vec<u32> = (0..img.width()).filter(|&x| px(img, x, y) > 0.5).collect();
-            let (Some(&l), Some(&r)) = (inside.first(), inside.last()) else {
-                continue;
-            };
-            for x in (l + 4)..r.saturating_sub(4) {
-                across += (px(img, x + 1, y) - px(img, x, y)).abs();
-                along += (px(img, x, y + 1) - px(img, x, y)).abs();
-                n += 1;
-            }
+        for (x, y) in body_interior(img) {
+            across += (px(img, x + 1, y) - px(img, x, y)).abs();
+            along += (px(img, x, y + 1) - px(img, x, y)).abs();
+            n += 1;
         }
         assert!(n > 100, "too few interior pixels measured: {n}");
         (across / n as f32, along / n as f32)
@@ -765,7 +892,7 @@ mod tests {
                 "short-3"
             ]
         );
-        for (name, img) in &cat {
+        for (name, BrushImages { opacity: img, .. }) in &cat {
             let want = if name.starts_with("general") {
                 (64, 160)
             } else if name.starts_with("long") {
@@ -774,6 +901,9 @@ mod tests {
                 (64, 112)
             };
             assert_eq!(img.dimensions(), want, "{name}");
+        }
+        for (name, images) in &cat {
+            assert_eq!(images.height.dimensions(), images.opacity.dimensions(), "{name}");
         }
         assert_eq!(BrushKind::General.name(), "general");
         assert_eq!(BrushKind::Long.name(), "long");
@@ -786,14 +916,14 @@ mod tests {
         let b = catalogue();
         for ((na, ia), (nb, ib)) in a.iter().zip(&b) {
             assert_eq!(na, nb);
-            assert!(ia.as_raw() == ib.as_raw(), "{na} differs between calls");
+            assert!(ia == ib, "{na} differs between calls");
         }
         assert_eq!(generate(BrushKind::Long, 7), generate(BrushKind::Long, 7));
     }
 
     #[test]
     fn profiles_have_meaningful_coverage_and_opaque_body() {
-        for (name, img) in catalogue() {
+        for (name, BrushImages { opacity: img, .. }) in catalogue() {
             let n = (img.width() * img.height()) as f32;
             let cov = img.pixels().filter(|p| p[0] > 127).count() as f32 / n;
             assert!((0.35..=0.85).contains(&cov), "{name}: coverage {cov}");
@@ -814,7 +944,7 @@ mod tests {
 
     #[test]
     fn profiles_are_black_at_the_border() {
-        for (name, img) in catalogue() {
+        for (name, BrushImages { opacity: img, .. }) in catalogue() {
             let (w, h) = img.dimensions();
             for y in 0..h {
                 for x in 0..w {
@@ -828,7 +958,7 @@ mod tests {
 
     #[test]
     fn profiles_have_bristle_streaks() {
-        for (name, img) in catalogue() {
+        for (name, BrushImages { opacity: img, .. }) in catalogue() {
             let (across, along) = streak_measure(&img);
             assert!(across > 0.025, "{name}: across-stroke variation {across} too small");
             assert!(
@@ -849,7 +979,7 @@ mod tests {
 
     #[test]
     fn landing_end_is_blunter_than_lifting_end() {
-        for (name, img) in catalogue() {
+        for (name, BrushImages { opacity: img, .. }) in catalogue() {
             let land = opaque_width(&img, row_at(&img, 0.1));
             let lift = opaque_width(&img, row_at(&img, 0.95));
             if name.starts_with("short") {
@@ -865,7 +995,7 @@ mod tests {
     #[test]
     fn variants_differ_visibly() {
         for kind in KINDS {
-            let v: Vec<GrayImage> = (1..=3).map(|i| generate(kind, i)).collect();
+            let v: Vec<GrayImage> = (1..=3).map(|i| generate(kind, i).opacity).collect();
             for (a, b) in [(0, 1), (0, 2), (1, 2)] {
                 let diff: f32 = v[a]
                     .as_raw()
@@ -886,6 +1016,7 @@ mod tests {
             width: 3,
             height: 2,
             opacity: vec![0.0, 0.5, 1.0, 0.2, 0.4, 0.6],
+            relief: vec![0.6, 0.4, 0.2, 1.0, 0.5, 0.0],
         }
     }
 
@@ -902,15 +1033,18 @@ mod tests {
                 let v = 1.0 - (y as f32 + 0.5) / 2.0;
                 let want = b.opacity[y * 3 + x];
                 assert!(close(b.sample(u, v), want), "({x},{y})");
+                assert!(close(b.sample_relief(u, v), b.relief[y * 3 + x]), "({x},{y})");
             }
         }
         // Same on a real profile.
-        let (name, img) = &catalogue()[0];
-        let br = Brush::from_gray(name, img);
+        let images = generate(BrushKind::General, 1);
+        let br = Brush::generated(BrushKind::General, 1);
+        assert_eq!(br.name, "general-1");
         for &(x, y) in &[(32u32, 80u32), (20, 150), (40, 10), (31, 100)] {
             let u = (x as f32 + 0.5) / br.width as f32;
             let v = 1.0 - (y as f32 + 0.5) / br.height as f32;
-            assert!(close(br.sample(u, v), px(img, x, y)));
+            assert!(close(br.sample(u, v), px(&images.opacity, x, y)));
+            assert!(close(br.sample_relief(u, v), px(&images.height, x, y)));
         }
     }
 
@@ -942,6 +1076,7 @@ mod tests {
             (0.5, f32::INFINITY),
         ] {
             assert_eq!(b.sample(u, v), 0.0, "({u},{v})");
+            assert_eq!(b.sample_relief(u, v), 0.0, "({u},{v})");
         }
         // An inconsistent hand-built brush or a degenerate one never panics.
         let bad = Brush {
@@ -949,15 +1084,16 @@ mod tests {
             width: 4,
             height: 4,
             opacity: vec![1.0; 3],
+            relief: vec![],
         };
         assert_eq!(bad.sample(0.9, 0.1), 0.0);
-        let one = Brush {
-            name: "one".into(),
-            width: 1,
-            height: 1,
-            opacity: vec![0.7],
-        };
-        assert!(close(one.sample(0.3, 0.6), 0.7));
+        assert_eq!(bad.sample_relief(0.9, 0.1), 0.0);
+        let one = Brush::from_opacity("one", 1, 1, vec![0.49]);
+        assert!(close(one.sample(0.3, 0.6), 0.49));
+        assert!(close(
+            one.sample_relief(0.3, 0.6),
+            0.7 * landing_ridge(0.5) / HEIGHT_RANGE
+        ));
     }
 
     /// A fresh scratch directory per test.
@@ -1034,23 +1170,135 @@ mod tests {
         let d = scratch("cat").join("nested/brushes");
         let paths = write_catalogue(&d).unwrap();
         let cat = catalogue();
-        assert_eq!(paths.len(), 9);
-        for (path, (name, img)) in paths.iter().zip(&cat) {
-            assert_eq!(path, &d.join(format!("{name}.png")));
-            let back = image::open(path).unwrap().into_luma8();
-            assert!(back == *img, "{name} did not read back identical");
-            let b = Brush::from_png_file(path).unwrap();
-            assert_eq!(b, Brush::from_gray(name, img));
+        assert_eq!(paths.len(), 18);
+        for (pair, (name, images)) in paths.chunks_exact(2).zip(&cat) {
+            assert_eq!(
+                pair,
+                [d.join(format!("{name}.png")), d.join(format!("{name}.height.png"))]
+            );
+            let back = |p: &Path| image::open(p).unwrap().into_luma8();
+            assert!(back(&pair[0]) == images.opacity, "{name} did not read back identical");
+            assert!(
+                back(&pair[1]) == images.height,
+                "{name} height did not read back identical"
+            );
         }
+        // Loading a catalogue file picks up its height profile beside it.
+        let b = Brush::from_png_file(&paths[0]).unwrap();
+        assert_eq!(b, Brush::generated(BrushKind::General, 1));
         let mut files: Vec<String> = std::fs::read_dir(&d)
             .unwrap()
             .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
             .collect();
         files.sort();
-        assert_eq!(files.len(), 9, "{files:?}");
+        assert_eq!(files.len(), 18, "{files:?}");
         assert!(files.iter().all(|f| f.ends_with(".png")), "{files:?}");
         // Writing again over existing files works too.
         write_catalogue(&d).unwrap();
         std::fs::remove_dir_all(d.parent().unwrap().parent().unwrap()).unwrap();
+    }
+
+    /// Mean height over the central 9 columns of the rows from `v0` to `v1` along the stroke.
+    fn mean_height(images: &BrushImages, v0: f32, v1: f32) -> f32 {
+        let img = &images.height;
+        let w = img.width();
+        let vals: Vec<f32> = (row_at(img, v1)..=row_at(img, v0))
+            .flat_map(|y| ((w / 2 - 4)..=(w / 2 + 4)).map(move |x| px(img, x, y)))
+            .collect();
+        vals.iter().sum::<f32>() / vals.len() as f32
+    }
+
+    /// Over the body rows, mean |difference| between horizontal neighbours relative to the mean,
+    /// inside the opaque span of each row (4 px in from its edges): of opacity, then of height.
+    fn relative_variation_across(images: &BrushImages) -> (f32, f32) {
+        let (o, z) = (&images.opacity, &images.height);
+        let (mut dvo, mut dvz, mut so, mut sz) = (0.0, 0.0, 0.0, 0.0);
+        for (x, y) in body_interior(o) {
+            dvo += (px(o, x + 1, y) - px(o, x, y)).abs();
+            dvz += (px(z, x + 1, y) - px(z, x, y)).abs();
+            so += px(o, x, y);
+            sz += px(z, x, y);
+        }
+        (dvo / so, dvz / sz)
+    }
+
+    #[test]
+    fn height_profiles_have_grooves_between_bristles() {
+        for (name, images) in catalogue() {
+            let (opacity, height) = relative_variation_across(&images);
+            assert!(height > 0.06, "{name}: height varies by {height} across the bristles");
+            assert!(
+                height > 1.5 * opacity,
+                "{name}: height ({height}) not more grooved than opacity ({opacity})"
+            );
+        }
+    }
+
+    #[test]
+    fn height_piles_at_the_landing_and_thins_at_the_lift() {
+        for (name, images) in catalogue() {
+            let land = mean_height(&images, 0.04, 0.12);
+            let body = mean_height(&images, 0.35, 0.6);
+            let lift = mean_height(&images, 0.85, 0.95);
+            assert!(land > 1.25 * body, "{name}: landing {land}, body {body}");
+            assert!(lift < body, "{name}: lift {lift}, body {body}");
+            // A loaded body stands about one paint unit.
+            assert!((0.6..1.3).contains(&(body * HEIGHT_RANGE)), "{name}: body {body}");
+        }
+    }
+
+    #[test]
+    fn height_is_zero_where_there_is_no_paint() {
+        for (name, images) in catalogue() {
+            for (o, z) in images.opacity.pixels().zip(images.height.pixels()) {
+                assert!(o[0] > 0 || z[0] == 0, "{name}: height {} on opacity 0", z[0]);
+            }
+        }
+    }
+
+    #[test]
+    fn derived_height_is_the_root_of_opacity_piled_at_the_landing() {
+        // 1 × 4: rows from the lift (top) to the landing (bottom).
+        let b = Brush::from_opacity("d", 1, 4, vec![1.0, 0.25, 1.0, 1.0]);
+        let want = |o: f32, v: f32| o.sqrt() * landing_ridge(v) / HEIGHT_RANGE;
+        let got = &b.relief;
+        for (i, (o, v)) in [(1.0, 0.875), (0.25, 0.625), (1.0, 0.375), (1.0, 0.125)]
+            .iter()
+            .enumerate()
+        {
+            assert!(close(got[i], want(*o, *v)), "row {i}: {} vs {}", got[i], want(*o, *v));
+        }
+        assert!(got[3] > 1.2 * got[2], "no ridge at the landing: {got:?}");
+    }
+
+    #[test]
+    fn from_png_file_reads_the_height_beside_it_or_derives_one() {
+        let d = scratch("height");
+        let path = d.join("dab.png");
+        GrayImage::from_fn(4, 3, |x, _| Luma([60 * x as u8 + 10]))
+            .save(&path)
+            .unwrap();
+        let derived = Brush::from_png_file(&path).unwrap();
+        assert_eq!(derived, Brush::from_opacity("dab", 4, 3, derived.opacity.clone()));
+        // A 16-bit height file beside it is used as it is.
+        let height = d.join("dab.height.png");
+        assert_eq!(height_path(&path), height);
+        image::ImageBuffer::<Luma<u16>, _>::from_fn(4, 3, |_, y| Luma([20_000 * y as u16]))
+            .save(&height)
+            .unwrap();
+        let b = Brush::from_png_file(&path).unwrap();
+        assert_eq!(b.opacity, derived.opacity);
+        for (i, z) in b.relief.iter().enumerate() {
+            let want = 20_000.0 * (i / 4) as f32 / 65_535.0;
+            assert!((z - want).abs() < 1e-4, "pixel {i}: {z} vs {want}");
+        }
+        // A height file of another size, or not an image: an error that names it.
+        GrayImage::new(4, 4).save(&height).unwrap();
+        let e = Brush::from_png_file(&path).unwrap_err();
+        assert!(e.contains(&height.display().to_string()) && e.contains("4×4"), "{e}");
+        std::fs::write(&height, "not a png").unwrap();
+        let e = Brush::from_png_file(&path).unwrap_err();
+        assert!(e.contains(&height.display().to_string()), "{e}");
+        std::fs::remove_dir_all(&d).unwrap();
     }
 }

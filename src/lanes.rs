@@ -7,7 +7,7 @@
 //! `min`/`max` are defined as `minps`/`maxps` are (`a < b ? a : b`), comparisons are ordered (false on
 //! NaN), and conversions to integers are only asked of values inside i32.
 
-use std::ops::{Add, BitAnd, Mul, Sub};
+use std::ops::{Add, BitAnd, Div, Mul, Sub};
 
 /// How many pixels a lane step paints.
 pub const LANES: usize = 8;
@@ -22,7 +22,7 @@ pub enum Order {
 }
 
 /// Eight f32 lanes and the operations the compositor needs of them.
-pub trait Lanes: Copy + Add<Output = Self> + Sub<Output = Self> + Mul<Output = Self> {
+pub trait Lanes: Copy + Add<Output = Self> + Sub<Output = Self> + Mul<Output = Self> + Div<Output = Self> {
     /// One bool per lane.
     type Mask: Copy + BitAnd<Output = Self::Mask>;
 
@@ -85,7 +85,8 @@ impl Portable {
 binary_ops!(Portable:
     Add add |a, b| a.map(b, |x, y| x + y),
     Sub sub |a, b| a.map(b, |x, y| x - y),
-    Mul mul |a, b| a.map(b, |x, y| x * y)
+    Mul mul |a, b| a.map(b, |x, y| x * y),
+    Div div |a, b| a.map(b, |x, y| x / y)
 );
 
 impl BitAnd for PortableMask {
@@ -167,7 +168,7 @@ mod avx2 {
     use super::{LANES, Lanes, Order};
     use std::arch::x86_64::*;
 
-    use std::ops::{Add, BitAnd, Mul, Sub};
+    use std::ops::{Add, BitAnd, Div, Mul, Sub};
 
     #[derive(Clone, Copy)]
     pub struct Avx2(__m256);
@@ -175,11 +176,12 @@ mod avx2 {
     #[derive(Clone, Copy)]
     pub struct Avx2Mask(__m256);
 
-    // SAFETY (the three operations): see the module.
+    // SAFETY (the four operations): see the module.
     binary_ops!(Avx2:
         Add add |a, b| Avx2(unsafe { _mm256_add_ps(a.0, b.0) }),
         Sub sub |a, b| Avx2(unsafe { _mm256_sub_ps(a.0, b.0) }),
-        Mul mul |a, b| Avx2(unsafe { _mm256_mul_ps(a.0, b.0) })
+        Mul mul |a, b| Avx2(unsafe { _mm256_mul_ps(a.0, b.0) }),
+        Div div |a, b| Avx2(unsafe { _mm256_div_ps(a.0, b.0) })
     );
 
     impl BitAnd for Avx2Mask {
@@ -294,6 +296,9 @@ mod tests {
                 x + y,
                 x - y,
                 x * y,
+                // Not by a zero: the NaN of 0 / 0 has no set sign bit (an `f32` constant folded at
+                // compile time has none, `divps` sets it); the compositor never divides by zero.
+                x / y.max(V::splat(1e-30)),
                 x.min(y),
                 x.max(y),
                 x.floor(),

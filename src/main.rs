@@ -107,7 +107,7 @@ enum Command {
         #[arg(long, default_value = "curvature-min", value_parser = ["curvature-min", "curvature-max"])]
         mode: String,
     },
-    /// Write the built-in brush catalogue (9 greyscale PNG profiles) into a folder.
+    /// Write the built-in brush catalogue (9 brushes: an opacity and a height PNG profile each) into a folder.
     Brushes {
         #[arg(long, default_value = "brushes")]
         out: PathBuf,

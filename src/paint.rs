@@ -16,7 +16,7 @@
 use glam::{Vec2, Vec3};
 use rayon::prelude::*;
 
-use crate::brush::{Brush, PackedBrush};
+use crate::brush::{Brush, HEIGHT_RANGE, PackedBrush};
 use crate::lanes::{LANES, Lanes, Order, Portable};
 use crate::rng::{Stream, hash};
 use crate::stroke::MAX_POINTS;
@@ -27,18 +27,6 @@ const TILE: usize = 64;
 
 /// Offsets of the lanes from the first, as f32.
 const LANE_OFFSETS: [f32; LANES] = [0.0, 1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0];
-
-/// Entries of `LOAD` over v ∈ [0, 1].
-const LOAD_STEPS: usize = 257;
-
-/// Paint load along a stroke: a ridge of piled-up paint near the landing end (v ≈ 0.08) on a
-/// body of 1. Tabulated because `exp` per covered pixel cost 15% of the sweep (benches/paint.rs).
-static LOAD: std::sync::LazyLock<[f32; LOAD_STEPS]> = std::sync::LazyLock::new(|| {
-    std::array::from_fn(|i| {
-        let v = i as f32 / (LOAD_STEPS - 1) as f32;
-        1.0 + 0.6 * (-((v - 0.08) * 12.0).powi(2)).exp()
-    })
-});
 
 /// The painting as it builds up. Pixel space, row-major, top row first.
 ///
@@ -265,6 +253,9 @@ struct Sweep {
     /// Paint is (profile − floor) · gain, at least 0; floor 0 and gain 1 when loaded.
     dry_floor: f32,
     dry_gain: f32,
+    /// Paint units of a white pixel of the brush's height profile: the stroke's thickness times
+    /// [`HEIGHT_RANGE`].
+    height_scale: f32,
 }
 
 /// One segment of a centre line: ends, unit direction and its reciprocals, length and arc length
@@ -310,6 +301,7 @@ impl Sweep {
             half_width2: s.half_width * s.half_width,
             dry_floor,
             dry_gain: 1.0 / (1.0 - dry_floor),
+            height_scale: s.thickness * HEIGHT_RANGE,
         })
     }
 
@@ -457,11 +449,10 @@ impl TileBuf {
 
     #[inline(always)]
     fn paint_strokes<V: Lanes>(&mut self, order: &[u32], strokes: &[ScreenStroke], brushes: &[PackedBrush]) {
-        let load = &*LOAD;
         for &i in order {
             let s = &strokes[i as usize];
             if let Some(sweep) = Sweep::new(s) {
-                self.sweep::<V>(s, &sweep, &brushes[s.brush as usize], load);
+                self.sweep::<V>(s, &sweep, &brushes[s.brush as usize]);
             }
         }
     }
@@ -469,7 +460,7 @@ impl TileBuf {
     /// The brush swept along the stroke's centre line: v runs along it by arc length (0 at the
     /// landing end, 1 at the lifting end), u across it by signed distance (0.5 on the line).
     #[inline(always)]
-    fn sweep<V: Lanes>(&mut self, s: &ScreenStroke, sweep: &Sweep, brush: &PackedBrush, load: &[f32; LOAD_STEPS]) {
+    fn sweep<V: Lanes>(&mut self, s: &ScreenStroke, sweep: &Sweep, brush: &PackedBrush) {
         let (lo, hi) = footprint(s);
         let x_start = (lo.x.floor().max(self.x0 as f32) as usize).max(self.x0);
         let y_start = (lo.y.floor().max(self.y0 as f32) as usize).max(self.y0);
@@ -484,20 +475,18 @@ impl TileBuf {
             let xs = (lo_x - 0.5).floor().max(x_start as f32) as usize;
             let xe = ((hi_x - 0.5).ceil() + 1.0).min(x_end as f32).max(xs as f32) as usize;
             for x in (xs..xe).step_by(LANES) {
-                self.paint_lanes::<V>(s, sweep, brush, load, x, y, xe);
+                self.paint_lanes::<V>(s, sweep, brush, x, y, xe);
             }
         }
     }
 
     /// Pixels `x..x + LANES` of row `y` (those before `end`) under the stroke.
-    #[allow(clippy::too_many_arguments)]
     #[inline(always)]
     fn paint_lanes<V: Lanes>(
         &mut self,
         s: &ScreenStroke,
         sweep: &Sweep,
         brush: &PackedBrush,
-        load: &[f32; LOAD_STEPS],
         x: usize,
         y: usize,
         end: usize,
@@ -512,14 +501,16 @@ impl TileBuf {
             & u.compare(Order::Le, one)
             & v.compare(Order::Ge, zero)
             & v.compare(Order::Le, one);
-        let paint = ((brush.sample_lanes(u, v) - V::splat(sweep.dry_floor)) * V::splat(sweep.dry_gain)).max(zero);
+        let (opacity, relief) = brush.sample_lanes(u, v);
+        let paint = ((opacity - V::splat(sweep.dry_floor)) * V::splat(sweep.dry_gain)).max(zero);
         let a = paint * V::splat(s.opacity);
         let on = inside & a.compare(Order::Gt, V::splat(1e-3));
         let keep = one - a;
-        let step = (v.max(zero).min(one) * V::splat((LOAD_STEPS - 1) as f32)).to_i32();
-        let ridge: [f32; LANES] = std::array::from_fn(|l| load[step[l].clamp(0, LOAD_STEPS as i32 - 1) as usize]);
+        // The brush's height where it lays all its paint; a dry stroke, laying the fraction
+        // paint / opacity of it, stands lower by the square root of that (as paint that thin would).
+        let dried = (paint / opacity.max(V::splat(1e-6))).sqrt();
         // Paint sits half on the paint below: old relief shows through, thick strokes build up.
-        let top = V::splat(s.thickness) * paint.sqrt() * V::load(&ridge);
+        let top = V::splat(sweep.height_scale) * relief * dried;
         let i = (y - self.y0) * TILE + (x - self.x0);
         for (plane, paint) in [
             (&mut self.red, s.color.x),
@@ -606,16 +597,95 @@ mod tests {
         assert!(checked > 10_000, "{checked} pixels checked");
     }
 
+    /// A flat grey canvas of `w × h` with no paint on it.
+    fn blank(w: u32, h: u32) -> Canvas {
+        let n = (w * h) as usize;
+        Canvas {
+            width: w,
+            height: h,
+            color: vec![Vec3::splat(0.5); n],
+            height_map: vec![0.0; n],
+            stroke_id: vec![0; n],
+        }
+    }
+
+    #[test]
+    fn painted_height_follows_the_brush_height_profile() {
+        // Opaque everywhere; height rising across the brush from 0 to 1 (2 paint units).
+        let (w, h) = (16, 16);
+        let ramp = Brush {
+            relief: (0..w * h).map(|i| (i % w) as f32 / (w - 1) as f32).collect(),
+            ..Brush::from_opacity("ramp", w, h, vec![1.0; (w * h) as usize])
+        };
+        let flat = Brush::from_opacity("flat", w, h, vec![1.0; (w * h) as usize]);
+        // Left to right along y = 20: u = 0 on the row above, u = 1 below.
+        let s = stroke(&[Vec2::new(10.0, 20.0), Vec2::new(50.0, 20.0)], 8.0, Vec3::ONE, 0.0, 1);
+        let column = |brush: Brush| {
+            let mut c = blank(60, 40);
+            paint(std::slice::from_ref(&s), &[brush], &mut c);
+            (13..28).map(|y| c.height_map[y * 60 + 30]).collect::<Vec<f32>>()
+        };
+        let ramped = column(ramp);
+        assert!(ramped.windows(2).all(|p| p[1] > p[0]), "{ramped:?}");
+        // Height = opacity 0.9 × thickness 1 × HEIGHT_RANGE × profile.
+        for (k, z) in ramped.iter().enumerate() {
+            let u = 0.5 + (13.5 + k as f32 - 20.0) / 16.0;
+            let want = 0.9 * HEIGHT_RANGE * ((u * 16.0 - 0.5) / 15.0).clamp(0.0, 1.0);
+            assert!((z - want).abs() < 0.02, "row {}: {z} vs {want}", 13 + k);
+        }
+        // Without a height profile the height is derived from the (flat) opacity.
+        let derived = column(flat);
+        assert!(derived.iter().all(|z| (z - derived[0]).abs() < 1e-6), "{derived:?}");
+    }
+
+    #[test]
+    fn a_catalogue_stroke_has_bristle_grooves_and_a_landing_ridge() {
+        // General-1 at its own scale: 64 px wide, 160 long, landing at the bottom.
+        let brush = Brush::generated(crate::brush::BrushKind::General, 1);
+        let derived = Brush::from_opacity("derived", brush.width, brush.height, brush.opacity.clone());
+        let s = stroke(
+            &[Vec2::new(40.0, 190.0), Vec2::new(40.0, 30.0)],
+            32.0,
+            Vec3::ONE,
+            0.0,
+            1,
+        );
+        let painted = |brush: &Brush| {
+            let mut c = blank(80, 220);
+            paint(std::slice::from_ref(&s), std::slice::from_ref(brush), &mut c);
+            c.height_map
+        };
+        let (with_profile, without) = (painted(&brush), painted(&derived));
+        // Mean height over columns 28..52 of rows `ys`, and the mean step between neighbours there.
+        let measure = |z: &[f32], ys: std::ops::Range<usize>| {
+            let (mut sum, mut steps, mut n) = (0.0, 0.0, 0);
+            for y in ys {
+                for x in 28..52 {
+                    sum += z[y * 80 + x];
+                    steps += (z[y * 80 + x + 1] - z[y * 80 + x]).abs();
+                    n += 1;
+                }
+            }
+            (sum / n as f32, steps / n as f32)
+        };
+        let body = 94..134;
+        let (body_height, grooves) = measure(&with_profile, body.clone());
+        let (derived_height, derived_grooves) = measure(&without, body);
+        assert!(
+            grooves / body_height > 1.5 * derived_grooves / derived_height,
+            "grooves {grooves} on {body_height}, derived {derived_grooves} on {derived_height}"
+        );
+        let (landing, _) = measure(&with_profile, 172..184);
+        assert!(landing > 1.25 * body_height, "landing {landing}, body {body_height}");
+    }
+
     #[cfg(target_arch = "x86_64")]
     #[test]
     fn portable_and_avx2_builds_paint_the_same_bytes() {
         if !matches!(Isa::detect(), Isa::Avx2) {
             return;
         }
-        let brushes = [Brush::from_gray(
-            "general-1",
-            &crate::brush::generate(crate::brush::BrushKind::General, 1),
-        )];
+        let brushes = [Brush::generated(crate::brush::BrushKind::General, 1)];
         let mut s = Stream::new(5);
         let strokes: Vec<ScreenStroke> = (0..400)
             .map(|i| {
@@ -630,14 +700,7 @@ mod tests {
                 )
             })
             .collect();
-        let canvas = || Canvas {
-            width: 150,
-            height: 130,
-            color: vec![Vec3::splat(0.5); 150 * 130],
-            height_map: vec![0.0; 150 * 130],
-            stroke_id: vec![0; 150 * 130],
-        };
-        let (mut plain, mut avx2) = (canvas(), canvas());
+        let (mut plain, mut avx2) = (blank(150, 130), blank(150, 130));
         paint_with(Isa::Portable, &strokes, &brushes, &mut plain);
         paint_with(Isa::Avx2, &strokes, &brushes, &mut avx2);
         let bits = |c: &Canvas| {

@@ -148,12 +148,7 @@ pub fn prepare(scene: &Scene, progress: Progress) -> Result<Model> {
     }
     // The background is always painted with the general brushes of the catalogue.
     let background_brushes = resolve_brush(scene, 0, "general", &mut brushes)?;
-    brushes.push(Brush {
-        name: "solid".into(),
-        width: 2,
-        height: 2,
-        opacity: vec![1.0; 4],
-    });
+    brushes.push(Brush::from_opacity("solid", 2, 2, vec![1.0; 4]));
     let solid_brush = vec![(brushes.len() - 1) as u16];
 
     stages.lap("brushes");
@@ -432,22 +427,12 @@ fn resolve_brush(scene: &Scene, layer: usize, name: &str, brushes: &mut Vec<Brus
     };
     let kinds = [BrushKind::General, BrushKind::Long, BrushKind::Short];
     if let Some(kind) = kinds.iter().find(|k| k.name() == name) {
-        return Ok((1..=3)
-            .map(|v| {
-                add(
-                    Brush::from_gray(&format!("{name}-{v}"), &crate::brush::generate(*kind, v)),
-                    brushes,
-                )
-            })
-            .collect());
+        return Ok((1..=3).map(|v| add(Brush::generated(*kind, v), brushes)).collect());
     }
     for kind in kinds {
         for v in 1..=3 {
             if name == format!("{}-{v}", kind.name()) {
-                return Ok(vec![add(
-                    Brush::from_gray(name, &crate::brush::generate(kind, v)),
-                    brushes,
-                )]);
+                return Ok(vec![add(Brush::generated(kind, v), brushes)]);
             }
         }
     }

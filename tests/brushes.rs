@@ -9,15 +9,19 @@ fn committed_catalogue_matches_the_generator() {
     let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("brushes");
     let catalogue = impasto::brush::catalogue();
     assert_eq!(catalogue.len(), 9);
-    for (name, img) in catalogue {
+    for (name, images) in catalogue {
         let path = dir.join(format!("{name}.png"));
-        let committed = image::open(&path)
-            .unwrap_or_else(|e| panic!("{}: {e}; run `impasto brushes --out brushes`", path.display()));
-        assert!(
-            committed.to_luma8() == img,
-            "{} differs from the generator: run `impasto brushes --out brushes`",
-            path.display()
-        );
+        let height = impasto::brush::height_path(&path);
+        assert_eq!(height, dir.join(format!("{name}.height.png")));
+        for (path, generated) in [(&path, &images.opacity), (&height, &images.height)] {
+            let committed = image::open(path)
+                .unwrap_or_else(|e| panic!("{}: {e}; run `impasto brushes --out brushes`", path.display()));
+            assert!(
+                committed.color() == image::ColorType::L8 && committed.to_luma8() == *generated,
+                "{} differs from the generator: run `impasto brushes --out brushes`",
+                path.display()
+            );
+        }
     }
 }
 
@@ -35,6 +39,6 @@ fn brushes_command_writes_the_catalogue() {
         .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
         .collect();
     names.sort();
-    assert_eq!(names.len(), 9);
-    assert_eq!(names[0], "general-1.png");
+    assert_eq!(names.len(), 18);
+    assert_eq!(names[..2], ["general-1.height.png", "general-1.png"]);
 }
