@@ -108,7 +108,7 @@ enum Command {
         #[arg(long, value_parser = ["curvature-min", "curvature-max", "scene"])]
         mode: Option<String>,
     },
-    /// Write the built-in brush catalogue (9 greyscale PNG profiles) into a folder.
+    /// Write the built-in brush catalogue (9 brushes: an opacity and a height PNG profile each) into a folder.
     Brushes {
         #[arg(long, default_value = "brushes")]
         out: PathBuf,
