@@ -262,7 +262,7 @@ pub fn seed_layer(
     let soft = candidates.iter().any(|c| c.mask < 1.0);
     // ∫ mask / s² dA: the effective area the thinned set covers at its own spacing.
     let thinned_area =
-        kept.iter().map(|&i| candidates[i as usize].mask as f64).sum::<f64>() / target as f64 * effective;
+        kept.iter().map(|&i| candidates[i as usize].mask as f64).sum::<f64>() / kept.len().max(1) as f64 * effective;
     let kept: Vec<u32> = if soft {
         let field = |f: fn(&Candidate) -> f32| kept.iter().map(|&i| f(&candidates[i as usize])).collect::<Vec<f32>>();
         let kept_points: Vec<Vec3> = kept.iter().map(|&i| points[i as usize]).collect();
