@@ -281,7 +281,7 @@ fn particles(
         let (model_surface, _) = impasto::render::load_surface(&scene)?;
         let topo = impasto::flow::Topology::new(&model_surface);
         let curvature = impasto::render::curvature_for_masks(&scene, &topo);
-        let adjacency = impasto::walk::Adjacency::new(&model_surface);
+        let adjacency = impasto::walk::Adjacency::from_welded(&model_surface, &topo.welded);
         for (i, spec) in scene.file.layers.iter().enumerate() {
             if layer.is_some_and(|n| n != spec.name) {
                 continue;

@@ -1046,7 +1046,8 @@ where
             }
             // Neighbours of a moved point, at its old or new position (when most points
             // moved, simply all of them).
-            let touched: Vec<u32> = if moves.len() * 4 > n {
+            let everyone = moves.len() * 4 > n;
+            let touched: Vec<u32> = if everyone {
                 Vec::new()
             } else {
                 moves
@@ -1070,7 +1071,6 @@ where
                     })
                     .collect()
             };
-            let everyone = moves.len() * 4 > n;
             for &(j, state, q) in &moves {
                 slot_states[j as usize] = state;
                 current[j as usize] = q;

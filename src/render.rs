@@ -155,7 +155,7 @@ pub fn prepare(scene: &Scene, progress: Progress) -> Result<Model> {
 
     progress("computing flow");
     let topo = Topology::new(&surface);
-    let adjacency = Adjacency::new(&surface);
+    let adjacency = Adjacency::from_welded(&surface, &topo.welded);
     let flows = layer_flows(scene, &surface, &topo)?;
     stages.lap("flow");
 

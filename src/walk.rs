@@ -19,9 +19,14 @@ const NONE: u32 = u32::MAX;
 
 impl Adjacency {
     /// Links triangles sharing an edge of welded vertices, where exactly two triangles share it.
-    /// Built by sorting (welding, then edges) rather than hashing: ~0.1 s per million triangles.
+    /// Built by sorting (welding, then edges) rather than hashing: ~0.15 s per million triangles.
     pub fn new(surface: &Surface) -> Adjacency {
-        let welded = weld(&surface.positions);
+        Adjacency::from_welded(surface, &weld(&surface.positions))
+    }
+
+    /// The same, from a welding already made (`welded[v]` equal for vertices at one position,
+    /// as `flow::Topology` has it), so the render does not weld twice.
+    pub fn from_welded(surface: &Surface, welded: &[u32]) -> Adjacency {
         let mut edges: Vec<(u64, u32)> = surface
             .triangles
             .par_iter()
@@ -188,7 +193,7 @@ fn clamp_bary(uv: Vec2) -> Vec2 {
 }
 
 /// Barycentric (u, v) of `p` projected into triangle `t`, clamped inside it.
-pub fn barycentric(surface: &Surface, t: usize, p: Vec3) -> Vec2 {
+fn barycentric(surface: &Surface, t: usize, p: Vec3) -> Vec2 {
     let [a, b, c] = surface.triangles[t].map(|i| surface.positions[i as usize]);
     let (e1, e2, q) = (b - a, c - a, p - a);
     let (g11, g12, g22) = (e1.dot(e1), e1.dot(e2), e2.dot(e2));
@@ -253,6 +258,14 @@ mod tests {
             .count();
         // Only the square's outline is open: 4 sides of 8 edges each.
         assert_eq!(open, 32);
+        // The flow's welding links the same triangles.
+        let topo = crate::flow::Topology::new(&s);
+        let shared = Adjacency::from_welded(&s, &topo.welded);
+        for t in 0..s.triangles.len() {
+            for e in 0..3 {
+                assert_eq!(adj.across(t, e), shared.across(t, e));
+            }
+        }
     }
 
     #[test]
