@@ -13,7 +13,8 @@
 //! [`relax`] then pushes the closest pairs of the result apart, which elimination
 //! alone cannot do (it only removes points).
 //!
-//! Speed, 1M kept of 4M uniform candidates on a unit sphere, release build,
+//! The timings below are from the sessions that tuned the sweep, with 4 candidates
+//! per point; the seeding now uses 2.5 (see `seed`). Speed, 1M kept of 4M uniform candidates on a unit sphere, release build,
 //! 2-core dev VM (another job often running beside), medians: **2.1 s** (grid
 //! build 0.16 s, initial weights 0.27 s on 2 threads, elimination 1.7 s
 //! single-threaded); a 1x1 plane 1.1 s; 100k of 400k 0.21 s. The sweep now runs
@@ -45,6 +46,8 @@
 //! Initial weights are computed in parallel (rayon), each one a fixed-order
 //! sum, and the sweep's stripes are fixed by the grid, so results do not depend
 //! on the thread count.
+
+use std::sync::atomic::{AtomicBool, Ordering};
 
 use glam::{BVec4A, Vec3, Vec4};
 use rayon::prelude::*;
@@ -123,15 +126,30 @@ struct Finger {
     runs: [(u32, u32); 9],
     /// Column of each run, or `u32::MAX` for a whole row.
     col: [u32; 9],
+    /// Rows of three columns (columns) at most this long are scanned whole.
+    short_run: usize,
+    short_col: usize,
 }
 
 impl Finger {
+    /// For the SIMD kernels, which scan short rows faster than they search them.
     fn new() -> Self {
         Finger {
             center: usize::MAX,
             n: 0,
             runs: [(0, 0); 9],
             col: [u32::MAX; 9],
+            short_run: SHORT_RUN,
+            short_col: SHORT_COL,
+        }
+    }
+
+    /// For scalar loops: every column is searched along `c`.
+    fn narrow() -> Self {
+        Finger {
+            short_run: 0,
+            short_col: 0,
+            ..Finger::new()
         }
     }
 }
@@ -330,7 +348,7 @@ impl Columns {
             let row = b * self.na;
             let s = self.start[row + a0];
             let e = self.start[row + a1 + 1];
-            if (e - s) as usize <= SHORT_RUN {
+            if (e - s) as usize <= f.short_run {
                 f.runs[k] = (s, e);
                 f.col[k] = u32::MAX;
                 k += 1;
@@ -339,7 +357,7 @@ impl Columns {
             for a in a0..=a1 {
                 let s = self.start[row + a] as usize;
                 let e = self.start[row + a + 1] as usize;
-                if e - s <= SHORT_COL {
+                if e - s <= f.short_col {
                     f.runs[k] = (s as u32, e as u32);
                     f.col[k] = u32::MAX;
                 } else {
@@ -357,28 +375,6 @@ impl Columns {
         f.center = center;
         f.n = k;
         &f.runs[..k]
-    }
-
-    /// Slot runs within `range` (<= `h`) of `p` along `c` in the 3x3 columns around it, by binary
-    /// search in each column: for scalar loops, which gain nothing from scanning whole rows.
-    fn near_runs(&self, p: &[f32; 3], range: f32, runs: &mut [(u32, u32); 9]) -> usize {
-        let (ca, cb) = self.cell_of(p);
-        let (clo, chi) = (p[2] - range, p[2] + range);
-        let mut k = 0;
-        for b in cb.saturating_sub(1)..=(cb + 1).min(self.nb - 1) {
-            for a in ca.saturating_sub(1)..=(ca + 1).min(self.na - 1) {
-                let col = b * self.na + a;
-                let (s, e) = (self.start[col] as usize, self.start[col + 1] as usize);
-                let c = &self.xc[s..e];
-                let lo = c.partition_point(|&v| v < clo);
-                let hi = lo + c[lo..].partition_point(|&v| v <= chi);
-                if hi > lo {
-                    runs[k] = ((s + lo) as u32, (s + hi) as u32);
-                    k += 1;
-                }
-            }
-        }
-        k
     }
 
     /// Relative position (0..1) of slot `j` within column `col`.
@@ -957,27 +953,186 @@ fn run<const SCALED: bool>(grid: &mut Columns, r_max: f32, range: f32, frac: f32
 }
 
 /// Relaxation schedule after elimination: pairs closer than `tau * d_max_ij` push each other
-/// apart, for this many Jacobi iterations per `tau`. Elimination leaves its closest pairs at
-/// about 0.67 `d_max`. Measured with 4x candidates: relative radius 0.75 on a plane with
-/// triangle areas spread over 10^6, 0.74-0.76 on spheres, 0.73 / 0.71 / 0.71 for 100k / 300k /
-/// 1M points on a head scan (what is left there are pairs facing each other across thin parts,
-/// which sliding along the surface cannot part); mean nearest neighbour 0.78 -> 0.80 `d_max`.
-/// A second iteration at 0.80 gains 0.003 for 40% more time.
-const RELAX_SCHEDULE: [(f32, usize); 3] = [(0.80, 1), (0.76, 3), (0.74, 6)];
-/// Farthest a point may drift from its eliminated position, in units of its own `d_max`: keeps
-/// the neighbour grid of the start valid and the density field where elimination put it.
-const MAX_DRIFT: f32 = 0.15;
+/// apart, for this many Jacobi iterations per `tau`, in the points' tangent planes.
+const RELAX_SCHEDULE: [(f32, usize); 3] = [(0.85, 2), (0.80, 4), (0.76, 8)];
+/// Iterations at the last `tau` on the surface itself, after the tangent-plane steps are carried
+/// over to it (where the surface curves away from the plane, a few pairs end closer than planned).
+const REPAIR_ITERATIONS: usize = 30;
+/// Farthest a point may drift from its eliminated position, in units of its own `d_max`: bounds
+/// the neighbour lists, and keeps the density field where elimination put it.
+const MAX_DRIFT: f32 = 0.35;
+/// Over-relaxation of the Jacobi pushes (1 = each pair asks for exactly its overlap).
+const OVER_RELAX: f32 = 1.3;
+
+/// Each point's neighbours within reach, in slot order: `near[start[j]..start[j + 1]]`.
+struct Neighbours {
+    start: Vec<usize>,
+    near: Vec<u32>,
+}
+
+impl Neighbours {
+    /// The slots within `reach * r_max * (s_j + s_k)` of each slot `j`, by grid queries.
+    fn build(grid: &Columns, points: &[Vec3], reach: f32, r_max: f32, range: f32) -> Self {
+        let n = points.len();
+        let scale = |k: usize| grid.scale.get(k).copied().unwrap_or(1.0);
+        let lists: Vec<(Vec<u32>, Vec<u32>)> = (0..n.div_ceil(CHUNK))
+            .into_par_iter()
+            .map(|c| {
+                let mut finger = Finger::narrow();
+                let (mut counts, mut near) = (Vec::with_capacity(CHUNK), Vec::new());
+                for j in c * CHUNK..((c + 1) * CHUNK).min(n) {
+                    let (p, s_j) = (points[j], scale(j));
+                    let before = near.len();
+                    for &(s, e) in grid.runs(j, &grid.point(j), range, &mut finger) {
+                        near.extend((s..e).filter(|&k| {
+                            let r = reach * r_max * (s_j + scale(k as usize));
+                            k as usize != j && points[k as usize].distance_squared(p) < r * r
+                        }));
+                    }
+                    counts.push((near.len() - before) as u32);
+                }
+                (counts, near)
+            })
+            .collect();
+        let mut start = Vec::with_capacity(n + 1);
+        start.push(0usize);
+        for (counts, _) in &lists {
+            for &c in counts {
+                start.push(start[start.len() - 1] + c as usize);
+            }
+        }
+        let near = lists.into_iter().flat_map(|(_, near)| near).collect();
+        Neighbours { start, near }
+    }
+
+    fn of(&self, j: usize) -> &[u32] {
+        &self.near[self.start[j]..self.start[j + 1]]
+    }
+}
+
+/// Whether a slide by `step` from `start` could have got to `reached`: a walk along the surface
+/// moves no farther than its length (where the surface curves, less), so one that did went astray
+/// in rounding (slivers) and is better not taken.
+fn on_course(reached: Vec3, start: Vec3, step: Vec3) -> bool {
+    let rounding = 8.0 * f32::EPSILON * start.abs().max_element();
+    reached.distance(start) <= 1.05 * step.length() + rounding
+}
+
+/// Work chunk of the relaxation's parallel loops.
+const CHUNK: usize = 1024;
+
+/// One relaxation iteration's geometry: positions, tangent planes and pair ranges.
+struct Push<'a> {
+    neighbours: &'a Neighbours,
+    current: &'a [Vec3],
+    normal: &'a [Vec3],
+    /// Per slot spacing scale: a pair's range is `unit * (scale_j + scale_k)`.
+    scale: &'a [f32],
+    unit: f32,
+}
+
+impl<'a> Push<'a> {
+    fn new(neighbours: &'a Neighbours, scale: &'a [f32], unit: f32, current: &'a [Vec3], normal: &'a [Vec3]) -> Self {
+        Push {
+            neighbours,
+            current,
+            normal,
+            scale,
+            unit,
+        }
+    }
+
+    fn range(&self, j: usize, k: usize) -> f32 {
+        self.unit * (self.scale[j] + self.scale[k])
+    }
+
+    /// The push on `j` from the pairs closer than their range: for each, the step within `j`'s
+    /// tangent plane that brings the pair to its range if both ends take it (on a flat patch,
+    /// half the overlap along the line between them; across a thin sheet, where the two face
+    /// each other, a sideways step, which pushing along that line could not give).
+    fn on(&self, j: usize) -> Vec3 {
+        let (p, nj) = (self.current[j], self.normal[j]);
+        let mut push = Vec3::ZERO;
+        for &k in self.neighbours.of(j) {
+            let d = p - self.current[k as usize];
+            let (d2, r) = (d.length_squared(), self.range(j, k as usize));
+            if d2 < r * r {
+                let t = d - nj * d.dot(nj);
+                let a = t.length();
+                if a > 1e-6 * r {
+                    let s = 0.5 * ((a * a + r * r - d2).sqrt() - a);
+                    push += t * (s / a);
+                }
+            }
+        }
+        OVER_RELAX * push
+    }
+
+    /// The moves of the `active` slots that push: `propose(slot, push)` gives the new position
+    /// (and whatever goes with it), or `None` to stay.
+    fn moves<T: Send>(
+        &self,
+        active: &[u32],
+        propose: impl Fn(usize, Vec3) -> Option<(Vec3, T)> + Sync,
+    ) -> Vec<(u32, Vec3, T)> {
+        active
+            .par_chunks(CHUNK)
+            .flat_map_iter(|slots| {
+                slots.iter().filter_map(|&j| {
+                    let f = self.on(j as usize);
+                    if f == Vec3::ZERO {
+                        return None;
+                    }
+                    propose(j as usize, f).map(|(q, extra)| (j, q, extra))
+                })
+            })
+            .collect()
+    }
+
+    /// Slots whose push may change after `moves` (slot, new position): the movers and their
+    /// neighbours within range of the old or the new position. A pair closer than a level's
+    /// `tau` is closer than the previous level's too, so the set stays valid as `tau` drops.
+    fn touched<T: Sync>(&self, moves: &[(u32, Vec3, T)], marked: &[AtomicBool]) -> Vec<u32> {
+        moves.par_iter().for_each(|&(j, q, _)| {
+            let j = j as usize;
+            marked[j].store(true, Ordering::Relaxed);
+            for &k in self.neighbours.of(j) {
+                let r = self.range(j, k as usize);
+                let c = self.current[k as usize];
+                if c.distance_squared(self.current[j]) < r * r || c.distance_squared(q) < r * r {
+                    marked[k as usize].store(true, Ordering::Relaxed);
+                }
+            }
+        });
+        (0..marked.len() as u32)
+            .into_par_iter()
+            .filter(|&j| marked[j as usize].swap(false, Ordering::Relaxed))
+            .collect()
+    }
+}
+
+/// A point [`relax`] can move: where it is, and the normal of the plane it moves in.
+pub trait OnSurface: Copy + Send + Sync {
+    fn position(&self) -> Vec3;
+    fn normal(&self) -> Vec3;
+}
 
 /// Spreads the closest pairs of a blue-noise set apart (raising its relative radius) by moving
-/// points along the domain: `position` gives a state's point, `slide(state, delta)` the state
-/// reached by moving it by the 3D displacement `delta` (the caller keeps it on its surface and
+/// points along their surface: `slide(state, delta)` is the state reached by carrying `state`
+/// along its surface by the displacement `delta`, which lies in its tangent plane (the caller
 /// may refuse by returning the state unchanged). `scale` and `area` mean what they mean for
-/// [`eliminate`]. Deterministic and independent of the thread count: each iteration reads only
-/// the previous one's positions, and every sum runs in a fixed order.
-pub fn relax<S, P, M>(states: &mut [S], position: P, slide: M, scale: Option<&[f32]>, area: f64)
+/// [`eliminate`].
+///
+/// The iterations of [`RELAX_SCHEDULE`] move points within their tangent planes, which is cheap
+/// (no walk on the mesh); each point then slides along the surface once, by its total step, and
+/// [`REPAIR_ITERATIONS`] on the surface part the few pairs that came out closer than planned.
+/// Neighbour lists are built once (drift is bounded), and after the first iteration only points
+/// that moved or had a neighbour move are looked at. Deterministic and independent of the thread
+/// count: each iteration reads only the previous one's positions, and every sum runs in a fixed
+/// order.
+pub fn relax<S, M>(states: &mut [S], slide: M, scale: Option<&[f32]>, area: f64)
 where
-    S: Copy + Send + Sync,
-    P: Fn(&S) -> Vec3 + Sync,
+    S: OnSurface,
     M: Fn(&S, Vec3) -> S + Sync,
 {
     let n = states.len();
@@ -985,103 +1140,88 @@ where
         return;
     }
     let r_max = (area / (2.0 * 3f64.sqrt() * n as f64)).sqrt() as f32;
-    let start: Vec<Vec3> = states.par_iter().map(&position).collect();
     let s_max = scale.map_or(1.0, |s| {
         s.par_iter().map(|&v| sanitize_scale(v)).reduce(|| 0.0f32, f32::max)
     });
     // Pairs interact within tau * d_max_ij; each end may have drifted by MAX_DRIFT * d_max.
-    let range = (RELAX_SCHEDULE[0].0 + 2.0 * MAX_DRIFT) * 2.0 * r_max * s_max;
+    let reach = RELAX_SCHEDULE[0].0 + 2.0 * MAX_DRIFT;
+    let range = reach * 2.0 * r_max * s_max;
     if !(range > 0.0 && range.is_finite()) {
         return;
     }
+    let start: Vec<Vec3> = states.par_iter().map(S::position).collect();
     let grid = Columns::build(&start, scale, range, 2 * n + 16);
-    let slot_scale = |k: usize| grid.scale.get(k).copied().unwrap_or(1.0);
-    let origin: Vec<Vec3> = grid.order.par_iter().map(|&i| start[i as usize]).collect();
-    let mut current = origin.clone();
+    drop(start);
+    let scales: Vec<f32> = if grid.scale.is_empty() {
+        vec![1.0; n]
+    } else {
+        grid.scale[..n].to_vec()
+    };
     let mut slot_states: Vec<S> = grid.order.par_iter().map(|&i| states[i as usize]).collect();
-    const CHUNK: usize = 1024;
-    // Only the first iteration looks at every point. A point's push can change only when a
-    // point within range moves, and a pair closer than a level's `tau` is closer than the
-    // previous level's too, so later iterations look at the points that pushed or had a
-    // neighbour move.
+    let origin: Vec<Vec3> = slot_states.par_iter().map(S::position).collect();
+    let mut normals: Vec<Vec3> = slot_states.par_iter().map(S::normal).collect();
+    let neighbours = Neighbours::build(&grid, &origin, reach, r_max, range);
+    let within_drift = |j: usize, q: Vec3| {
+        let limit = MAX_DRIFT * 2.0 * r_max * scales[j];
+        q.distance_squared(origin[j]) <= limit * limit
+    };
+    let marked: Vec<AtomicBool> = (0..n).map(|_| AtomicBool::new(false)).collect();
+
+    // In the tangent planes.
+    let mut current = origin.clone();
     let mut active: Vec<u32> = (0..n as u32).collect();
     for (tau, iterations) in RELAX_SCHEDULE {
         for _ in 0..iterations {
-            let pushes: Vec<(u32, Vec3)> = active
-                .par_chunks(CHUNK)
-                .flat_map_iter(|slots| {
-                    let mut runs = [(0, 0); 9];
-                    let (grid, current) = (&grid, &current);
-                    slots.iter().filter_map(move |&j| {
-                        let j = j as usize;
-                        let (p, s_j) = (current[j], slot_scale(j));
-                        let mut push = Vec3::ZERO;
-                        let nruns = grid.near_runs(&grid.point(j), range, &mut runs);
-                        for &(s, e) in &runs[..nruns] {
-                            for (k, &q) in current.iter().enumerate().take(e as usize).skip(s as usize) {
-                                let d = p - q;
-                                let d2 = d.length_squared();
-                                let r = tau * r_max * (s_j + slot_scale(k));
-                                if k != j && d2 < r * r && d2 > 0.0 {
-                                    let dist = d2.sqrt();
-                                    push += d * (0.5 * (r - dist) / dist);
-                                }
-                            }
-                        }
-                        (push != Vec3::ZERO).then_some((j as u32, push))
-                    })
-                })
-                .collect();
-            let moves: Vec<(u32, S, Vec3)> = pushes
-                .par_iter()
-                .filter_map(|&(j, push)| {
-                    let moved = slide(&slot_states[j as usize], push);
-                    let q = position(&moved);
-                    let limit = MAX_DRIFT * 2.0 * r_max * slot_scale(j as usize);
-                    (q.distance_squared(origin[j as usize]) <= limit * limit).then_some((j, moved, q))
-                })
-                .collect();
+            let push = Push::new(&neighbours, &scales, tau * r_max, &current, &normals);
+            let moves = push.moves(&active, |j, f| {
+                let q = current[j] + f;
+                within_drift(j, q).then_some((q, ()))
+            });
             if moves.is_empty() {
                 break;
             }
-            // Neighbours of a moved point, at its old or new position (when most points
-            // moved, simply all of them).
-            let everyone = moves.len() * 4 > n;
-            let touched: Vec<u32> = if everyone {
-                Vec::new()
-            } else {
-                moves
-                    .par_chunks(CHUNK)
-                    .flat_map_iter(|chunk| {
-                        let mut runs = [(0, 0); 9];
-                        let mut near = Vec::new();
-                        for &(j, _, q) in chunk {
-                            let j = j as usize;
-                            let (p, s_j) = (current[j], slot_scale(j));
-                            let nruns = grid.near_runs(&grid.point(j), range, &mut runs);
-                            for &(s, e) in &runs[..nruns] {
-                                near.extend((s..e).filter(|&k| {
-                                    let r = tau * r_max * (s_j + slot_scale(k as usize));
-                                    let c = current[k as usize];
-                                    c.distance_squared(p) < r * r || c.distance_squared(q) < r * r
-                                }));
-                            }
-                        }
-                        near
-                    })
-                    .collect()
-            };
-            for &(j, state, q) in &moves {
-                slot_states[j as usize] = state;
+            active = push.touched(&moves, &marked);
+            for &(j, q, _) in &moves {
                 current[j as usize] = q;
             }
-            if everyone {
-                active = (0..n as u32).collect();
-            } else {
-                active = pushes.iter().map(|&(j, _)| j).chain(touched).collect();
-                active.par_sort_unstable();
-                active.dedup();
+        }
+    }
+
+    // Onto the surface, then repairs there.
+    slot_states.par_iter_mut().enumerate().for_each(|(k, state)| {
+        let step = current[k] - origin[k];
+        if step != Vec3::ZERO {
+            let moved = slide(state, step);
+            if on_course(moved.position(), origin[k], step) {
+                *state = moved;
             }
+        }
+    });
+    current
+        .par_iter_mut()
+        .zip(&slot_states)
+        .for_each(|(p, s)| *p = s.position());
+    normals
+        .par_iter_mut()
+        .zip(&slot_states)
+        .for_each(|(v, s)| *v = s.normal());
+    let tau = RELAX_SCHEDULE[RELAX_SCHEDULE.len() - 1].0;
+    let mut active: Vec<u32> = (0..n as u32).collect();
+    for _ in 0..REPAIR_ITERATIONS {
+        let push = Push::new(&neighbours, &scales, tau * r_max, &current, &normals);
+        let moves = push.moves(&active, |j, f| {
+            let moved = slide(&slot_states[j], f);
+            let q = moved.position();
+            (on_course(q, current[j], f) && within_drift(j, q)).then_some((q, moved))
+        });
+        if moves.is_empty() {
+            break;
+        }
+        active = push.touched(&moves, &marked);
+        for &(j, q, state) in &moves {
+            current[j as usize] = q;
+            normals[j as usize] = state.normal();
+            slot_states[j as usize] = state;
         }
     }
     for (k, &i) in grid.order.iter().enumerate() {
@@ -1372,22 +1512,38 @@ mod tests {
         let n = 20_000;
         let kept = pick(&pts, &eliminate(&pts, None, 1.0, n));
         let before = relative_radius(&kept, 1.0);
-        let mut moved = kept.clone();
         // The unit square z = 0: slide within it, clamped at its border.
-        let inside = |p: Vec3| p.clamp(Vec3::ZERO, Vec3::new(1.0, 1.0, 0.0));
-        relax(&mut moved, |p| *p, |p, push| inside(*p + push), None, 1.0);
-        let after = relative_radius(&moved, 1.0);
+        #[derive(Clone, Copy, Debug, PartialEq)]
+        struct Flat(Vec3);
+        impl OnSurface for Flat {
+            fn position(&self) -> Vec3 {
+                self.0
+            }
+            fn normal(&self) -> Vec3 {
+                Vec3::Z
+            }
+        }
+        let inside = |p: &Flat, step: Vec3| Flat((p.0 + step).clamp(Vec3::ZERO, Vec3::new(1.0, 1.0, 0.0)));
+        let mut moved: Vec<Flat> = kept.iter().map(|&p| Flat(p)).collect();
+        relax(&mut moved, inside, None, 1.0);
+        let moved_points: Vec<Vec3> = moved.iter().map(|p| p.0).collect();
+        let after = relative_radius(&moved_points, 1.0);
         assert!(before < 0.69 && after >= 0.72, "rho {before} -> {after}");
-        let drift = kept.iter().zip(&moved).map(|(a, b)| a.distance(*b)).fold(0.0, f32::max);
+        assert!(moved_points.iter().all(|p| p.z == 0.0), "a point left the plane");
+        let drift = kept
+            .iter()
+            .zip(&moved_points)
+            .map(|(a, b)| a.distance(*b))
+            .fold(0.0, f32::max);
         let d_max = (2.0 / (3f64.sqrt() * n as f64)).sqrt() as f32;
         assert!(drift <= MAX_DRIFT * d_max * 1.0001, "drift {drift} vs d_max {d_max}");
         // The same on one thread.
-        let mut again = kept.clone();
+        let mut again: Vec<Flat> = kept.iter().map(|&p| Flat(p)).collect();
         rayon::ThreadPoolBuilder::new()
             .num_threads(1)
             .build()
             .unwrap()
-            .install(|| relax(&mut again, |p| *p, |p, push| inside(*p + push), None, 1.0));
+            .install(|| relax(&mut again, inside, None, 1.0));
         assert_eq!(moved, again);
     }
 

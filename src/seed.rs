@@ -5,9 +5,9 @@
 //! weighted sample elimination (`poisson`), which gives Poisson-disk spacing in 3D (Euclidean, so
 //! thin and touching parts keep their spacing). Soft masks then thin the set further in the
 //! order of a progressive (blue-noise) ranking, so half a mask keeps a sparser blue-noise set
-//! rather than fading strokes. Last, a short relaxation slides the closest pairs apart along the
-//! surface (`poisson::relax`, `walk::slide`): elimination alone leaves a relative radius of
-//! about 0.67, the relaxation lifts it above 0.70.
+//! rather than fading strokes. Last, a relaxation slides the closest pairs apart along the surface
+//! (`poisson::relax`, `walk::slide`): elimination alone leaves a relative radius of 0.6-0.67, the
+//! relaxation lifts it to 0.75.
 
 use std::sync::Arc;
 
@@ -43,9 +43,11 @@ pub struct Particle {
 /// The bits of `Particle::id` that hold the rank within a layer.
 pub const ID_RANK_BITS: u32 = 24;
 
-/// Candidates per kept particle: Yuksel's quality levels off between 3 and 5. Measured here
-/// after relaxation, on a head scan: ρ 0.69 with 3, 0.71 with 3.5, 0.73 with 4 (100k particles).
-const CANDIDATES_PER_PARTICLE: f64 = 4.0;
+/// Candidates per kept particle. Elimination alone needs 4-5 for its best (relative radius 0.67-0.70)
+/// and its cost grows with the square of this ratio; the relaxation after it does the rest. On a
+/// head scan subdivided to 1.75M triangles, 1M particles: ρ after relaxation 0.69 with 2, 0.76
+/// with 2.5 and 3, in 2.3 / 2.6 / 3.4 s; density CV 0.018 with 2 against 0.011 with 2.5.
+const CANDIDATES_PER_PARTICLE: f64 = 2.5;
 
 impl Particle {
     /// The particle's own random stream: a function of (scene seed, layer, id) only.
@@ -182,8 +184,29 @@ struct Candidate {
     triangle: u32,
     bary: Vec2,
     position: Vec3,
+    /// Of the triangle's plane, in which relaxation moves the particle.
+    face_normal: Vec3,
     scale: f32,
     mask: f32,
+}
+
+/// A particle's place while relaxation moves it.
+#[derive(Clone, Copy)]
+struct Spot {
+    triangle: u32,
+    bary: Vec2,
+    position: Vec3,
+    /// Of the triangle's plane.
+    normal: Vec3,
+}
+
+impl poisson::OnSurface for Spot {
+    fn position(&self) -> Vec3 {
+        self.position
+    }
+    fn normal(&self) -> Vec3 {
+        self.normal
+    }
 }
 
 /// Seeds one layer. Deterministic in (surface, seed, placement), whatever the thread count.
@@ -277,9 +300,17 @@ pub fn seed_layer(
     // Relaxation moves the particles along the surface (never onto an unselected part or where a
     // hard mask is zero), so their closest pairs spread apart. Where a soft mask thinned them,
     // their spacing is 1/√mask wider (bounded, so a faint mask does not make the grid coarse).
-    let mut located: Vec<(u32, Vec2)> = kept
+    let mut located: Vec<Spot> = kept
         .iter()
-        .map(|&i| (candidates[i as usize].triangle, candidates[i as usize].bary))
+        .map(|&i| {
+            let c = &candidates[i as usize];
+            Spot {
+                triangle: c.triangle,
+                bary: c.bary,
+                position: c.position,
+                normal: c.face_normal,
+            }
+        })
         .collect();
     let spacing: Vec<f32> = kept
         .iter()
@@ -301,30 +332,39 @@ pub fn seed_layer(
     };
     poisson::relax(
         &mut located,
-        |&(t, bary)| surface.position(t as usize, bary),
-        |&(t, bary), push| {
-            let n = surface.face_normal(t as usize);
-            let along = push - n * push.dot(n);
-            let length = along.length();
-            if length.is_nan() || length <= 0.0 {
-                return (t, bary);
+        |spot, step| {
+            let length = step.length();
+            if !(length > 0.0 && length.is_finite()) {
+                return *spot;
             }
-            let s = walk::slide(surface, adjacency, t as usize, bary, along / length, length, 0.0);
+            let s = walk::slide(
+                surface,
+                adjacency,
+                spot.triangle as usize,
+                spot.bary,
+                step / length,
+                length,
+                -1.0,
+            );
             if allowed(s.triangle, s.bary) {
-                (s.triangle as u32, s.bary)
+                Spot {
+                    triangle: s.triangle as u32,
+                    bary: s.bary,
+                    position: surface.position(s.triangle, s.bary),
+                    normal: surface.face_normal(s.triangle),
+                }
             } else {
-                (t, bary)
+                *spot
             }
         },
         (!uniform || soft).then_some(&spacing[..]),
         area,
     );
-
     located
         .iter()
         .zip(&kept)
         .enumerate()
-        .map(|(rank, (&(triangle, bary), &i))| {
+        .map(|(rank, (&Spot { triangle, bary, .. }, &i))| {
             let (position, normal, _) = surface.point(triangle as usize, bary);
             let mut p = Particle {
                 position,
@@ -392,6 +432,7 @@ fn generate(
                     triangle: t,
                     bary,
                     position,
+                    face_normal: surface.face_normal(t as usize),
                     scale,
                     mask,
                 })

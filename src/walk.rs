@@ -118,12 +118,21 @@ pub fn slide(
 ) -> Slide {
     let (mut t, mut bary, mut d) = (t, bary, dir);
     let mut remaining = length;
+    // The edge of `t` the walk came in by, and how many edges in a row it crossed without moving
+    // (by less than `still`).
+    let (mut entry, mut stuck): (Option<usize>, u32) = (None, 0);
+    let still = 1e-4 * length;
     for _ in 0..64 {
-        let [a, b, c] = surface.triangles[t].map(|i| surface.positions[i as usize]);
-        let (e1, e2) = (b - a, c - a);
+        if stuck >= 4 {
+            // Caught at a vertex, going round its fan: step a hair into the triangle.
+            bary = bary.lerp(Vec2::splat(1.0 / 3.0), 1e-3);
+            (entry, stuck) = (None, 0);
+        }
+        let tri: [Vec3; 3] = surface.triangles[t].map(|i| surface.positions[i as usize]);
+        let [a, b, _] = tri;
+        let (e1, e2) = (b - a, tri[2] - a);
         // Barycentric velocity (du, dv) of direction d within the triangle's plane.
-        let (g11, g12, g22) = (e1.dot(e1), e1.dot(e2), e2.dot(e2));
-        let det = g11 * g22 - g12 * g12;
+        let (g11, g12, g22, det) = gram(surface, t);
         if det <= 0.0 {
             return Slide {
                 triangle: t,
@@ -132,18 +141,46 @@ pub fn slide(
                 end: SlideEnd::Crease,
             };
         }
-        let (r1, r2) = (d.dot(e1), d.dot(e2));
-        let vel = Vec2::new(g22 * r1 - g12 * r2, g11 * r2 - g12 * r1) / det;
-        let w0 = 1.0 - bary.x - bary.y;
-        // Distance along d to each edge: where a barycentric weight reaches zero.
-        let mut exit = (f32::INFINITY, 3usize);
-        for (weight, rate, edge) in [(w0, -(vel.x + vel.y), 1usize), (bary.x, vel.x, 2), (bary.y, vel.y, 0)] {
-            if rate < 0.0 {
-                let s = -weight / rate;
-                if s < exit.0 {
-                    exit = (s.max(0.0), edge);
+        let velocity = |d: Vec3| {
+            let (r1, r2) = (d.dot(e1), d.dot(e2));
+            Vec2::new(g22 * r1 - g12 * r2, g11 * r2 - g12 * r1) / det
+        };
+        // Distance along d to each edge but `skip`: where a barycentric weight reaches zero.
+        let exit_of = |vel: Vec2, skip: Option<usize>| {
+            let w0 = 1.0 - bary.x - bary.y;
+            let mut exit = (f32::INFINITY, 3usize);
+            for (weight, rate, edge) in [(w0, -(vel.x + vel.y), 1usize), (bary.x, vel.x, 2), (bary.y, vel.y, 0)] {
+                if rate < 0.0 && skip != Some(edge) {
+                    let s = -weight / rate;
+                    if s < exit.0 {
+                        exit = (s.max(0.0), edge);
+                    }
                 }
             }
+            exit
+        };
+        let mut vel = velocity(d);
+        let mut exit = exit_of(vel, None);
+        if let Some(e) = entry
+            && exit.1 == e
+            && exit.0 <= still
+        {
+            // Across a fold the direction, turned into this plane, can point straight back over
+            // the edge it came in by (and would turn back again on the other side): follow the
+            // edge instead.
+            let along = (tri[(e + 1) % 3] - tri[e]).normalize_or_zero();
+            let toward = d.dot(along);
+            if along == Vec3::ZERO || toward == 0.0 {
+                return Slide {
+                    triangle: t,
+                    bary,
+                    dir: d,
+                    end: SlideEnd::Crease,
+                };
+            }
+            d = along * toward.signum();
+            vel = velocity(d);
+            exit = exit_of(vel, Some(e));
         }
         if exit.0 >= remaining {
             return Slide {
@@ -155,6 +192,7 @@ pub fn slide(
         }
         bary = clamp_bary(bary + vel * exit.0);
         remaining -= exit.0;
+        stuck = if exit.0 > still { 0 } else { stuck + 1 };
         let Some(next) = adjacency.across(t, exit.1) else {
             return Slide {
                 triangle: t,
@@ -163,6 +201,31 @@ pub fn slide(
                 end: SlideEnd::OpenEdge { remaining },
             };
         };
+        let pos = a + e1 * bary.x + e2 * bary.y;
+        // Slivers too thin for f32 barycentrics have no plane to walk in, and no width: pass
+        // through them to the first proper triangle ahead.
+        let (mut from, mut next) = (t, next);
+        for hop in 0.. {
+            if gram(surface, next).3 > 0.0 {
+                break;
+            }
+            let ahead = |m: usize| (centroid(surface, m) - pos).dot(d);
+            let beyond = (0..3)
+                .filter_map(|e| adjacency.across(next, e))
+                .filter(|&m| m != from)
+                .max_by(|&m, &k| ahead(m).total_cmp(&ahead(k)));
+            match beyond {
+                Some(m) if hop < 8 => (from, next) = (next, m),
+                _ => {
+                    return Slide {
+                        triangle: t,
+                        bary,
+                        dir: d,
+                        end: SlideEnd::Crease,
+                    };
+                }
+            }
+        }
         let n_new = surface.face_normal(next);
         if surface.face_normal(t).dot(n_new) < min_turn_cos {
             return Slide {
@@ -172,9 +235,21 @@ pub fn slide(
                 end: SlideEnd::Crease,
             };
         }
-        let pos = a + e1 * bary.x + e2 * bary.y;
-        t = next;
-        bary = barycentric(surface, t, pos);
+        entry = (0..3).find(|&e| adjacency.across(next, e) == Some(from));
+        let arrival = match entry {
+            Some(e) if from == t => across_edge(surface, t, bary, exit.1, next, e),
+            _ => barycentric(surface, next, pos),
+        };
+        if surface.position(next, arrival).distance(pos) > 1e-3 * longest_edge(surface, next) {
+            // The point does not lie on the triangle across (rounding in a sliver): stop here.
+            return Slide {
+                triangle: t,
+                bary,
+                dir: d,
+                end: SlideEnd::Crease,
+            };
+        }
+        (t, bary) = (next, arrival);
         d = (d - n_new * d.dot(n_new)).try_normalize().unwrap_or(d);
     }
     Slide {
@@ -183,6 +258,28 @@ pub fn slide(
         dir: d,
         end: SlideEnd::Arrived,
     }
+}
+
+/// The Gram matrix (e1·e1, e1·e2, e2·e2) of triangle `t`'s edges from its first vertex, and its
+/// determinant (not positive for a triangle too thin to hold barycentrics in f32).
+fn gram(surface: &Surface, t: usize) -> (f32, f32, f32, f32) {
+    let [a, b, c] = surface.triangles[t].map(|i| surface.positions[i as usize]);
+    let (e1, e2) = (b - a, c - a);
+    let (g11, g12, g22) = (e1.dot(e1), e1.dot(e2), e2.dot(e2));
+    (g11, g12, g22, g11 * g22 - g12 * g12)
+}
+
+fn centroid(surface: &Surface, t: usize) -> Vec3 {
+    surface.triangles[t]
+        .map(|i| surface.positions[i as usize])
+        .iter()
+        .sum::<Vec3>()
+        / 3.0
+}
+
+fn longest_edge(surface: &Surface, t: usize) -> f32 {
+    let [a, b, c] = surface.triangles[t].map(|i| surface.positions[i as usize]);
+    a.distance(b).max(b.distance(c)).max(c.distance(a))
 }
 
 /// Barycentrics pulled back inside the triangle (rounding at an edge can step just outside).
@@ -196,10 +293,31 @@ fn clamp_bary(uv: Vec2) -> Vec2 {
 fn barycentric(surface: &Surface, t: usize, p: Vec3) -> Vec2 {
     let [a, b, c] = surface.triangles[t].map(|i| surface.positions[i as usize]);
     let (e1, e2, q) = (b - a, c - a, p - a);
-    let (g11, g12, g22) = (e1.dot(e1), e1.dot(e2), e2.dot(e2));
-    let det = (g11 * g22 - g12 * g12).max(1e-30);
-    let (r1, r2) = (q.dot(e1), q.dot(e2));
-    clamp_bary(Vec2::new(g22 * r1 - g12 * r2, g11 * r2 - g12 * r1) / det)
+    // By cross products rather than the Gram matrix, whose condition number is the square of the
+    // triangle's: slivers keep their precision.
+    let n = e1.cross(e2);
+    let nn = n.dot(n).max(1e-30);
+    clamp_bary(Vec2::new(q.cross(e2).dot(n), e1.cross(q).dot(n)) / nn)
+}
+
+/// Barycentrics in triangle `to` of the point at barycentrics `bary` on edge `edge` of triangle
+/// `from`, which `to` shares: the same fraction along the shared edge, exactly.
+fn across_edge(surface: &Surface, from: usize, bary: Vec2, edge: usize, to: usize, to_edge: usize) -> Vec2 {
+    let w = [1.0 - bary.x - bary.y, bary.x, bary.y];
+    let (w_start, w_end) = (w[edge], w[(edge + 1) % 3]);
+    let sum = w_start + w_end;
+    let along = if sum > 0.0 { w_end / sum } else { 0.5 };
+    let start = surface.positions[surface.triangles[from][edge] as usize];
+    let corner = |k: usize| surface.positions[surface.triangles[to][k] as usize];
+    let (k0, k1) = (to_edge, (to_edge + 1) % 3);
+    let mut v = [0.0f32; 3];
+    // The shared edge may run either way round in `to`.
+    if corner(k0).distance_squared(start) <= corner(k1).distance_squared(start) {
+        (v[k0], v[k1]) = (1.0 - along, along);
+    } else {
+        (v[k0], v[k1]) = (along, 1.0 - along);
+    }
+    Vec2::new(v[1], v[2])
 }
 
 #[cfg(test)]
@@ -246,6 +364,57 @@ mod tests {
                 d(a).total_cmp(&d(b))
             })
             .unwrap()
+    }
+
+    /// Vertical strips of the unit square's right half, each half as wide as the last, down to
+    /// widths at f32 resolution near x = 1 (slivers of aspect ratio up to 10^7).
+    fn strips() -> Surface {
+        let mut m = MeshData::new(vec![Part {
+            name: "strips".into(),
+            base_color: Vec3::ONE,
+            texture: None,
+        }]);
+        let mut xs = vec![0.5f32];
+        let mut w = 0.25f32;
+        while xs[xs.len() - 1] + w < 1.0 - 1e-7 {
+            xs.push(xs[xs.len() - 1] + w);
+            w *= 0.5;
+        }
+        xs.push(1.0);
+        let p: Vec<Vec3> = xs
+            .iter()
+            .flat_map(|&x| [Vec3::new(x, 0.0, 0.0), Vec3::new(x, 1.0, 0.0)])
+            .collect();
+        let tris: Vec<[u32; 3]> = (1..xs.len() as u32)
+            .flat_map(|k| {
+                let (a, b, c, d) = (2 * k - 2, 2 * k - 1, 2 * k, 2 * k + 1);
+                [[a, c, d], [a, d, b]]
+            })
+            .collect();
+        m.append(0, Vertices::new(&p), tris);
+        Surface::assemble(vec![("strips".into(), Mat4::IDENTITY, m)])
+    }
+
+    #[test]
+    fn walks_straight_through_slivers() {
+        // A walk in a plane ends near the straight line it set out along, not much farther than
+        // its length, however thin the triangles it crosses. Strips narrower than about 1e-6 are
+        // degenerate in f32 and passed through, which costs up to ~1e-4 of accuracy; the walk
+        // before slivers were handled jumped by up to 0.6.
+        let s = strips();
+        let adj = Adjacency::new(&s);
+        for k in 0..40 {
+            let start = Vec3::new(0.998 + 1e-5 * k as f32, 0.1 + 0.02 * k as f32, 0.0);
+            let angle = -1.2 + 0.06 * k as f32;
+            let dir = Vec3::new(angle.cos(), angle.sin(), 0.0);
+            let (t, bary) = locate(&s, start);
+            let from = s.position(t, bary);
+            let end = slide(&s, &adj, t, bary, dir, 0.0015, -1.0);
+            let off = s.position(end.triangle, end.bary) - from;
+            let across = off.cross(dir).length();
+            assert!(across < 5e-4, "walk {k} left its line by {across}: {end:?}");
+            assert!(off.length() <= 0.0015 + 5e-4, "walk {k} went {}", off.length());
+        }
     }
 
     #[test]

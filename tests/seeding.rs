@@ -104,7 +104,8 @@ fn density_ignores_triangle_sizes_and_uvs() {
             .all(|p| p.position.z == 0.0 && (0.0..=1.0).contains(&p.position.x))
     );
     let st = seed::stats(&s, &[], &ps);
-    assert!(st.relative_radius >= 0.70, "relative radius {}", st.relative_radius);
+    // The issue asks 0.70; the relaxation reaches its last level's 0.76 (a margin for regressions).
+    assert!(st.relative_radius >= 0.74, "relative radius {}", st.relative_radius);
     eprintln!("graded square: {st:?}");
     assert!(
         st.density_cv < 0.03,
@@ -208,7 +209,7 @@ fn retriangulating_the_surface_keeps_density_and_spacing() {
     assert!((density(&sa) / density(&sb) - 1.0).abs() < 0.01, "{sa:?} {sb:?}");
     assert!((sa.relative_radius - sb.relative_radius).abs() < 0.08, "{sa:?} {sb:?}");
     assert!(
-        sa.relative_radius >= 0.70 && sb.relative_radius >= 0.70,
+        sa.relative_radius >= 0.74 && sb.relative_radius >= 0.74,
         "{sa:?} {sb:?}"
     );
     assert!((sa.mean_nearest - sb.mean_nearest).abs() < 0.02, "{sa:?} {sb:?}");
@@ -339,7 +340,10 @@ fn real_head_scan_is_seeded_evenly() {
     let st = seed::stats(&s, &[], &ps);
     // Euclidean spacing thins folds a little (hair curls), so small triangles hold slightly fewer.
     assert!(st.density_cv < 0.05, "{st:?}");
-    assert!(st.mean_nearest > 0.75, "{st:?}");
+    assert!(st.mean_nearest > 0.80, "{st:?}");
+    // Pairs facing each other across thin parts (ears) part sideways, so the scan's closest pair
+    // is no closer than a plane's.
+    assert!(st.relative_radius >= 0.74, "{st:?}");
 }
 
 #[test]
