@@ -276,9 +276,13 @@ pub fn seed_layer(
         .into_iter()
         .filter(|c| c.mask > 0.0)
         .collect();
-    let points: Vec<Vec3> = candidates.iter().map(|c| c.position).collect();
-    let scales: Vec<f32> = candidates.iter().map(|c| c.scale).collect();
+    let points: Vec<Vec3> = candidates.par_iter().map(|c| c.position).collect();
     let uniform = place.density.is_empty();
+    let scales: Vec<f32> = if uniform {
+        Vec::new()
+    } else {
+        candidates.par_iter().map(|c| c.scale).collect()
+    };
     let kept = poisson::eliminate(&points, (!uniform).then_some(&scales[..]), effective, target);
 
     // Soft masks thin the set in blue-noise order, so the density follows the mask.
@@ -337,7 +341,7 @@ pub fn seed_layer(
             if !(length > 0.0 && length.is_finite()) {
                 return *spot;
             }
-            let s = walk::slide(
+            let stop = walk::slide(
                 surface,
                 adjacency,
                 spot.triangle as usize,
@@ -346,6 +350,7 @@ pub fn seed_layer(
                 length,
                 -1.0,
             );
+            let s = walk::along_border(surface, adjacency, stop, -1.0);
             if allowed(s.triangle, s.bary) {
                 Spot {
                     triangle: s.triangle as u32,
@@ -410,6 +415,11 @@ fn generate(
         .enumerate()
         .flat_map_iter(|(k, &t)| {
             let n = offsets[k + 1] - offsets[k];
+            let face_normal = if n > 0 {
+                surface.face_normal(t as usize)
+            } else {
+                Vec3::Z
+            };
             (0..n).filter_map(move |j| {
                 let mut s = Stream::new(hash(&[key[0], key[1], key.get(2).copied().unwrap_or(0), t as u64, j]));
                 let (mut u, mut v) = (s.f32(), s.f32());
@@ -417,7 +427,7 @@ fn generate(
                     (u, v) = (1.0 - u, 1.0 - v);
                 }
                 let bary = Vec2::new(u, v);
-                let (position, normal, uv) = surface.point(t as usize, bary);
+                let position = surface.position(t as usize, bary);
                 let scale = place.density.iter().fold(1.0f32, |acc, d| {
                     acc * (1.0 + (d.scale - 1.0) * d.region.weight(position))
                 });
@@ -425,14 +435,20 @@ fn generate(
                 if ratio < 1.0 && s.f32() >= ratio * ratio {
                     return None;
                 }
-                let mask = place.masks.iter().fold(1.0f32, |acc, m| {
-                    acc * mask_value(m, surface, curvature, t as usize, bary, position, normal, uv)
-                });
+                // Normal and UV only for the masks that read them.
+                let mask = if place.masks.is_empty() {
+                    1.0
+                } else {
+                    let (_, normal, uv) = surface.point(t as usize, bary);
+                    place.masks.iter().fold(1.0f32, |acc, m| {
+                        acc * mask_value(m, surface, curvature, t as usize, bary, position, normal, uv)
+                    })
+                };
                 Some(Candidate {
                     triangle: t,
                     bary,
                     position,
-                    face_normal: surface.face_normal(t as usize),
+                    face_normal,
                     scale,
                     mask,
                 })

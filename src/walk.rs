@@ -260,6 +260,38 @@ pub fn slide(
     }
 }
 
+/// Carries on a [`slide`] that stopped at an open edge (a border of the mesh) along that edge, by
+/// the part of the rest that runs along it: the relaxation presses points along a border instead
+/// of stopping them there. Any other slide is returned as it is.
+pub fn along_border(surface: &Surface, adjacency: &Adjacency, first: Slide, min_turn_cos: f32) -> Slide {
+    let SlideEnd::OpenEdge { remaining } = first.end else {
+        return first;
+    };
+    let tri: [Vec3; 3] = surface.triangles[first.triangle].map(|i| surface.positions[i as usize]);
+    let w = [1.0 - first.bary.x - first.bary.y, first.bary.x, first.bary.y];
+    // The edge the walk stopped on: the one whose opposite corner has the least weight.
+    let edge = (0..3)
+        .min_by(|&i, &k| w[(i + 2) % 3].total_cmp(&w[(k + 2) % 3]))
+        .unwrap_or(0);
+    let along = (tri[(edge + 1) % 3] - tri[edge]).normalize_or_zero();
+    let toward = first.dir.dot(along);
+    if along == Vec3::ZERO || toward == 0.0 {
+        return first;
+    }
+    // A hair inside, so that running along the edge does not read as leaving by it.
+    let inside = first.bary.lerp(Vec2::splat(1.0 / 3.0), 1e-4);
+    let length = remaining * toward.abs();
+    slide(
+        surface,
+        adjacency,
+        first.triangle,
+        inside,
+        along * toward.signum(),
+        length,
+        min_turn_cos,
+    )
+}
+
 /// The Gram matrix (e1·e1, e1·e2, e2·e2) of triangle `t`'s edges from its first vertex, and its
 /// determinant (not positive for a triangle too thin to hold barycentrics in f32).
 fn gram(surface: &Surface, t: usize) -> (f32, f32, f32, f32) {
@@ -415,6 +447,21 @@ mod tests {
             assert!(across < 5e-4, "walk {k} left its line by {across}: {end:?}");
             assert!(off.length() <= 0.0015 + 5e-4, "walk {k} went {}", off.length());
         }
+    }
+
+    #[test]
+    fn presses_along_a_border() {
+        // Into the bottom border at 0.8 down per unit: it meets it after 0.0625 of the 0.2, then
+        // runs along it by the along-border part of the rest, 0.6 * 0.1375.
+        let s = seamed_square(8);
+        let adj = Adjacency::new(&s);
+        let (t, bary) = locate(&s, Vec3::new(0.5, 0.05, 0.0));
+        let dir = Vec3::new(0.6, -0.8, 0.0);
+        let stop = slide(&s, &adj, t, bary, dir, 0.2, -1.0);
+        assert!(matches!(stop.end, SlideEnd::OpenEdge { .. }), "{stop:?}");
+        let end = along_border(&s, &adj, stop, -1.0);
+        let at = s.position(end.triangle, end.bary);
+        assert!(at.distance(Vec3::new(0.62, 0.0, 0.0)) < 1e-4, "ended at {at}");
     }
 
     #[test]
