@@ -953,15 +953,21 @@ fn run<const SCALED: bool>(grid: &mut Columns, r_max: f32, range: f32, frac: f32
 }
 
 /// Relaxation schedule after elimination: pairs closer than `tau * d_max_ij` push each other
-/// apart, for this many Jacobi iterations per `tau`, in the points' tangent planes.
+/// apart, for this many Jacobi iterations per `tau`, in the points' tangent planes. The relative
+/// radius ends at the last `tau` (0.76 measured on planes, spheres and head scans); ending at 0.74
+/// after (0.80, 1), (0.76, 3), (0.74, 6) is about 0.1 s faster per 1M points and leaves the mean
+/// nearest neighbour at 0.79 `d_max` instead of 0.82.
 const RELAX_SCHEDULE: [(f32, usize); 3] = [(0.85, 2), (0.80, 4), (0.76, 8)];
 /// Iterations at the last `tau` on the surface itself, after the tangent-plane steps are carried
-/// over to it (where the surface curves away from the plane, a few pairs end closer than planned).
+/// over to it (where the surface curves away from the plane, a few pairs end closer than planned;
+/// 1 in 500 points moves here, for 4 iterations: relative radius 0.71, 12: 0.75, 30: 0.76).
 const REPAIR_ITERATIONS: usize = 30;
 /// Farthest a point may drift from its eliminated position, in units of its own `d_max`: bounds
-/// the neighbour lists, and keeps the density field where elimination put it.
+/// the neighbour lists, and keeps the density field where elimination put it (0.15 stalls points
+/// in the clumps that elimination from few candidates leaves).
 const MAX_DRIFT: f32 = 0.35;
-/// Over-relaxation of the Jacobi pushes (1 = each pair asks for exactly its overlap).
+/// Over-relaxation of the Jacobi pushes (1 = each pair asks for exactly its overlap; 1.3 needed a
+/// sixth fewer moves and gave a higher relative radius in a 2D test).
 const OVER_RELAX: f32 = 1.3;
 
 /// Each point's neighbours within reach, in slot order: `near[start[j]..start[j + 1]]`.

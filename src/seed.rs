@@ -305,7 +305,7 @@ pub fn seed_layer(
     // hard mask is zero), so their closest pairs spread apart. Where a soft mask thinned them,
     // their spacing is 1/√mask wider (bounded, so a faint mask does not make the grid coarse).
     let mut located: Vec<Spot> = kept
-        .iter()
+        .par_iter()
         .map(|&i| {
             let c = &candidates[i as usize];
             Spot {
@@ -317,7 +317,7 @@ pub fn seed_layer(
         })
         .collect();
     let spacing: Vec<f32> = kept
-        .iter()
+        .par_iter()
         .map(|&i| {
             let c = &candidates[i as usize];
             c.scale / c.mask.clamp(1.0 / 16.0, 1.0).sqrt()
@@ -366,7 +366,7 @@ pub fn seed_layer(
         area,
     );
     located
-        .iter()
+        .par_iter()
         .zip(&kept)
         .enumerate()
         .map(|(rank, (&Spot { triangle, bary, .. }, &i))| {
