@@ -106,7 +106,9 @@ pub struct Slide {
 /// Slides `length` from barycentric `bary` of triangle `t` along the unit tangent `dir`,
 /// crossing edges into neighbouring triangles (at most 64) and turning the direction into each
 /// new triangle's plane. Stops before a triangle whose face normal turns from the last one by
-/// more than `acos(min_turn_cos)`.
+/// more than `acos(min_turn_cos)`. Where a fold turns the direction back over the edge it came in
+/// by, it follows that edge; triangles too thin for f32 are passed through; a crossing that would
+/// land off the next triangle (rounding in slivers) stops the walk rather than jumping.
 pub fn slide(
     surface: &Surface,
     adjacency: &Adjacency,
