@@ -95,7 +95,7 @@ enum Command {
     },
     /// Compute the tangent flow field of a mesh or scene and write it as a PLY mesh (x y z tx ty tz confidence per vertex).
     #[command(
-        after_help = "A bare mesh is in its own units, without guides. A scene is the whole model in world units, steered by the\nscene's guides; with --mode scene (its default) each vertex takes the field of the layer that paints its part,\nexactly as a render does. The PLY keeps the vertices and triangles, so a viewer shows the field on the surface.\n\nExamples:\n  impasto flow bust.obj --mode curvature-max -o bust-flow.ply\n  impasto flow scenes/portrait.toml -o portrait-flow.ply"
+        after_help = "A bare mesh is in its own units, without guides. A scene is the whole model in world units, steered by the\nscene's guides; with --mode scene (its default) each vertex takes the field of the layer that paints its part,\nexactly as a render does. The PLY keeps the vertices and triangles, so a viewer shows the field on the surface.\n\nExamples:\n  impasto flow bust.obj --mode curvature-max -o bust-flow.ply\n  impasto flow scenes/portrait.toml -o portrait-flow.ply\n  impasto flow scenes/portrait.toml --set layer.hair.flow=curvature-min -o hair-min.ply"
     )]
     Flow {
         /// Scene file or mesh (.obj, .gltf, .glb).
@@ -107,6 +107,9 @@ enum Command {
         /// layer's own (scene; only for a scene file). Default: scene for a scene, curvature-min for a mesh.
         #[arg(long, value_parser = ["curvature-min", "curvature-max", "scene"])]
         mode: Option<String>,
+        /// Override a key of the scene file: KEY=VALUE (repeatable), e.g. layer.hair.flow=curvature-min.
+        #[arg(long = "set", value_name = "KEY=VALUE")]
+        sets: Vec<String>,
     },
     /// Write the built-in brush catalogue (9 brushes: an opacity and a height PNG profile each) into a folder.
     Brushes {
@@ -134,7 +137,12 @@ fn run(cli: Cli) -> Result<(), Error> {
             }
             Ok(())
         }
-        Command::Flow { input, output, mode } => flow(&input, &output, mode.as_deref()),
+        Command::Flow {
+            input,
+            output,
+            mode,
+            sets,
+        } => flow(&input, &output, mode.as_deref(), &sets),
         Command::Particles {
             input,
             output,
@@ -315,7 +323,7 @@ fn particles(
 
 /// `impasto flow`: the flow field of a mesh or of a scene's model as a PLY mesh, for inspecting
 /// what strokes will follow.
-fn flow(input: &Path, out: &Path, mode: Option<&str>) -> Result<(), Error> {
+fn flow(input: &Path, out: &Path, mode: Option<&str>, sets: &[String]) -> Result<(), Error> {
     use impasto::flow::{self, FlowMode, Topology};
     use impasto::geometry::Surface;
     let curvature = mode.and_then(FlowMode::parse);
@@ -326,11 +334,17 @@ fn flow(input: &Path, out: &Path, mode: Option<&str>) -> Result<(), Error> {
                 input.display()
             )));
         }
+        if let Some(set) = sets.first() {
+            return Err(Error::Usage(format!(
+                "--set {set}: {} is a bare mesh, which has no scene keys to override; --set takes a scene file (.toml)",
+                input.display()
+            )));
+        }
         let surface = Surface::assemble(impasto::load::load_mesh_file(input)?);
         let field = flow::compute(&Topology::new(&surface), curvature.unwrap_or(FlowMode::CurvatureMin));
         (surface, field)
     } else {
-        let scene = Scene::load(input, &[])?;
+        let scene = Scene::load(input, sets)?;
         let (surface, _) = impasto::render::load_surface(&scene)?;
         let topo = Topology::new(&surface);
         let field = match curvature {

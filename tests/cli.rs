@@ -321,6 +321,11 @@ fn flow_command_writes_the_field_as_a_ply_mesh() {
             "--mode curvature-min",
         ],
     );
+    assert_fails_cleanly(
+        &["flow", obj.to_str().unwrap(), "--set", "seed=3"],
+        &dir.join("bad.ply"),
+        &["--set seed=3", "octa.obj", "bare mesh"],
+    );
 }
 
 /// The tangents of a flow PLY, after checking that its header declares `positions.len()` vertices
@@ -419,4 +424,6 @@ fn flow_of_a_scene_is_the_field_its_layers_paint_with() {
     );
     // One mode for the whole model, still steered by the scene's guide.
     assert_eq!(&run(&["--mode", "curvature-max"], "max.ply"), max);
+    // A scene key overridden on the command line: the hair layer now paints along the form too.
+    assert_eq!(&run(&["--set", "layer.hair.flow=curvature-min"], "set.ply"), min);
 }
