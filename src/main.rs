@@ -265,6 +265,7 @@ fn particles(
     let mut all = Vec::new();
     let mut report = Vec::new();
     if is_mesh_path(input) {
+        no_sets_on_mesh(input, sets)?;
         let surface = Surface::assemble(impasto::load::load_mesh_file(input)?);
         let place = Placement::uniform(0, Vec::new(), count.unwrap_or(Count::Amount(100_000)));
         let adjacency = impasto::walk::Adjacency::new(&surface);
@@ -323,6 +324,17 @@ fn particles(
 
 /// `impasto flow`: the flow field of a mesh or of a scene's model as a PLY mesh, for inspecting
 /// what strokes will follow.
+/// `--set` overrides scene keys; a bare mesh has none, so saying it is a mistake worth reporting.
+fn no_sets_on_mesh(input: &Path, sets: &[String]) -> Result<(), Error> {
+    match sets.first() {
+        Some(set) => Err(Error::Usage(format!(
+            "--set {set}: {} is a bare mesh, which has no scene keys to override; --set takes a scene file (.toml)",
+            input.display()
+        ))),
+        None => Ok(()),
+    }
+}
+
 fn flow(input: &Path, out: &Path, mode: Option<&str>, sets: &[String]) -> Result<(), Error> {
     use impasto::flow::{self, FlowMode, Topology};
     use impasto::geometry::Surface;
@@ -334,12 +346,7 @@ fn flow(input: &Path, out: &Path, mode: Option<&str>, sets: &[String]) -> Result
                 input.display()
             )));
         }
-        if let Some(set) = sets.first() {
-            return Err(Error::Usage(format!(
-                "--set {set}: {} is a bare mesh, which has no scene keys to override; --set takes a scene file (.toml)",
-                input.display()
-            )));
-        }
+        no_sets_on_mesh(input, sets)?;
         let surface = Surface::assemble(impasto::load::load_mesh_file(input)?);
         let field = flow::compute(&Topology::new(&surface), curvature.unwrap_or(FlowMode::CurvatureMin));
         (surface, field)

@@ -229,6 +229,11 @@ fn particles_command_writes_ply_and_stats() {
         .output()
         .unwrap();
     assert!(!out.status.success() && String::from_utf8_lossy(&out.stderr).contains("no such layer"));
+    assert_fails_cleanly(
+        &["particles", obj.to_str().unwrap(), "--set", "seed=3"],
+        &dir.join("r.ply"),
+        &["--set seed=3", "quad.obj", "bare mesh"],
+    );
 }
 
 #[test]
