@@ -300,14 +300,19 @@ impl Surface {
         bounds(&self.positions)
     }
 
+    /// The positions of triangle `t`'s three corners.
+    pub fn corners(&self, t: usize) -> [Vec3; 3] {
+        self.triangles[t].map(|i| self.positions[i as usize])
+    }
+
     pub fn triangle_area(&self, t: usize) -> f32 {
-        let [a, b, c] = self.triangles[t].map(|i| self.positions[i as usize]);
+        let [a, b, c] = self.corners(t);
         0.5 * (b - a).cross(c - a).length()
     }
 
     /// Position at barycentric (u, v) of triangle `t`.
     pub fn position(&self, t: usize, bary: Vec2) -> Vec3 {
-        let [a, b, c] = self.triangles[t].map(|i| self.positions[i as usize]);
+        let [a, b, c] = self.corners(t);
         a * (1.0 - bary.x - bary.y) + b * bary.x + c * bary.y
     }
 
@@ -329,7 +334,7 @@ impl Surface {
     }
 
     pub fn face_normal(&self, t: usize) -> Vec3 {
-        let [a, b, c] = self.triangles[t].map(|i| self.positions[i as usize]);
+        let [a, b, c] = self.corners(t);
         (b - a).cross(c - a).try_normalize().unwrap_or(Vec3::Y)
     }
 

@@ -14,8 +14,9 @@
 //! alone cannot do (it only removes points).
 //!
 //! The timings below are from the sessions that tuned the sweep, with 4 candidates
-//! per point; the seeding now uses 2.5 (see `seed`). Speed, 1M kept of 4M uniform candidates on a unit sphere, release build,
-//! 2-core dev VM (another job often running beside), medians: **2.1 s** (grid
+//! per point; the seeding now uses 2.5 (see `seed`). Speed, 1M kept of 4M uniform
+//! candidates on a unit sphere, release build, 2-core dev VM (another job often
+//! running beside), medians: **2.1 s** (grid
 //! build 0.16 s, initial weights 0.27 s on 2 threads, elimination 1.7 s
 //! single-threaded); a 1x1 plane 1.1 s; 100k of 400k 0.21 s. The sweep now runs
 //! stripes of rows in parallel (see `run`); on the 1.75M-triangle head with the
@@ -977,21 +978,20 @@ struct Neighbours {
 }
 
 impl Neighbours {
-    /// The slots within `reach * r_max * (s_j + s_k)` of each slot `j`, by grid queries.
-    fn build(grid: &Columns, points: &[Vec3], reach: f32, r_max: f32, range: f32) -> Self {
+    /// The slots within `unit * (scale_j + scale_k)` of each slot `j`, by grid queries.
+    fn build(grid: &Columns, points: &[Vec3], scale: &[f32], unit: f32, range: f32) -> Self {
         let n = points.len();
-        let scale = |k: usize| grid.scale.get(k).copied().unwrap_or(1.0);
         let lists: Vec<(Vec<u32>, Vec<u32>)> = (0..n.div_ceil(CHUNK))
             .into_par_iter()
             .map(|c| {
                 let mut finger = Finger::narrow();
                 let (mut counts, mut near) = (Vec::with_capacity(CHUNK), Vec::new());
                 for j in c * CHUNK..((c + 1) * CHUNK).min(n) {
-                    let (p, s_j) = (points[j], scale(j));
+                    let (p, s_j) = (points[j], scale[j]);
                     let before = near.len();
                     for &(s, e) in grid.runs(j, &grid.point(j), range, &mut finger) {
                         near.extend((s..e).filter(|&k| {
-                            let r = reach * r_max * (s_j + scale(k as usize));
+                            let r = unit * (s_j + scale[k as usize]);
                             k as usize != j && points[k as usize].distance_squared(p) < r * r
                         }));
                     }
@@ -1166,7 +1166,7 @@ where
     let mut slot_states: Vec<S> = grid.order.par_iter().map(|&i| states[i as usize]).collect();
     let origin: Vec<Vec3> = slot_states.par_iter().map(S::position).collect();
     let mut normals: Vec<Vec3> = slot_states.par_iter().map(S::normal).collect();
-    let neighbours = Neighbours::build(&grid, &origin, reach, r_max, range);
+    let neighbours = Neighbours::build(&grid, &origin, &scales, reach * r_max, range);
     let within_drift = |j: usize, q: Vec3| {
         let limit = MAX_DRIFT * 2.0 * r_max * scales[j];
         q.distance_squared(origin[j]) <= limit * limit

@@ -130,11 +130,11 @@ pub fn slide(
             bary = bary.lerp(Vec2::splat(1.0 / 3.0), 1e-3);
             (entry, stuck) = (None, 0);
         }
-        let tri: [Vec3; 3] = surface.triangles[t].map(|i| surface.positions[i as usize]);
+        let tri = surface.corners(t);
         let [a, b, _] = tri;
         let (e1, e2) = (b - a, tri[2] - a);
         // Barycentric velocity (du, dv) of direction d within the triangle's plane.
-        let (g11, g12, g22, det) = gram(surface, t);
+        let (g11, g12, g22, det) = gram(tri);
         if det <= 0.0 {
             return Slide {
                 triangle: t,
@@ -208,10 +208,10 @@ pub fn slide(
         // through them to the first proper triangle ahead.
         let (mut from, mut next) = (t, next);
         for hop in 0.. {
-            if gram(surface, next).3 > 0.0 {
+            if gram(surface.corners(next)).3 > 0.0 {
                 break;
             }
-            let ahead = |m: usize| (centroid(surface, m) - pos).dot(d);
+            let ahead = |m: usize| (surface.corners(m).iter().sum::<Vec3>() / 3.0 - pos).dot(d);
             let beyond = (0..3)
                 .filter_map(|e| adjacency.across(next, e))
                 .filter(|&m| m != from)
@@ -269,7 +269,7 @@ pub fn along_border(surface: &Surface, adjacency: &Adjacency, first: Slide, min_
     let SlideEnd::OpenEdge { remaining } = first.end else {
         return first;
     };
-    let tri: [Vec3; 3] = surface.triangles[first.triangle].map(|i| surface.positions[i as usize]);
+    let tri = surface.corners(first.triangle);
     let w = [1.0 - first.bary.x - first.bary.y, first.bary.x, first.bary.y];
     // The edge the walk stopped on: the one whose opposite corner has the least weight.
     let edge = (0..3)
@@ -294,25 +294,16 @@ pub fn along_border(surface: &Surface, adjacency: &Adjacency, first: Slide, min_
     )
 }
 
-/// The Gram matrix (e1·e1, e1·e2, e2·e2) of triangle `t`'s edges from its first vertex, and its
+/// The Gram matrix (e1·e1, e1·e2, e2·e2) of a triangle's edges from its first corner, and its
 /// determinant (not positive for a triangle too thin to hold barycentrics in f32).
-fn gram(surface: &Surface, t: usize) -> (f32, f32, f32, f32) {
-    let [a, b, c] = surface.triangles[t].map(|i| surface.positions[i as usize]);
+fn gram([a, b, c]: [Vec3; 3]) -> (f32, f32, f32, f32) {
     let (e1, e2) = (b - a, c - a);
     let (g11, g12, g22) = (e1.dot(e1), e1.dot(e2), e2.dot(e2));
     (g11, g12, g22, g11 * g22 - g12 * g12)
 }
 
-fn centroid(surface: &Surface, t: usize) -> Vec3 {
-    surface.triangles[t]
-        .map(|i| surface.positions[i as usize])
-        .iter()
-        .sum::<Vec3>()
-        / 3.0
-}
-
 fn longest_edge(surface: &Surface, t: usize) -> f32 {
-    let [a, b, c] = surface.triangles[t].map(|i| surface.positions[i as usize]);
+    let [a, b, c] = surface.corners(t);
     a.distance(b).max(b.distance(c)).max(c.distance(a))
 }
 
@@ -325,7 +316,7 @@ fn clamp_bary(uv: Vec2) -> Vec2 {
 
 /// Barycentric (u, v) of `p` projected into triangle `t`, clamped inside it.
 fn barycentric(surface: &Surface, t: usize, p: Vec3) -> Vec2 {
-    let [a, b, c] = surface.triangles[t].map(|i| surface.positions[i as usize]);
+    let [a, b, c] = surface.corners(t);
     let (e1, e2, q) = (b - a, c - a, p - a);
     // By cross products rather than the Gram matrix, whose condition number is the square of the
     // triangle's: slivers keep their precision.
