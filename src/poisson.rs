@@ -36,6 +36,7 @@
 //! * explicit SSE via `glam::Vec4` (4 lanes): 3.6 s;
 //! * scanning whole rows of 3 columns up to 160 points (whole columns up to
 //!   48) rather than searching along `c`: 2.3 s (24/12: 3.4 s; 96/32: 2.5 s);
+//!   no longer so since the sweep stopped querying the grid (below);
 //! * level step 2^-1/4, coarsened to 1/2 while candidates are few: best of
 //!   those tried (2^-1/2: 3.1 s, 2^-1/8: 2.6 s, no coarsening: 2.5 s);
 //! * a 3-stage software prefetch along the candidate list: no gain (2.25 s vs
@@ -43,6 +44,16 @@
 //!
 //! * sweeping each stripe until it settles before the next round: no gain
 //!   within the noise, not kept.
+//!
+//! Session 4, on the 1.75M-triangle head (2.5M candidates, 1M kept): the
+//! initial weights pass keeps each candidate's interacting pairs with their
+//! weights ([`Interactions`], ~9 per candidate, 8 bytes each), so a removal
+//! and a local-maximum test read one short list instead of querying the grid:
+//! sweep 0.68-0.71 s -> 0.25-0.29 s, weights pass 0.28 s -> 0.37-0.41 s. The
+//! queries of that pass go in slot order, so searching each column along `c`
+//! from the previous query's bounds beats scanning whole rows there. Levels
+//! after a full scan look only at the slots that scan found above half its
+//! threshold (weights only fall): sweep 0.30 -> 0.25 s (best of 6).
 //!
 //! Initial weights are computed in parallel (rayon), each one a fixed-order
 //! sum, and the sweep's stripes are fixed by the grid, so results do not depend
@@ -57,14 +68,10 @@ use rayon::prelude::*;
 const BETA: f64 = 0.65;
 const GAMMA: f64 = 1.5;
 
-/// Rows of three columns at most this long are scanned whole.
-const SHORT_RUN: usize = 160;
-/// Columns at most this long are scanned whole.
-const SHORT_COL: usize = 48;
 /// Kernel lane count (one SSE register, `glam::Vec4`).
 const LANES: usize = 4;
-/// Slots per entry of the sweep's block-maximum bound.
-const BLOCK: usize = 256;
+/// Bound of a full scan for the sweep's coming levels, relative to the level that made it.
+const LOOKAHEAD: f32 = 0.5;
 /// Rows of columns per stripe of the parallel sweep (at least 2, so that stripes two apart
 /// never touch the same slot).
 const STRIPE_ROWS: usize = 2;
@@ -74,24 +81,6 @@ const LEVEL_STEP: f32 = 0.840_896_4;
 const COARSE_STEP: f32 = 0.5;
 /// Finest level step before the exact endgame takes over.
 const MIN_LEVEL_GAP: f32 = 1e-3;
-
-/// Weight of a pair at squared distance `d2`, for `inv_dmax = 1 / d_max_ij`
-/// and `frac = d_min / d_max`; meaningful only for `d2 < d_max_ij^2` (callers
-/// mask the rest). `alpha = 8` by three squarings (no `powf`).
-#[inline(always)]
-fn pair_weight(d2: f32, inv_dmax: f32, frac: f32) -> f32 {
-    let t = (d2.sqrt() * inv_dmax).max(frac);
-    let u = 1.0 - t;
-    let u2 = u * u;
-    let u4 = u2 * u2;
-    u4 * u4
-}
-
-/// `v` if `keep`, else `+0.0`, without a branch (also when `v` is inf/NaN).
-#[inline(always)]
-fn masked(v: f32, keep: bool) -> f32 {
-    f32::from_bits(v.to_bits() & (keep as u32).wrapping_neg())
-}
 
 /// Non-positive or non-finite scales are treated as nominal (1).
 #[inline]
@@ -110,7 +99,7 @@ struct Columns {
     h: f32,
     /// `start[col]..start[col + 1]` are the slots of column `col = b * na + a`.
     start: Vec<u32>,
-    /// Per slot coordinates; a NaN in `xa` marks a removed candidate.
+    /// Per slot coordinates.
     xa: Vec<f32>,
     xb: Vec<f32>,
     xc: Vec<f32>,
@@ -125,32 +114,17 @@ struct Finger {
     center: usize,
     n: usize,
     runs: [(u32, u32); 9],
-    /// Column of each run, or `u32::MAX` for a whole row.
+    /// Column of each run.
     col: [u32; 9],
-    /// Rows of three columns (columns) at most this long are scanned whole.
-    short_run: usize,
-    short_col: usize,
 }
 
 impl Finger {
-    /// For the SIMD kernels, which scan short rows faster than they search them.
     fn new() -> Self {
         Finger {
             center: usize::MAX,
             n: 0,
             runs: [(0, 0); 9],
             col: [u32::MAX; 9],
-            short_run: SHORT_RUN,
-            short_col: SHORT_COL,
-        }
-    }
-
-    /// For scalar loops: every column is searched along `c`.
-    fn narrow() -> Self {
-        Finger {
-            short_run: 0,
-            short_col: 0,
-            ..Finger::new()
         }
     }
 }
@@ -316,60 +290,40 @@ impl Columns {
         (a, b)
     }
 
-    /// Slot runs holding every slot within `range` (<= `h`) of `p`: per row
-    /// of 3 adjacent columns either the whole row (when short) or, per
-    /// column, the part within `range` along `c`. Reuses `f` when `p` lies in
-    /// the same column as the previous query.
+    /// Slot runs holding every slot within `range` (<= `h`) of `p`: per column of the 3 x 3
+    /// around it, the part within `range` along `c`. Reuses `f` when `p` lies in the same column
+    /// as the previous query (the callers query in slot order, so the bounds move a few slots).
     #[inline(always)]
     fn runs<'f>(&self, j: usize, p: &[f32; 3], range: f32, f: &'f mut Finger) -> &'f [(u32, u32)] {
         let (ca, cb) = self.cell_of(p);
         let center = cb * self.na + ca;
         let (clo, chi) = (p[2] - range, p[2] + range);
         let c = &self.xc[..];
+        let seek = |col: usize, guess: (usize, usize)| {
+            let s = self.start[col] as usize;
+            let e = self.start[col + 1] as usize;
+            let lo = seek_lo(c, s, e, guess.0.clamp(s, e), clo);
+            let hi = seek_hi(c, lo, e, guess.1.clamp(lo, e), chi);
+            (lo as u32, hi as u32)
+        };
         if center == f.center {
             for k in 0..f.n {
-                let col = f.col[k];
-                if col != u32::MAX {
-                    let s = self.start[col as usize] as usize;
-                    let e = self.start[col as usize + 1] as usize;
-                    let lo = seek_lo(c, s, e, f.runs[k].0 as usize, clo);
-                    let hi = seek_hi(c, lo, e, (f.runs[k].1 as usize).max(lo), chi);
-                    f.runs[k] = (lo as u32, hi as u32);
-                }
+                let (lo, hi) = f.runs[k];
+                f.runs[k] = seek(f.col[k] as usize, (lo as usize, hi as usize));
             }
             return &f.runs[..f.n];
         }
-        let a0 = ca.saturating_sub(1);
-        let a1 = (ca + 1).min(self.na - 1);
-        let b0 = cb.saturating_sub(1);
-        let b1 = (cb + 1).min(self.nb - 1);
         let rel = self.rel_in_column(j, center);
         let mut k = 0;
-        for b in b0..=b1 {
-            let row = b * self.na;
-            let s = self.start[row + a0];
-            let e = self.start[row + a1 + 1];
-            if (e - s) as usize <= f.short_run {
-                f.runs[k] = (s, e);
-                f.col[k] = u32::MAX;
-                k += 1;
-                continue;
-            }
-            for a in a0..=a1 {
-                let s = self.start[row + a] as usize;
-                let e = self.start[row + a + 1] as usize;
-                if e - s <= f.short_col {
-                    f.runs[k] = (s as u32, e as u32);
-                    f.col[k] = u32::MAX;
-                } else {
-                    // Start where `j` sits in its own column (adjacent columns
-                    // of a smooth surface have similar `c` profiles).
-                    let g = s + ((e - s) as f32 * rel) as usize;
-                    let lo = seek_lo(c, s, e, g.min(e), clo);
-                    let hi = seek_hi(c, lo, e, g.clamp(lo, e), chi);
-                    f.runs[k] = (lo as u32, hi as u32);
-                    f.col[k] = (row + a) as u32;
-                }
+        for b in cb.saturating_sub(1)..=(cb + 1).min(self.nb - 1) {
+            for a in ca.saturating_sub(1)..=(ca + 1).min(self.na - 1) {
+                let col = b * self.na + a;
+                // Start where `j` sits in its own column (adjacent columns of a smooth surface
+                // have similar `c` profiles).
+                let (s, e) = (self.start[col] as usize, self.start[col + 1] as usize);
+                let g = s + ((e - s) as f32 * rel) as usize;
+                f.runs[k] = seek(col, (g, g));
+                f.col[k] = col as u32;
                 k += 1;
             }
         }
@@ -522,13 +476,13 @@ pub fn eliminate(points: &[Vec3], scale: Option<&[f32]>, area: f64, target: usiz
     if !(range > 0.0 && range.is_finite()) {
         return (0..target as u32).collect();
     }
-    let mut grid = Columns::build(points, scale, range, 2 * m + 16);
+    let grid = Columns::build(points, scale, range, 2 * m + 16);
     let mut kept = if scale.is_some() {
-        run::<true>(&mut grid, r_max as f32, range, frac, target)
+        run::<true>(&grid, r_max as f32, range, frac, target)
     } else {
-        run::<false>(&mut grid, r_max as f32, range, frac, target)
+        run::<false>(&grid, r_max as f32, range, frac, target)
     };
-    kept.sort_unstable();
+    kept.par_sort_unstable();
     kept
 }
 
@@ -552,70 +506,52 @@ fn estimate_area(points: &[Vec3], scale: Option<&[f32]>) -> f64 {
 
 /// Per-pair geometry of one elimination run.
 struct Pair<'a, const SCALED: bool> {
-    /// Slot of `xa[0]`: a stripe sees only its own slots.
-    base: usize,
+    grid: &'a Columns,
     r_max: f32,
     r2: f32,
     inv_range: f32,
     frac: f32,
-    xa: &'a [f32],
-    xb: &'a [f32],
-    xc: &'a [f32],
-    scale: &'a [f32],
 }
 
-/// Lane-wise evaluation over one run: for each slot `n` in `s..e`, calls
-/// `f(n, d2, inside, weight)` where `inside` says whether `n` interacts
-/// with `p` (of scale `sp`) and `weight` is their masked pair weight.
-/// Written as fixed 8-lane blocks so LLVM vectorises it.
 impl<'a, const SCALED: bool> Pair<'a, SCALED> {
-    fn new(grid: &'a Columns, xa: &'a [f32], base: usize, r_max: f32, range: f32, frac: f32) -> Self {
+    fn new(grid: &'a Columns, r_max: f32, range: f32, frac: f32) -> Self {
         Pair {
-            base,
+            grid,
             r_max,
             r2: range * range,
             inv_range: 1.0 / range,
             frac,
-            xa,
-            xb: &grid.xb,
-            xc: &grid.xc,
-            scale: &grid.scale,
         }
     }
 
-    /// (interacts, masked pair weight) of `p` (scale `sp`) with slot `n`.
-    #[inline(always)]
-    fn lane(&self, p: &[f32; 3], sp: f32, n: usize) -> (bool, f32) {
-        let d2 = dist2(p, &[self.xa[n - self.base], self.xb[n], self.xc[n]]);
-        if SCALED {
-            let dmax = self.r_max * (sp + self.scale[n]);
-            let inside = d2 < dmax * dmax;
-            (inside, masked(pair_weight(d2, 1.0 / dmax, self.frac), inside))
-        } else {
-            let inside = d2 < self.r2;
-            (inside, masked(pair_weight(d2, self.inv_range, self.frac), inside))
-        }
+    /// The weight of a slot's pair with itself, as [`Pair::blocks`] computes it.
+    fn self_weight(&self) -> f32 {
+        let u = 1.0 - self.frac;
+        let u2 = u * u;
+        let u4 = u2 * u2;
+        u4 * u4
     }
 
-    /// Evaluates the run `s..e` in blocks of `LANES` slots, lanes past `e`
-    /// masked out: `f(block start, inside, w)`. Only `xb`, `xc` and `scale`
-    /// (read-only, padded) are read past `e`, so stripes never touch each
-    /// other's slots of `xa` or the weights.
-    /// `glam::Vec4` is an SSE register on x86-64 (scalar elsewhere).
+    /// Evaluates `p` (of scale `sp`) against the run `s..e` in blocks of `LANES` slots, lanes
+    /// past `e` masked out: `f(block start, inside, w)`, where `inside` says which slots interact
+    /// with `p` and `w` is their pair weight (zero outside). The grid's arrays carry `LANES`
+    /// padding slots, so every block reads whole registers. `glam::Vec4` is an SSE register on
+    /// x86-64 (scalar elsewhere).
     #[inline(always)]
     fn blocks<F: FnMut(usize, BVec4A, Vec4)>(&self, p: &[f32; 3], sp: f32, s: usize, e: usize, mut f: F) {
+        let g = self.grid;
         let (px, py, pz) = (Vec4::splat(p[0]), Vec4::splat(p[1]), Vec4::splat(p[2]));
         let lane_idx = Vec4::new(0.0, 1.0, 2.0, 3.0);
         let frac = Vec4::splat(self.frac);
         let mut n0 = s;
         while n0 < e {
-            let dx = load(self.xa, n0 - self.base, e - n0, f32::NAN) - px;
-            let dy = Vec4::from_slice(&self.xb[n0..n0 + LANES]) - py;
-            let dz = Vec4::from_slice(&self.xc[n0..n0 + LANES]) - pz;
+            let dx = Vec4::from_slice(&g.xa[n0..n0 + LANES]) - px;
+            let dy = Vec4::from_slice(&g.xb[n0..n0 + LANES]) - py;
+            let dz = Vec4::from_slice(&g.xc[n0..n0 + LANES]) - pz;
             let d2 = dx * dx + dy * dy + dz * dz;
             let valid = lane_idx.cmplt(Vec4::splat((e - n0) as f32));
             let (inside, t) = if SCALED {
-                let dmax = Vec4::splat(self.r_max) * (Vec4::splat(sp) + Vec4::from_slice(&self.scale[n0..n0 + LANES]));
+                let dmax = Vec4::splat(self.r_max) * (Vec4::splat(sp) + Vec4::from_slice(&g.scale[n0..n0 + LANES]));
                 (d2.cmplt(dmax * dmax) & valid, d2.sqrt() / dmax)
             } else {
                 (
@@ -623,6 +559,7 @@ impl<'a, const SCALED: bool> Pair<'a, SCALED> {
                     d2.sqrt() * Vec4::splat(self.inv_range),
                 )
             };
+            // (1 - max(d / d_max, d_min / d_max))^8 by three squarings.
             let u = Vec4::ONE - t.max(frac);
             let u2 = u * u;
             let u4 = u2 * u2;
@@ -630,61 +567,96 @@ impl<'a, const SCALED: bool> Pair<'a, SCALED> {
             n0 += LANES;
         }
     }
+}
 
-    /// Adds the pair weights of `p` with the slots of `s..e` to `acc`.
-    #[inline(always)]
-    fn sum(&self, p: &[f32; 3], sp: f32, s: usize, e: usize, acc: &mut Vec4) {
-        self.blocks(p, sp, s, e, |_, _, wt| *acc += wt);
-    }
+/// Slots per chunk of the interaction lists (a unit of parallel work).
+const PAIR_CHUNK: usize = 2048;
 
-    /// (some interacting slot of `s..e` has weight > `wj`, some has == `wj`).
-    #[inline(always)]
-    fn beats(&self, w: &[f32], p: &[f32; 3], sp: f32, wj: f32, s: usize, e: usize) -> (bool, bool) {
-        let wjv = Vec4::splat(wj);
-        let mut gt = BVec4A::splat(false);
-        let mut eq = BVec4A::splat(false);
-        self.blocks(p, sp, s, e, |n0, inside, _| {
-            let wv = load(w, n0 - self.base, e - n0, f32::NEG_INFINITY);
-            gt |= inside & wv.cmpgt(wjv);
-            eq |= inside & wv.cmpeq(wjv);
-        });
-        (gt.any(), eq.any())
-    }
+/// Every slot's interacting neighbours (`T` says what is kept of each pair), found once by grid
+/// queries: the sweep never queries the grid again (a removal reads its own list only, in slot
+/// order, which is also the order the sweep visits), nor does the relaxation. Kept in the chunks
+/// the parallel search built. About 9 pairs per slot, both for elimination at 2.5 candidates per
+/// point and for the relaxation's reach.
+struct Interactions<T> {
+    chunks: Vec<InteractionChunk<T>>,
+}
 
-    /// Subtracts the pair weights of `p` from the slots of `s..e`.
-    #[inline(always)]
-    fn subtract(&self, w: &mut [f32], p: &[f32; 3], sp: f32, s: usize, e: usize) {
-        self.blocks(p, sp, s, e, |n0, _, wt| {
-            let at = n0 - self.base;
-            if n0 + LANES <= e {
-                let ws = &mut w[at..at + LANES];
-                (Vec4::from_slice(ws) - wt).write_to_slice(ws);
-            } else {
-                for (x, d) in w[at..at + (e - n0)].iter_mut().zip(wt.to_array()) {
-                    *x -= d;
+struct InteractionChunk<T> {
+    /// `pairs[start[k]..start[k + 1]]` are those of the chunk's `k`-th slot.
+    start: Vec<u32>,
+    pairs: Vec<T>,
+    /// Each slot's weight: the sum of its pair weights (in a fixed order).
+    weight: Vec<f32>,
+}
+
+impl<T: Copy + Default + Send> Interactions<T> {
+    /// The pairs of every slot of `grid` within `range` that `pair` says interact, each kept as
+    /// `entry(other slot, pair weight)`.
+    fn find<const SCALED: bool>(
+        grid: &Columns,
+        pair: &Pair<SCALED>,
+        range: f32,
+        entry: impl Fn(u32, f32) -> T + Sync,
+    ) -> Self {
+        let m = grid.order.len();
+        let chunks = (0..m.div_ceil(PAIR_CHUNK))
+            .into_par_iter()
+            .map(|c| {
+                let slots = c * PAIR_CHUNK..((c + 1) * PAIR_CHUNK).min(m);
+                let mut finger = Finger::new();
+                let mut start = Vec::with_capacity(slots.len() + 1);
+                // Blocks with a pair are written branch-free: every lane is stored, and the end
+                // moves past the ones kept.
+                let mut pairs = vec![T::default(); slots.len() * 12 + LANES];
+                let mut end = 0;
+                let mut weight = Vec::with_capacity(slots.len());
+                start.push(0);
+                for i in slots {
+                    let p = grid.point(i);
+                    let s_i = if SCALED { grid.scale[i] } else { 1.0 };
+                    let mut sum = Vec4::ZERO;
+                    for &(s, e) in grid.runs(i, &p, range, &mut finger) {
+                        pair.blocks(&p, s_i, s as usize, e as usize, |n0, inside, w| {
+                            sum += w;
+                            let inside = inside.bitmask();
+                            if inside == 0 {
+                                return;
+                            }
+                            if pairs.len() < end + LANES {
+                                pairs.resize(2 * pairs.len(), T::default());
+                            }
+                            for (l, &wl) in w.to_array().iter().enumerate() {
+                                let keep = inside >> l & 1 == 1 && n0 + l != i;
+                                pairs[end] = entry((n0 + l) as u32, wl);
+                                end += keep as usize;
+                            }
+                        });
+                    }
+                    // The sum included the slot's pair with itself.
+                    weight.push(sum.element_sum() - pair.self_weight());
+                    start.push(end as u32);
                 }
-            }
-        });
+                pairs.truncate(end);
+                InteractionChunk { start, pairs, weight }
+            })
+            .collect();
+        Interactions { chunks }
+    }
+
+    #[inline(always)]
+    fn of(&self, j: usize) -> &[T] {
+        let c = &self.chunks[j / PAIR_CHUNK];
+        let k = j % PAIR_CHUNK;
+        &c.pairs[c.start[k] as usize..c.start[k + 1] as usize]
     }
 }
 
-/// Lanes `at..at + len` of `v` (`len` may exceed `LANES`), `fill` past the end of the run.
-#[inline(always)]
-fn load(v: &[f32], at: usize, len: usize, fill: f32) -> Vec4 {
-    if len >= LANES {
-        Vec4::from_slice(&v[at..at + LANES])
-    } else {
-        let mut lanes = [fill; LANES];
-        lanes[..len].copy_from_slice(&v[at..at + len]);
-        Vec4::from_array(lanes)
-    }
-}
+/// Weight of a removed slot (below every live one).
+const REMOVED: f32 = f32::NEG_INFINITY;
 
-/// The slots `base..base + xa.len()` one stripe of the sweep may read and write.
+/// The weights `base..base + w.len()` one stripe of the sweep may read and write.
 struct Stripe<'a> {
     base: usize,
-    /// Coordinate `a` of each slot, NaN once removed.
-    xa: &'a mut [f32],
     w: &'a mut [f32],
 }
 
@@ -719,84 +691,41 @@ impl Ord for HeapEntry {
 /// order, deferring non-maxima to another sweep of the level: coherent
 /// memory access and no priority queue. A level runs only if it cannot
 /// overshoot (no more candidates than removals left), else its step is
-/// refined; the last few removals use an exact lazy binary heap.
-fn run<const SCALED: bool>(grid: &mut Columns, r_max: f32, range: f32, frac: f32, target: usize) -> Vec<u32> {
+/// refined; the last few removals use an exact lazy binary heap. Both the
+/// local-maximum test and the removal read the candidate's interaction list.
+fn run<const SCALED: bool>(grid: &Columns, r_max: f32, range: f32, frac: f32, target: usize) -> Vec<u32> {
     let m = grid.order.len();
-    let self_weight = pair_weight(0.0, 1.0, frac);
-    let sp = |i: usize, scale: &[f32]| if SCALED { scale[i] } else { 1.0 };
-
-    // Initial weights, in parallel chunks; each a fixed-order sum (the self
-    // pair is included by the kernel and subtracted).
-    let mut w = vec![f32::NEG_INFINITY; m + LANES];
-    {
-        let g: &Columns = grid;
-        let pair = Pair::<SCALED>::new(g, &g.xa, 0, r_max, range, frac);
-        w[..m].par_chunks_mut(2048).enumerate().for_each(|(ci, chunk)| {
-            let mut finger = Finger::new();
-            for (k, wi) in chunk.iter_mut().enumerate() {
-                let i = ci * 2048 + k;
-                let p = g.point(i);
-                let s_i = sp(i, &g.scale);
-                let mut acc = Vec4::ZERO;
-                for &(s, e) in g.runs(i, &p, range, &mut finger) {
-                    pair.sum(&p, s_i, s as usize, e as usize, &mut acc);
-                }
-                *wi = acc.element_sum() - self_weight;
-            }
-        });
-    }
-    let w_max = w[..m].par_iter().copied().reduce(|| 0.0f32, f32::max);
-    let mut bmax: Vec<f32> = w[..m]
-        .par_chunks(BLOCK)
-        .map(|c| c.iter().copied().fold(f32::NEG_INFINITY, f32::max))
+    let pair = Pair::<SCALED>::new(grid, r_max, range, frac);
+    let interactions = Interactions::find(grid, &pair, range, |n, w| (n, w));
+    let mut w: Vec<f32> = interactions
+        .chunks
+        .iter()
+        .flat_map(|c| c.weight.iter().copied())
         .collect();
+    let w_max = w.par_iter().copied().reduce(|| 0.0f32, f32::max);
 
-    // From here on `xa` is mutated (NaN = removed); the rest is read-only.
-    let mut xa = std::mem::take(&mut grid.xa);
-    let grid: &Columns = grid;
     let order = &grid.order[..];
     let mut budget = m - target;
     let mut theta_prev = w_max;
     let mut step = LEVEL_STEP;
     let floor = w_max * (-30.0f32).exp2();
-    // Examines live slot `j` (weight `wj`) of a stripe: removes it if it is a
-    // local maximum, returning whether it did.
-    let examine = |st: &mut Stripe, finger: &mut Finger, j: usize, wj: f32, check: bool| -> bool {
+    let (mut pending, mut bound) = (Vec::new(), f32::INFINITY);
+    // Examines live slot `j` (weight `wj`) of a stripe: removes it if it is a local maximum (or
+    // unchecked), returning whether it did.
+    let examine = |st: &mut Stripe, j: usize, wj: f32, check: bool| -> bool {
         let base = st.base;
-        let p = [st.xa[j - base], grid.xb[j], grid.xc[j]];
-        let s_j = sp(j, &grid.scale);
-        let nruns = grid.runs(j, &p, range, finger).len();
-        let runs = &finger.runs[..nruns];
-        if check {
-            let pair = Pair::<SCALED>::new(grid, st.xa, base, r_max, range, frac);
-            // Exclude `j` itself from the comparison.
-            st.w[j - base] = f32::NEG_INFINITY;
-            let mut tie = false;
-            for &(s, e) in runs {
-                let (gt, eq) = pair.beats(st.w, &p, s_j, wj, s as usize, e as usize);
-                if gt {
-                    st.w[j - base] = wj;
-                    return false;
-                }
-                tie |= eq;
-            }
-            if tie {
-                // Equal weight: the smaller caller index goes first.
-                for &(s, e) in runs {
-                    for n in s as usize..e as usize {
-                        if st.w[n - base] == wj && order[n] < order[j] && pair.lane(&p, s_j, n).0 {
-                            st.w[j - base] = wj;
-                            return false;
-                        }
-                    }
-                }
-            }
+        let near = interactions.of(j);
+        let beaten = |&(n, _): &(u32, f32)| {
+            let wn = st.w[n as usize - base];
+            // Equal weights: the smaller caller index goes first.
+            wn > wj || (wn == wj && order[n as usize] < order[j])
+        };
+        if check && near.iter().any(beaten) {
+            return false;
         }
-        st.xa[j - base] = f32::NAN;
-        st.w[j - base] = f32::NEG_INFINITY;
-        let pair = Pair::<SCALED>::new(grid, st.xa, base, r_max, range, frac);
-        for &(s, e) in runs {
-            pair.subtract(st.w, &p, s_j, s as usize, e as usize);
+        st.w[j - base] = REMOVED;
+        for &(n, wn) in near {
+            st.w[n as usize - base] -= wn;
         }
         true
     };
@@ -815,32 +744,22 @@ fn run<const SCALED: bool>(grid: &mut Columns, r_max: f32, range: f32, frac: f32
         if theta <= floor || theta.is_nan() || 1.0 - step < MIN_LEVEL_GAP {
             break;
         }
-        // Candidates of this level, in slot order (deterministic collect);
-        // refreshes the block bounds it reads.
-        const GROUP: usize = 64;
-        let parts: Vec<Vec<u32>> = w[..m]
-            .par_chunks(BLOCK * GROUP)
-            .zip(bmax.par_chunks_mut(GROUP))
-            .enumerate()
-            .map(|(gi, (chunk, bms))| {
-                let mut v = Vec::new();
-                for (bi, (blk, bm)) in chunk.chunks(BLOCK).zip(bms.iter_mut()).enumerate() {
-                    if *bm >= theta {
-                        let base = (gi * GROUP + bi) * BLOCK;
-                        let mut mx = f32::NEG_INFINITY;
-                        for (k, &x) in blk.iter().enumerate() {
-                            mx = mx.max(x);
-                            if x >= theta {
-                                v.push((base + k) as u32);
-                            }
-                        }
-                        *bm = mx;
-                    }
-                }
-                v
-            })
+        // Candidates of this level, in slot order. Weights only decrease, so only the slots at or
+        // above the last full scan's bound can be: later levels look at those alone.
+        if theta < bound {
+            bound = theta * LOOKAHEAD;
+            pending = (0..m as u32)
+                .into_par_iter()
+                .filter(|&j| w[j as usize] >= bound)
+                .collect();
+        } else {
+            pending = pending.into_par_iter().filter(|&j| w[j as usize] >= bound).collect();
+        }
+        let mut list: Vec<u32> = pending
+            .par_iter()
+            .copied()
+            .filter(|&j| w[j as usize] >= theta)
             .collect();
-        let mut list: Vec<u32> = parts.concat();
         if list.len() > budget {
             step = step.sqrt();
             continue;
@@ -869,36 +788,28 @@ fn run<const SCALED: bool>(grid: &mut Columns, r_max: f32, range: f32, frac: f32
             }
             let mut deferred: Vec<(usize, Vec<u32>)> = Vec::with_capacity(groups.len());
             for phase in 0..2 {
-                // Each stripe of this phase gets its own slots (rows kS-1 ..= kS+S) of `xa`
-                // and the weights, split off in slot order.
+                // Each stripe of this phase gets its own slots (rows kS-1 ..= kS+S) of the
+                // weights, split off in slot order.
                 let mut jobs = Vec::new();
-                let (mut xa_rest, mut w_rest, mut offset) = (&mut xa[..], &mut w[..], 0usize);
+                let (mut w_rest, mut offset) = (&mut w[..], 0usize);
                 for &(k, i0, i1) in groups.iter().filter(|g| g.0 % 2 == phase) {
                     let lo = row_start((k * STRIPE_ROWS).saturating_sub(1));
                     let hi = row_start((k + 1) * STRIPE_ROWS + 1);
-                    let (_, xa_tail) = std::mem::take(&mut xa_rest).split_at_mut(lo - offset);
-                    let (xa_own, xa_tail) = xa_tail.split_at_mut(hi - lo);
                     let (_, w_tail) = std::mem::take(&mut w_rest).split_at_mut(lo - offset);
                     let (w_own, w_tail) = w_tail.split_at_mut(hi - lo);
-                    (xa_rest, w_rest, offset) = (xa_tail, w_tail, hi);
-                    let stripe = Stripe {
-                        base: lo,
-                        xa: xa_own,
-                        w: w_own,
-                    };
-                    jobs.push((k, &list[i0..i1], stripe));
+                    (w_rest, offset) = (w_tail, hi);
+                    jobs.push((k, &list[i0..i1], Stripe { base: lo, w: w_own }));
                 }
                 let done: Vec<(usize, usize, Vec<u32>)> = jobs
                     .into_par_iter()
                     .map(|(k, items, mut stripe)| {
-                        let mut finger = Finger::new();
                         let (mut removed, mut later) = (0, Vec::new());
                         for &j in items {
                             let wj = stripe.w[j as usize - stripe.base];
                             if wj < theta || wj.is_nan() {
                                 continue;
                             }
-                            if examine(&mut stripe, &mut finger, j as usize, wj, true) {
+                            if examine(&mut stripe, j as usize, wj, true) {
                                 removed += 1;
                             } else {
                                 later.push(j);
@@ -920,9 +831,8 @@ fn run<const SCALED: bool>(grid: &mut Columns, r_max: f32, range: f32, frac: f32
 
     // Endgame: exact greedy with a lazy max-heap over the live candidates.
     if budget > 0 {
-        let mut finger = Finger::new();
         let mut heap: std::collections::BinaryHeap<HeapEntry> = (0..m)
-            .filter(|&j| !xa[j].is_nan())
+            .filter(|&j| w[j] != REMOVED)
             .map(|j| HeapEntry {
                 w: w[j],
                 idx: order[j],
@@ -937,18 +847,13 @@ fn run<const SCALED: bool>(grid: &mut Columns, r_max: f32, range: f32, frac: f32
                 continue;
             }
             let wj = w[j];
-            let mut all = Stripe {
-                base: 0,
-                xa: &mut xa,
-                w: &mut w,
-            };
-            examine(&mut all, &mut finger, j, wj, false);
+            examine(&mut Stripe { base: 0, w: &mut w }, j, wj, false);
             budget -= 1;
         }
     }
-    xa.iter()
+    w.iter()
         .zip(order)
-        .filter(|(a, _)| !a.is_nan())
+        .filter(|(w, _)| **w != REMOVED)
         .map(|(_, &i)| i)
         .collect()
 }
@@ -971,50 +876,8 @@ const MAX_DRIFT: f32 = 0.35;
 /// sixth fewer moves and gave a higher relative radius in a 2D test).
 const OVER_RELAX: f32 = 1.3;
 
-/// Each point's neighbours within reach, in slot order: `near[start[j]..start[j + 1]]`.
-struct Neighbours {
-    start: Vec<usize>,
-    near: Vec<u32>,
-}
-
-impl Neighbours {
-    /// The slots within `unit * (scale_j + scale_k)` of each slot `j`, by grid queries.
-    fn build(grid: &Columns, points: &[Vec3], scale: &[f32], unit: f32, range: f32) -> Self {
-        let n = points.len();
-        let lists: Vec<(Vec<u32>, Vec<u32>)> = (0..n.div_ceil(CHUNK))
-            .into_par_iter()
-            .map(|c| {
-                let mut finger = Finger::narrow();
-                let (mut counts, mut near) = (Vec::with_capacity(CHUNK), Vec::new());
-                for j in c * CHUNK..((c + 1) * CHUNK).min(n) {
-                    let (p, s_j) = (points[j], scale[j]);
-                    let before = near.len();
-                    for &(s, e) in grid.runs(j, &grid.point(j), range, &mut finger) {
-                        near.extend((s..e).filter(|&k| {
-                            let r = unit * (s_j + scale[k as usize]);
-                            k as usize != j && points[k as usize].distance_squared(p) < r * r
-                        }));
-                    }
-                    counts.push((near.len() - before) as u32);
-                }
-                (counts, near)
-            })
-            .collect();
-        let mut start = Vec::with_capacity(n + 1);
-        start.push(0usize);
-        for (counts, _) in &lists {
-            for &c in counts {
-                start.push(start[start.len() - 1] + c as usize);
-            }
-        }
-        let near = lists.into_iter().flat_map(|(_, near)| near).collect();
-        Neighbours { start, near }
-    }
-
-    fn of(&self, j: usize) -> &[u32] {
-        &self.near[self.start[j]..self.start[j + 1]]
-    }
-}
+/// Each slot's neighbours within reach (the relaxation keeps no pair weights).
+type Neighbours = Interactions<u32>;
 
 /// Whether a slide by `step` from `start` could have got to `reached`: a walk along the surface
 /// moves no farther than its length (where the surface curves, less), so one that did went astray
@@ -1099,18 +962,39 @@ impl<'a> Push<'a> {
     /// neighbours within range of the old or the new position. A pair closer than a level's
     /// `tau` is closer than the previous level's too, so the set stays valid as `tau` drops.
     fn touched<T: Sync>(&self, moves: &[(u32, Vec3, T)], marked: &[AtomicBool]) -> Vec<u32> {
-        moves.par_iter().for_each(|&(j, q, _)| {
+        let reached = |&(j, q, _): &(u32, Vec3, T)| {
             let j = j as usize;
-            marked[j].store(true, Ordering::Relaxed);
-            for &k in self.neighbours.of(j) {
-                let r = self.range(j, k as usize);
-                let c = self.current[k as usize];
-                if c.distance_squared(self.current[j]) < r * r || c.distance_squared(q) < r * r {
-                    marked[k as usize].store(true, Ordering::Relaxed);
-                }
-            }
-        });
-        (0..marked.len() as u32)
+            let near = self.neighbours.of(j).iter().map(|&k| k as usize).filter(move |&k| {
+                let (r, c) = (self.range(j, k), self.current[k]);
+                c.distance_squared(self.current[j]) < r * r || c.distance_squared(q) < r * r
+            });
+            std::iter::once(j).chain(near)
+        };
+        let n = marked.len();
+        // Most points moved (the first iterations): look at all of them again (a point no move
+        // reached has the push it had, so it would not move: the result is the same).
+        if moves.len() * 2 > n {
+            return (0..n as u32).collect();
+        }
+        // Few moves (the late iterations): gather and sort what they reach rather than scan
+        // every slot's mark.
+        if moves.len() * 32 < n {
+            let mut slots: Vec<u32> = moves
+                .par_iter()
+                .flat_map_iter(reached)
+                .filter(|&k| !marked[k].swap(true, Ordering::Relaxed))
+                .map(|k| k as u32)
+                .collect();
+            slots.par_sort_unstable();
+            slots
+                .par_iter()
+                .for_each(|&k| marked[k as usize].store(false, Ordering::Relaxed));
+            return slots;
+        }
+        moves
+            .par_iter()
+            .for_each(|m| reached(m).for_each(|k| marked[k].store(true, Ordering::Relaxed)));
+        (0..n as u32)
             .into_par_iter()
             .filter(|&j| marked[j as usize].swap(false, Ordering::Relaxed))
             .collect()
@@ -1166,7 +1050,22 @@ where
     let mut slot_states: Vec<S> = grid.order.par_iter().map(|&i| states[i as usize]).collect();
     let origin: Vec<Vec3> = slot_states.par_iter().map(S::position).collect();
     let mut normals: Vec<Vec3> = slot_states.par_iter().map(S::normal).collect();
-    let neighbours = Neighbours::build(&grid, &origin, &scales, reach * r_max, range);
+    // Pairs within `reach * r_max * (s_j + s_k)`, as elimination's within `r_max (s_j + s_k)`.
+    let neighbours = if grid.scale.is_empty() {
+        Neighbours::find(
+            &grid,
+            &Pair::<false>::new(&grid, reach * r_max, range, 0.0),
+            range,
+            |n, _| n,
+        )
+    } else {
+        Neighbours::find(
+            &grid,
+            &Pair::<true>::new(&grid, reach * r_max, range, 0.0),
+            range,
+            |n, _| n,
+        )
+    };
     let within_drift = |j: usize, q: Vec3| {
         let limit = MAX_DRIFT * 2.0 * r_max * scales[j];
         q.distance_squared(origin[j]) <= limit * limit

@@ -219,10 +219,11 @@ pub fn seed_layer(
 ) -> Vec<Particle> {
     debug_assert!(!place.needs_curvature() || curvature.is_some());
     let selected: Vec<u32> = (0..surface.triangles.len() as u32)
+        .into_par_iter()
         .filter(|&t| place.parts.is_empty() || place.parts.contains(&surface.triangle_part[t as usize]))
         .collect();
     let areas: Vec<f64> = selected
-        .iter()
+        .par_iter()
         .map(|&t| surface.triangle_area(t as usize) as f64)
         .collect();
     let total: f64 = areas.iter().sum();
@@ -251,12 +252,7 @@ pub fn seed_layer(
         1.0,
     );
     let probe_rate = 4096.0 / total;
-    let effective = probe
-        .iter()
-        .filter(|c| c.mask > 0.0)
-        .map(|c| 1.0 / (c.scale * c.scale) as f64)
-        .sum::<f64>()
-        / probe_rate.max(1e-300);
+    let effective = probe.iter().map(|c| 1.0 / (c.scale * c.scale) as f64).sum::<f64>() / probe_rate.max(1e-300);
     let effective = if probe.is_empty() { 0.0 } else { effective };
     if effective <= 0.0 {
         return Vec::new();
@@ -272,10 +268,7 @@ pub fn seed_layer(
 
     // Pass 2: candidates at CANDIDATES_PER_PARTICLE × the target rate, then elimination.
     let rate = CANDIDATES_PER_PARTICLE * target as f64 / effective / (s_min * s_min) as f64;
-    let candidates: Vec<Candidate> = generate(surface, &selected, &areas, rate, &key, place, curvature, s_min)
-        .into_iter()
-        .filter(|c| c.mask > 0.0)
-        .collect();
+    let candidates = generate(surface, &selected, &areas, rate, &key, place, curvature, s_min);
     let points: Vec<Vec3> = candidates.par_iter().map(|c| c.position).collect();
     let uniform = place.density.is_empty();
     let scales: Vec<f32> = if uniform {
@@ -286,7 +279,7 @@ pub fn seed_layer(
     let kept = poisson::eliminate(&points, (!uniform).then_some(&scales[..]), effective, target);
 
     // Soft masks thin the set in blue-noise order, so the density follows the mask.
-    let soft = candidates.iter().any(|c| c.mask < 1.0);
+    let soft = candidates.par_iter().any(|c| c.mask < 1.0);
     // ∫ mask / s² dA: the effective area the thinned set covers at its own spacing.
     let thinned_area =
         kept.iter().map(|&i| candidates[i as usize].mask as f64).sum::<f64>() / kept.len().max(1) as f64 * effective;
@@ -388,8 +381,9 @@ pub fn seed_layer(
 }
 
 /// Area-uniform candidates at `rate` per unit area over the selected triangles, each kept with
-/// probability (s_min / s)². Counts per triangle come from a running carry (systematic sampling),
-/// so tiny and huge triangles both get exactly their share; positions from per-triangle streams.
+/// probability (s_min / s)², none where the masks are zero. Counts per triangle come from a running
+/// carry (systematic sampling), so tiny and huge triangles both get exactly their share; positions
+/// from per-triangle streams.
 #[allow(clippy::too_many_arguments)]
 fn generate(
     surface: &Surface,
@@ -444,6 +438,9 @@ fn generate(
                         acc * mask_value(m, surface, curvature, t as usize, bary, position, normal, uv)
                     })
                 };
+                if mask <= 0.0 {
+                    return None;
+                }
                 Some(Candidate {
                     triangle: t,
                     bary,
