@@ -47,11 +47,13 @@
 //!
 //! Session 4, on the 1.75M-triangle head (2.5M candidates, 1M kept): the
 //! initial weights pass keeps each candidate's interacting pairs with their
-//! weights ([`Interactions`], ~9 per candidate, 8 bytes each), so a removal
+//! weights (`Interactions`, ~9 per candidate, 8 bytes each), so a removal
 //! and a local-maximum test read one short list instead of querying the grid:
 //! sweep 0.68-0.71 s -> 0.25-0.29 s, weights pass 0.28 s -> 0.37-0.41 s. The
-//! queries of that pass go in slot order, so searching each column along `c`
-//! from the previous query's bounds beats scanning whole rows there. Levels
+//! queries of that pass go in slot order, so within a column each
+//! neighbouring column's bounds only move forward: walking them (one pass per
+//! neighbour column in all) instead of searching both ways brought the pass
+//! to 0.30 s, and beats scanning whole rows. Levels
 //! after a full scan look only at the slots that scan found above half its
 //! threshold (weights only fall): sweep 0.30 -> 0.25 s (best of 6).
 //!
@@ -127,39 +129,6 @@ impl Finger {
             col: [u32::MAX; 9],
         }
     }
-}
-
-/// First index in `c[s..e]` (sorted) with `c >= x`, walking from `guess`
-/// (within `s..=e`) for a few steps, then binary search.
-#[inline(always)]
-fn seek_lo(c: &[f32], s: usize, e: usize, guess: usize, x: f32) -> usize {
-    let mut i = guess;
-    for _ in 0..8 {
-        if i > s && c[i - 1] >= x {
-            i -= 1;
-        } else if i < e && c[i] < x {
-            i += 1;
-        } else {
-            return i;
-        }
-    }
-    s + c[s..e].partition_point(|&v| v < x)
-}
-
-/// First index in `c[s..e]` (sorted) with `c > x`, walking from `guess`.
-#[inline(always)]
-fn seek_hi(c: &[f32], s: usize, e: usize, guess: usize, x: f32) -> usize {
-    let mut i = guess;
-    for _ in 0..8 {
-        if i > s && c[i - 1] > x {
-            i -= 1;
-        } else if i < e && c[i] <= x {
-            i += 1;
-        } else {
-            return i;
-        }
-    }
-    s + c[s..e].partition_point(|&v| v <= x)
 }
 
 impl Columns {
@@ -290,39 +259,41 @@ impl Columns {
         (a, b)
     }
 
-    /// Slot runs holding every slot within `range` (<= `h`) of `p`: per column of the 3 x 3
-    /// around it, the part within `range` along `c`. Reuses `f` when `p` lies in the same column
-    /// as the previous query (the callers query in slot order, so the bounds move a few slots).
+    /// Slot runs holding every slot within `range` (<= `h`) of slot `j`: per column of the 3 x 3
+    /// around it, the part within `range` along `c`. Callers query every slot in slot order, so
+    /// within a column `c` only grows: the previous query's bounds (`f`) then only move forward,
+    /// and walking them costs in all no more than one pass over each neighbouring column; a new
+    /// column starts from binary searches.
     #[inline(always)]
-    fn runs<'f>(&self, j: usize, p: &[f32; 3], range: f32, f: &'f mut Finger) -> &'f [(u32, u32)] {
-        let (ca, cb) = self.cell_of(p);
+    fn runs<'f>(&self, j: usize, range: f32, f: &'f mut Finger) -> &'f [(u32, u32)] {
+        let p = self.point(j);
+        let (ca, cb) = self.cell_of(&p);
         let center = cb * self.na + ca;
         let (clo, chi) = (p[2] - range, p[2] + range);
         let c = &self.xc[..];
-        let seek = |col: usize, guess: (usize, usize)| {
-            let s = self.start[col] as usize;
-            let e = self.start[col + 1] as usize;
-            let lo = seek_lo(c, s, e, guess.0.clamp(s, e), clo);
-            let hi = seek_hi(c, lo, e, guess.1.clamp(lo, e), chi);
-            (lo as u32, hi as u32)
-        };
         if center == f.center {
             for k in 0..f.n {
-                let (lo, hi) = f.runs[k];
-                f.runs[k] = seek(f.col[k] as usize, (lo as usize, hi as usize));
+                let e = self.start[f.col[k] as usize + 1] as usize;
+                let (mut lo, mut hi) = (f.runs[k].0 as usize, f.runs[k].1 as usize);
+                while lo < e && c[lo] < clo {
+                    lo += 1;
+                }
+                hi = hi.max(lo);
+                while hi < e && c[hi] <= chi {
+                    hi += 1;
+                }
+                f.runs[k] = (lo as u32, hi as u32);
             }
             return &f.runs[..f.n];
         }
-        let rel = self.rel_in_column(j, center);
         let mut k = 0;
         for b in cb.saturating_sub(1)..=(cb + 1).min(self.nb - 1) {
             for a in ca.saturating_sub(1)..=(ca + 1).min(self.na - 1) {
                 let col = b * self.na + a;
-                // Start where `j` sits in its own column (adjacent columns of a smooth surface
-                // have similar `c` profiles).
                 let (s, e) = (self.start[col] as usize, self.start[col + 1] as usize);
-                let g = s + ((e - s) as f32 * rel) as usize;
-                f.runs[k] = seek(col, (g, g));
+                let lo = s + c[s..e].partition_point(|&v| v < clo);
+                let hi = lo + c[lo..e].partition_point(|&v| v <= chi);
+                f.runs[k] = (lo as u32, hi as u32);
                 f.col[k] = col as u32;
                 k += 1;
             }
@@ -330,18 +301,6 @@ impl Columns {
         f.center = center;
         f.n = k;
         &f.runs[..k]
-    }
-
-    /// Relative position (0..1) of slot `j` within column `col`.
-    #[inline(always)]
-    fn rel_in_column(&self, j: usize, col: usize) -> f32 {
-        let s0 = self.start[col] as usize;
-        let e0 = self.start[col + 1] as usize;
-        if j >= s0 && j < e0 {
-            (j - s0) as f32 / (e0 - s0) as f32
-        } else {
-            0.5
-        }
     }
 
     /// Distance from slot `i` to its nearest other slot (infinite if alone),
@@ -615,7 +574,7 @@ impl<T: Copy + Default + Send> Interactions<T> {
                     let p = grid.point(i);
                     let s_i = if SCALED { grid.scale[i] } else { 1.0 };
                     let mut sum = Vec4::ZERO;
-                    for &(s, e) in grid.runs(i, &p, range, &mut finger) {
+                    for &(s, e) in grid.runs(i, range, &mut finger) {
                         pair.blocks(&p, s_i, s as usize, e as usize, |n0, inside, w| {
                             sum += w;
                             let inside = inside.bitmask();
@@ -1013,9 +972,9 @@ pub trait OnSurface: Copy + Send + Sync {
 /// may refuse by returning the state unchanged). `scale` and `area` mean what they mean for
 /// [`eliminate`].
 ///
-/// The iterations of [`RELAX_SCHEDULE`] move points within their tangent planes, which is cheap
+/// The iterations of `RELAX_SCHEDULE` move points within their tangent planes, which is cheap
 /// (no walk on the mesh); each point then slides along the surface once, by its total step, and
-/// [`REPAIR_ITERATIONS`] on the surface part the few pairs that came out closer than planned.
+/// `REPAIR_ITERATIONS` on the surface part the few pairs that came out closer than planned.
 /// Neighbour lists are built once (drift is bounded), and after the first iteration only points
 /// that moved or had a neighbour move are looked at. Deterministic and independent of the thread
 /// count: each iteration reads only the previous one's positions, and every sum runs in a fixed
