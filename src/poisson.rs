@@ -531,32 +531,30 @@ impl<'a, const SCALED: bool> Pair<'a, SCALED> {
 /// Slots per chunk of the interaction lists (a unit of parallel work).
 const PAIR_CHUNK: usize = 2048;
 
-/// Every slot's interacting neighbours (`T` says what is kept of each pair), found once by grid
+/// Every slot's interacting neighbours, and optionally their pair weights, found once by grid
 /// queries: the sweep never queries the grid again (a removal reads its own list only, in slot
 /// order, which is also the order the sweep visits), nor does the relaxation. Kept in the chunks
 /// the parallel search built. About 9 pairs per slot, both for elimination at 2.5 candidates per
 /// point and for the relaxation's reach.
-struct Interactions<T> {
-    chunks: Vec<InteractionChunk<T>>,
+struct Interactions {
+    chunks: Vec<InteractionChunk>,
 }
 
-struct InteractionChunk<T> {
-    /// `pairs[start[k]..start[k + 1]]` are those of the chunk's `k`-th slot.
+struct InteractionChunk {
+    /// `near[start[k]..start[k + 1]]` are the other slots of the chunk's `k`-th slot's pairs.
     start: Vec<u32>,
-    pairs: Vec<T>,
+    near: Vec<u32>,
+    /// The weights of those pairs, beside `near` (apart, so that a local-maximum test reads only
+    /// `near`); empty when not kept.
+    pair_weight: Vec<f32>,
     /// Each slot's weight: the sum of its pair weights (in a fixed order).
     weight: Vec<f32>,
 }
 
-impl<T: Copy + Default + Send> Interactions<T> {
-    /// The pairs of every slot of `grid` within `range` that `pair` says interact, each kept as
-    /// `entry(other slot, pair weight)`.
-    fn find<const SCALED: bool>(
-        grid: &Columns,
-        pair: &Pair<SCALED>,
-        range: f32,
-        entry: impl Fn(u32, f32) -> T + Sync,
-    ) -> Self {
+impl Interactions {
+    /// The pairs of every slot of `grid` within `range` that `pair` says interact, with their
+    /// weights if `keep_weights`.
+    fn find<const SCALED: bool>(grid: &Columns, pair: &Pair<SCALED>, range: f32, keep_weights: bool) -> Self {
         let m = grid.order.len();
         let chunks = (0..m.div_ceil(PAIR_CHUNK))
             .into_par_iter()
@@ -566,7 +564,9 @@ impl<T: Copy + Default + Send> Interactions<T> {
                 let mut start = Vec::with_capacity(slots.len() + 1);
                 // Blocks with a pair are written branch-free: every lane is stored, and the end
                 // moves past the ones kept.
-                let mut pairs = vec![T::default(); slots.len() * 12 + LANES];
+                let room = slots.len() * 12 + LANES;
+                let mut near = vec![0u32; room];
+                let mut pair_weight = vec![0f32; if keep_weights { room } else { 0 }];
                 let mut end = 0;
                 let mut weight = Vec::with_capacity(slots.len());
                 start.push(0);
@@ -581,13 +581,18 @@ impl<T: Copy + Default + Send> Interactions<T> {
                             if inside == 0 {
                                 return;
                             }
-                            if pairs.len() < end + LANES {
-                                pairs.resize(2 * pairs.len(), T::default());
+                            if near.len() < end + LANES {
+                                near.resize(2 * near.len(), 0);
+                                if keep_weights {
+                                    pair_weight.resize(near.len(), 0.0);
+                                }
                             }
                             for (l, &wl) in w.to_array().iter().enumerate() {
-                                let keep = inside >> l & 1 == 1 && n0 + l != i;
-                                pairs[end] = entry((n0 + l) as u32, wl);
-                                end += keep as usize;
+                                near[end] = (n0 + l) as u32;
+                                if keep_weights {
+                                    pair_weight[end] = wl;
+                                }
+                                end += (inside >> l & 1 == 1 && n0 + l != i) as usize;
                             }
                         });
                     }
@@ -595,18 +600,33 @@ impl<T: Copy + Default + Send> Interactions<T> {
                     weight.push(sum.element_sum() - pair.self_weight());
                     start.push(end as u32);
                 }
-                pairs.truncate(end);
-                InteractionChunk { start, pairs, weight }
+                near.truncate(end);
+                pair_weight.truncate(end);
+                InteractionChunk {
+                    start,
+                    near,
+                    pair_weight,
+                    weight,
+                }
             })
             .collect();
         Interactions { chunks }
     }
 
+    /// The slots `j` pairs with.
     #[inline(always)]
-    fn of(&self, j: usize) -> &[T] {
+    fn of(&self, j: usize) -> &[u32] {
         let c = &self.chunks[j / PAIR_CHUNK];
         let k = j % PAIR_CHUNK;
-        &c.pairs[c.start[k] as usize..c.start[k + 1] as usize]
+        &c.near[c.start[k] as usize..c.start[k + 1] as usize]
+    }
+
+    /// The weights of `j`'s pairs, in the order of [`Interactions::of`].
+    #[inline(always)]
+    fn weights_of(&self, j: usize) -> &[f32] {
+        let c = &self.chunks[j / PAIR_CHUNK];
+        let k = j % PAIR_CHUNK;
+        &c.pair_weight[c.start[k] as usize..c.start[k + 1] as usize]
     }
 }
 
@@ -655,7 +675,7 @@ impl Ord for HeapEntry {
 fn run<const SCALED: bool>(grid: &Columns, r_max: f32, range: f32, frac: f32, target: usize) -> Vec<u32> {
     let m = grid.order.len();
     let pair = Pair::<SCALED>::new(grid, r_max, range, frac);
-    let interactions = Interactions::find(grid, &pair, range, |n, w| (n, w));
+    let interactions = Interactions::find(grid, &pair, range, true);
     let mut w: Vec<f32> = interactions
         .chunks
         .iter()
@@ -674,7 +694,7 @@ fn run<const SCALED: bool>(grid: &Columns, r_max: f32, range: f32, frac: f32, ta
     let examine = |st: &mut Stripe, j: usize, wj: f32, check: bool| -> bool {
         let base = st.base;
         let near = interactions.of(j);
-        let beaten = |&(n, _): &(u32, f32)| {
+        let beaten = |&n: &u32| {
             let wn = st.w[n as usize - base];
             // Equal weights: the smaller caller index goes first.
             wn > wj || (wn == wj && order[n as usize] < order[j])
@@ -683,7 +703,7 @@ fn run<const SCALED: bool>(grid: &Columns, r_max: f32, range: f32, frac: f32, ta
             return false;
         }
         st.w[j - base] = REMOVED;
-        for &(n, wn) in near {
+        for (&n, &wn) in near.iter().zip(interactions.weights_of(j)) {
             st.w[n as usize - base] -= wn;
         }
         true
@@ -836,7 +856,7 @@ const MAX_DRIFT: f32 = 0.35;
 const OVER_RELAX: f32 = 1.3;
 
 /// Each slot's neighbours within reach (the relaxation keeps no pair weights).
-type Neighbours = Interactions<u32>;
+type Neighbours = Interactions;
 
 /// Whether a slide by `step` from `start` could have got to `reached`: a walk along the surface
 /// moves no farther than its length (where the surface curves, less), so one that did went astray
@@ -854,7 +874,8 @@ struct Push<'a> {
     neighbours: &'a Neighbours,
     current: &'a [Vec3],
     normal: &'a [Vec3],
-    /// Per slot spacing scale: a pair's range is `unit * (scale_j + scale_k)`.
+    /// Per slot spacing scale: a pair's range is `unit * (scale_j + scale_k)`; empty when all are
+    /// 1 (the common case, which then reads no scales).
     scale: &'a [f32],
     unit: f32,
 }
@@ -871,7 +892,11 @@ impl<'a> Push<'a> {
     }
 
     fn range(&self, j: usize, k: usize) -> f32 {
-        self.unit * (self.scale[j] + self.scale[k])
+        if self.scale.is_empty() {
+            2.0 * self.unit
+        } else {
+            self.unit * (self.scale[j] + self.scale[k])
+        }
     }
 
     /// The push on `j` from the pairs closer than their range: for each, the step within `j`'s
@@ -1006,6 +1031,7 @@ where
     } else {
         grid.scale[..n].to_vec()
     };
+    let push_scales = if grid.scale.is_empty() { &[][..] } else { &scales[..] };
     let mut slot_states: Vec<S> = grid.order.par_iter().map(|&i| states[i as usize]).collect();
     let origin: Vec<Vec3> = slot_states.par_iter().map(S::position).collect();
     let mut normals: Vec<Vec3> = slot_states.par_iter().map(S::normal).collect();
@@ -1015,14 +1041,14 @@ where
             &grid,
             &Pair::<false>::new(&grid, reach * r_max, range, 0.0),
             range,
-            |n, _| n,
+            false,
         )
     } else {
         Neighbours::find(
             &grid,
             &Pair::<true>::new(&grid, reach * r_max, range, 0.0),
             range,
-            |n, _| n,
+            false,
         )
     };
     let within_drift = |j: usize, q: Vec3| {
@@ -1036,7 +1062,7 @@ where
     let mut active: Vec<u32> = (0..n as u32).collect();
     for (tau, iterations) in RELAX_SCHEDULE {
         for _ in 0..iterations {
-            let push = Push::new(&neighbours, &scales, tau * r_max, &current, &normals);
+            let push = Push::new(&neighbours, push_scales, tau * r_max, &current, &normals);
             let moves = push.moves(&active, |j, f| {
                 let q = current[j] + f;
                 within_drift(j, q).then_some((q, ()))
@@ -1072,7 +1098,7 @@ where
     let tau = RELAX_SCHEDULE[RELAX_SCHEDULE.len() - 1].0;
     let mut active: Vec<u32> = (0..n as u32).collect();
     for _ in 0..REPAIR_ITERATIONS {
-        let push = Push::new(&neighbours, &scales, tau * r_max, &current, &normals);
+        let push = Push::new(&neighbours, push_scales, tau * r_max, &current, &normals);
         let moves = push.moves(&active, |j, f| {
             let moved = slide(&slot_states[j], f);
             let q = moved.position();
