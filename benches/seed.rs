@@ -1,7 +1,8 @@
 //! Seeding benchmarks: 100k and 1M blue-noise particles on a real head scan
-//! (`../shared/meshes/snowden.obj`, 109k triangles) and on a copy subdivided twice (1.75M
-//! triangles). Throughput is reported in particles per second (triangles per second for the
-//! adjacency). Skipped when the mesh is absent.
+//! (`../shared/meshes/snowden.obj`, 109k triangles), on a copy subdivided twice (1.75M
+//! triangles), and on the LeePerrySmith head subdivided three times (1.13M triangles: the
+//! 1M-triangle case of the speed target). Throughput is reported in particles per second
+//! (triangles per second for the adjacency). Skipped when the meshes are absent.
 
 mod common;
 
@@ -12,13 +13,18 @@ use impasto::seed::{self, Count, Placement};
 use impasto::walk::Adjacency;
 
 fn seeding(c: &mut Criterion) {
-    let Some(scan) = common::snowden() else {
+    let (Some(scan), Some(head)) = (common::snowden(), common::shared_mesh("LeePerrySmith.glb")) else {
         return;
     };
     let fine = scan.subdivided().subdivided();
+    let head = head.subdivided().subdivided().subdivided();
     let mut g = c.benchmark_group("seed");
     g.sample_size(10);
-    for (name, surface) in [("snowden-109k", &scan), ("snowden-1.75M", &fine)] {
+    for (name, surface) in [
+        ("snowden-109k", &scan),
+        ("snowden-1.75M", &fine),
+        ("leeperrysmith-1.13M", &head),
+    ] {
         // The triangle adjacency the relaxation slides on is built once per model (the strokes
         // walk on it too); timed on its own.
         g.throughput(Throughput::Elements(surface.triangles.len() as u64));

@@ -226,7 +226,14 @@ pub fn seed_layer(
         .par_iter()
         .map(|&t| surface.triangle_area(t as usize) as f64)
         .collect();
-    let total: f64 = areas.iter().sum();
+    // Area before each selected triangle, and in all.
+    let mut below = Vec::with_capacity(areas.len() + 1);
+    below.push(0.0);
+    for a in &areas {
+        below.push(below[below.len() - 1] + a);
+    }
+    drop(areas);
+    let total = below[below.len() - 1];
     if total <= 0.0 {
         return Vec::new();
     }
@@ -244,7 +251,7 @@ pub fn seed_layer(
     let probe = generate(
         surface,
         &selected,
-        &areas,
+        &below,
         4096.0 / total,
         &[key[0], key[1], 0x9B0BE],
         place,
@@ -268,7 +275,7 @@ pub fn seed_layer(
 
     // Pass 2: candidates at CANDIDATES_PER_PARTICLE × the target rate, then elimination.
     let rate = CANDIDATES_PER_PARTICLE * target as f64 / effective / (s_min * s_min) as f64;
-    let candidates = generate(surface, &selected, &areas, rate, &key, place, curvature, s_min);
+    let candidates = generate(surface, &selected, &below, rate, &key, place, curvature, s_min);
     let points: Vec<Vec3> = candidates.par_iter().map(|c| c.position).collect();
     let uniform = place.density.is_empty();
     let scales: Vec<f32> = if uniform {
@@ -381,29 +388,25 @@ pub fn seed_layer(
 }
 
 /// Area-uniform candidates at `rate` per unit area over the selected triangles, each kept with
-/// probability (s_min / s)², none where the masks are zero. Counts per triangle come from a running
-/// carry (systematic sampling), so tiny and huge triangles both get exactly their share; positions
-/// from per-triangle streams.
+/// probability (s_min / s)², none where the masks are zero. Counts per triangle come from the area
+/// before it (`below`, one entry more than `selected`) and a random offset (systematic sampling),
+/// so tiny and huge triangles both get exactly their share; positions from per-triangle streams.
 #[allow(clippy::too_many_arguments)]
 fn generate(
     surface: &Surface,
     selected: &[u32],
-    areas: &[f64],
+    below: &[f64],
     rate: f64,
     key: &[u64],
     place: &Placement,
     curvature: Curvature,
     s_min: f32,
 ) -> Vec<Candidate> {
-    let mut carry = Stream::new(hash(&[key[0], key[1], 0x5EED])).f32() as f64;
-    let mut offsets = Vec::with_capacity(selected.len() + 1);
-    offsets.push(0u64);
-    for a in areas {
-        let before = carry.floor();
-        carry += a * rate;
-        let count = (carry.floor() - before) as u64;
-        offsets.push(offsets.last().copied().unwrap_or(0) + count);
-    }
+    let carry = Stream::new(hash(&[key[0], key[1], 0x5EED])).f32() as f64;
+    let offsets: Vec<u64> = below
+        .par_iter()
+        .map(|&a| ((carry + a * rate).floor() - carry.floor()) as u64)
+        .collect();
     selected
         .par_iter()
         .enumerate()
