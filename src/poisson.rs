@@ -563,8 +563,9 @@ impl Interactions {
                 let mut finger = Finger::new();
                 let mut start = Vec::with_capacity(slots.len() + 1);
                 // Blocks with a pair are written branch-free: every lane is stored, and the end
-                // moves past the ones kept.
-                let room = slots.len() * 12 + LANES;
+                // moves past the ones kept. Room for 10 pairs a slot (about 9 on average); more is
+                // made when needed.
+                let room = slots.len() * 10 + LANES;
                 let mut near = vec![0u32; room];
                 let mut pair_weight = vec![0f32; if keep_weights { room } else { 0 }];
                 let mut end = 0;

@@ -286,10 +286,13 @@ pub fn seed_layer(
     let kept = poisson::eliminate(&points, (!uniform).then_some(&scales[..]), effective, target);
 
     // Soft masks thin the set in blue-noise order, so the density follows the mask.
-    let soft = candidates.par_iter().any(|c| c.mask < 1.0);
-    // ∫ mask / s² dA: the effective area the thinned set covers at its own spacing.
-    let thinned_area =
-        kept.iter().map(|&i| candidates[i as usize].mask as f64).sum::<f64>() / kept.len().max(1) as f64 * effective;
+    let soft = !place.masks.is_empty() && candidates.par_iter().any(|c| c.mask < 1.0);
+    // With a soft mask, ∫ mask / s² dA: the effective area the thinned set covers at its own spacing.
+    let area = if soft {
+        kept.iter().map(|&i| candidates[i as usize].mask as f64).sum::<f64>() / kept.len().max(1) as f64 * effective
+    } else {
+        effective
+    };
     let kept: Vec<u32> = if soft {
         let field = |f: fn(&Candidate) -> f32| kept.iter().map(|&i| f(&candidates[i as usize])).collect::<Vec<f32>>();
         let kept_points: Vec<Vec3> = kept.iter().map(|&i| points[i as usize]).collect();
@@ -316,14 +319,17 @@ pub fn seed_layer(
             }
         })
         .collect();
-    let spacing: Vec<f32> = kept
-        .par_iter()
-        .map(|&i| {
-            let c = &candidates[i as usize];
-            c.scale / c.mask.clamp(1.0 / 16.0, 1.0).sqrt()
-        })
-        .collect();
-    let area = if soft { thinned_area } else { effective };
+    let spaced = !uniform || soft;
+    let spacing: Vec<f32> = if spaced {
+        kept.par_iter()
+            .map(|&i| {
+                let c = &candidates[i as usize];
+                c.scale / c.mask.clamp(1.0 / 16.0, 1.0).sqrt()
+            })
+            .collect()
+    } else {
+        Vec::new()
+    };
     let allowed = |t: usize, bary: Vec2| {
         (place.parts.is_empty() || place.parts.contains(&surface.triangle_part[t]))
             && (place.masks.is_empty() || {
@@ -362,7 +368,7 @@ pub fn seed_layer(
                 *spot
             }
         },
-        (!uniform || soft).then_some(&spacing[..]),
+        spaced.then_some(&spacing[..]),
         area,
     );
     located
