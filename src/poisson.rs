@@ -53,9 +53,14 @@
 //! queries of that pass go in slot order, so within a column each
 //! neighbouring column's bounds only move forward: walking them (one pass per
 //! neighbour column in all) instead of searching both ways brought the pass
-//! to 0.30 s, and beats scanning whole rows. Levels
-//! after a full scan look only at the slots that scan found above half its
-//! threshold (weights only fall): sweep 0.30 -> 0.25 s (best of 6).
+//! to 0.30 s, and beats scanning whole rows. Levels after a full scan look
+//! only at the slots that scan found above half its threshold (weights only
+//! fall): sweep 0.30 -> 0.25 s (best of 6). Tried there and not kept: cells
+//! twice the range, so that a query reads 2 x 2 columns instead of 3 x 3 (no
+//! change); each stripe's level list sorted by weight, heaviest first (28%
+//! fewer examinations, but slower: the lists are then read out of order);
+//! level step 2^-1/8 or 2^-1/2 (no gain); packing pairs through a small
+//! buffer instead of writing whole blocks (10-20% slower).
 //!
 //! Initial weights are computed in parallel (rayon), each one a fixed-order
 //! sum, and the sweep's stripes are fixed by the grid, so results do not depend
@@ -402,10 +407,10 @@ fn stats_grid(points: &[Vec3], scale: Option<&[f32]>) -> Columns {
 /// by smaller index), up to `f32` rounding, deterministic and independent of the
 /// rayon thread count.
 ///
-/// Timing (release, 2-core VM, medians): 1M kept of 3M / 4M / 5M sphere
-/// candidates 1.23 / 2.15 / 3.21 s; 1M of 4M on a plane 1.09 s; 100k of 400k
-/// 0.21 s. Quality on 5x candidates: relative radius ~0.69-0.70, mean
-/// nearest neighbour ~0.79 `d_max`, the same as the exact greedy heap.
+/// Timing (release, 2-core VM): 1M kept of 2.5M candidates on a 1.75M-triangle
+/// head, 0.65-0.75 s with the grid (see the module notes for the history).
+/// Quality on 5x candidates: relative radius ~0.69-0.70, mean nearest
+/// neighbour ~0.79 `d_max`, the same as the exact greedy heap.
 pub fn eliminate(points: &[Vec3], scale: Option<&[f32]>, area: f64, target: usize) -> Vec<u32> {
     let m = points.len();
     assert!(m <= u32::MAX as usize, "eliminate: too many candidates");
