@@ -107,7 +107,8 @@ pub struct Slide {
 /// crossing edges into neighbouring triangles (at most 64) and turning the direction into each
 /// new triangle's plane. Stops before a triangle whose face normal turns from the last one by
 /// more than `acos(min_turn_cos)`. Where a fold turns the direction back over the edge it came in
-/// by, it follows that edge; triangles too thin for f32 are passed through; a crossing that would
+/// by, it follows that edge; at a vertex where no face holds the direction (a spike), it leaves
+/// along the edge nearest it; triangles too thin for f32 are passed through; a crossing that would
 /// land off the next triangle (rounding in slivers) stops the walk rather than jumping.
 pub fn slide(
     surface: &Surface,
@@ -125,12 +126,22 @@ pub fn slide(
     let (mut entry, mut stuck): (Option<usize>, u32) = (None, 0);
     let still = 1e-4 * length;
     for _ in 0..64 {
+        let tri = surface.corners(t);
         if stuck >= 4 {
-            // Caught at a vertex, going round its fan: step a hair into the triangle.
+            // Caught at a vertex, going round its fan: no face there holds the direction (a spike
+            // in a scan). Leave by this face, along its edge from that corner nearest the
+            // direction, a hair inside.
+            let w = [1.0 - bary.x - bary.y, bary.x, bary.y];
+            let k = (0..3).max_by(|&i, &j| w[i].total_cmp(&w[j])).unwrap_or(0);
+            let edges = [tri[(k + 1) % 3] - tri[k], tri[(k + 2) % 3] - tri[k]].map(Vec3::normalize_or_zero);
+            d = if d.dot(edges[0]) >= d.dot(edges[1]) {
+                edges[0]
+            } else {
+                edges[1]
+            };
             bary = bary.lerp(Vec2::splat(1.0 / 3.0), 1e-3);
             (entry, stuck) = (None, 0);
         }
-        let tri = surface.corners(t);
         let [a, b, _] = tri;
         let (e1, e2) = (b - a, tri[2] - a);
         // Barycentric velocity (du, dv) of direction d within the triangle's plane.
@@ -439,6 +450,43 @@ mod tests {
             let across = off.cross(dir).length();
             assert!(across < 5e-4, "walk {k} left its line by {across}: {end:?}");
             assert!(off.length() <= 0.0015 + 5e-4, "walk {k} went {}", off.length());
+        }
+    }
+
+    #[test]
+    fn never_arrives_without_moving_off_a_spike() {
+        // From the corner of a thin tetrahedron (a spike in a scan: 3 faces meeting at sharp
+        // angles), in every direction in each face. Turned into each face in turn, some
+        // directions keep leaving by the next edge at the tip, round the fan; the walk must then
+        // say it stopped, not that it arrived where it started.
+        let mut m = MeshData::new(vec![Part {
+            name: "spike".into(),
+            base_color: Vec3::ONE,
+            texture: None,
+        }]);
+        let p = [
+            Vec3::new(0.0, 0.0, 3.0),
+            Vec3::new(1.0, 0.0, 0.0),
+            Vec3::new(-0.5, 0.8, 0.0),
+            Vec3::new(-0.4, -0.9, 0.0),
+        ];
+        m.append(0, Vertices::new(&p), vec![[0, 1, 2], [0, 2, 3], [0, 3, 1], [1, 3, 2]]);
+        let s = Surface::assemble(vec![("spike".into(), Mat4::IDENTITY, m)]);
+        let adj = Adjacency::new(&s);
+        for t in 0..3 {
+            let [apex, b, _] = s.corners(t);
+            let (u, n) = ((b - apex).normalize(), s.face_normal(t));
+            let v = n.cross(u);
+            for k in 0..16 {
+                let a = k as f32 / 16.0 * std::f32::consts::TAU;
+                let dir = u * a.cos() + v * a.sin();
+                let end = slide(&s, &adj, t, Vec2::ZERO, dir, 0.3, -1.0);
+                let moved = s.position(end.triangle, end.bary).distance(apex);
+                assert!(
+                    end.end != SlideEnd::Arrived || moved > 0.15,
+                    "arrived {moved} from the tip: {end:?}"
+                );
+            }
         }
     }
 
