@@ -441,11 +441,7 @@ pub fn eliminate(points: &[Vec3], scale: Option<&[f32]>, area: f64, target: usiz
         return (0..target as u32).collect();
     }
     let grid = Columns::build(points, scale, range, 2 * m + 16);
-    let mut kept = if scale.is_some() {
-        run::<true>(&grid, r_max as f32, range, frac, target)
-    } else {
-        run::<false>(&grid, r_max as f32, range, frac, target)
-    };
+    let mut kept = run(&grid, r_max as f32, range, frac, target);
     kept.par_sort_unstable();
     kept
 }
@@ -552,14 +548,23 @@ struct InteractionChunk {
     /// The weights of those pairs, beside `near` (apart, so that a local-maximum test reads only
     /// `near`); empty when not kept.
     pair_weight: Vec<f32>,
-    /// Each slot's weight: the sum of its pair weights (in a fixed order).
+    /// Each slot's weight: the sum of its pair weights (in a fixed order); empty when not kept.
     weight: Vec<f32>,
 }
 
 impl Interactions {
-    /// The pairs of every slot of `grid` within `range` that `pair` says interact, with their
-    /// weights if `keep_weights`.
-    fn find<const SCALED: bool>(grid: &Columns, pair: &Pair<SCALED>, range: f32, keep_weights: bool) -> Self {
+    /// The pairs of every slot of `grid` within `range` that interact (closer than
+    /// `r_max (s_j + s_k)`, or `range` without scales), with their weights (`frac` as for
+    /// [`Pair`]) and each slot's weight if `keep_weights`.
+    fn find(grid: &Columns, r_max: f32, range: f32, frac: f32, keep_weights: bool) -> Self {
+        if grid.scale.is_empty() {
+            Self::find_with(grid, &Pair::<false>::new(grid, r_max, range, frac), range, keep_weights)
+        } else {
+            Self::find_with(grid, &Pair::<true>::new(grid, r_max, range, frac), range, keep_weights)
+        }
+    }
+
+    fn find_with<const SCALED: bool>(grid: &Columns, pair: &Pair<SCALED>, range: f32, keep_weights: bool) -> Self {
         let m = grid.order.len();
         let chunks = (0..m.div_ceil(PAIR_CHUNK))
             .into_par_iter()
@@ -574,7 +579,7 @@ impl Interactions {
                 let mut near = vec![0u32; room];
                 let mut pair_weight = vec![0f32; if keep_weights { room } else { 0 }];
                 let mut end = 0;
-                let mut weight = Vec::with_capacity(slots.len());
+                let mut weight = Vec::with_capacity(if keep_weights { slots.len() } else { 0 });
                 start.push(0);
                 for i in slots {
                     let p = grid.point(i);
@@ -602,8 +607,10 @@ impl Interactions {
                             }
                         });
                     }
-                    // The sum included the slot's pair with itself.
-                    weight.push(sum.element_sum() - pair.self_weight());
+                    if keep_weights {
+                        // The sum included the slot's pair with itself.
+                        weight.push(sum.element_sum() - pair.self_weight());
+                    }
                     start.push(end as u32);
                 }
                 near.truncate(end);
@@ -619,20 +626,26 @@ impl Interactions {
         Interactions { chunks }
     }
 
+    /// The chunk holding slot `j`'s pairs, and where they are in it.
+    #[inline(always)]
+    fn span(&self, j: usize) -> (&InteractionChunk, std::ops::Range<usize>) {
+        let c = &self.chunks[j / PAIR_CHUNK];
+        let k = j % PAIR_CHUNK;
+        (c, c.start[k] as usize..c.start[k + 1] as usize)
+    }
+
     /// The slots `j` pairs with.
     #[inline(always)]
     fn of(&self, j: usize) -> &[u32] {
-        let c = &self.chunks[j / PAIR_CHUNK];
-        let k = j % PAIR_CHUNK;
-        &c.near[c.start[k] as usize..c.start[k + 1] as usize]
+        let (c, at) = self.span(j);
+        &c.near[at]
     }
 
     /// The weights of `j`'s pairs, in the order of [`Interactions::of`].
     #[inline(always)]
     fn weights_of(&self, j: usize) -> &[f32] {
-        let c = &self.chunks[j / PAIR_CHUNK];
-        let k = j % PAIR_CHUNK;
-        &c.pair_weight[c.start[k] as usize..c.start[k + 1] as usize]
+        let (c, at) = self.span(j);
+        &c.pair_weight[at]
     }
 }
 
@@ -664,7 +677,7 @@ impl Ord for HeapEntry {
     }
 }
 
-/// The elimination proper; `SCALED` selects per-pair radii.
+/// The elimination proper (per-pair radii where the grid has scales).
 ///
 /// Greedy elimination always removes the global maximum. Weights only
 /// decrease and a removal only touches its neighbours, so removing *any*
@@ -678,10 +691,9 @@ impl Ord for HeapEntry {
 /// overshoot (no more candidates than removals left), else its step is
 /// refined; the last few removals use an exact lazy binary heap. Both the
 /// local-maximum test and the removal read the candidate's interaction list.
-fn run<const SCALED: bool>(grid: &Columns, r_max: f32, range: f32, frac: f32, target: usize) -> Vec<u32> {
+fn run(grid: &Columns, r_max: f32, range: f32, frac: f32, target: usize) -> Vec<u32> {
     let m = grid.order.len();
-    let pair = Pair::<SCALED>::new(grid, r_max, range, frac);
-    let interactions = Interactions::find(grid, &pair, range, true);
+    let interactions = Interactions::find(grid, r_max, range, frac, true);
     let mut w: Vec<f32> = interactions
         .chunks
         .iter()
@@ -861,9 +873,6 @@ const MAX_DRIFT: f32 = 0.35;
 /// sixth fewer moves and gave a higher relative radius in a 2D test).
 const OVER_RELAX: f32 = 1.3;
 
-/// Each slot's neighbours within reach (the relaxation keeps no pair weights).
-type Neighbours = Interactions;
-
 /// Whether a slide by `step` from `start` could have got to `reached`: a walk along the surface
 /// moves no farther than its length (where the surface curves, less), so one that did went astray
 /// in rounding (slivers) and is better not taken.
@@ -877,7 +886,7 @@ const CHUNK: usize = 1024;
 
 /// One relaxation iteration's geometry: positions, tangent planes and pair ranges.
 struct Push<'a> {
-    neighbours: &'a Neighbours,
+    neighbours: &'a Interactions,
     current: &'a [Vec3],
     normal: &'a [Vec3],
     /// Per slot spacing scale: a pair's range is `unit * (scale_j + scale_k)`; empty when all are
@@ -887,7 +896,7 @@ struct Push<'a> {
 }
 
 impl<'a> Push<'a> {
-    fn new(neighbours: &'a Neighbours, scale: &'a [f32], unit: f32, current: &'a [Vec3], normal: &'a [Vec3]) -> Self {
+    fn new(neighbours: &'a Interactions, scale: &'a [f32], unit: f32, current: &'a [Vec3], normal: &'a [Vec3]) -> Self {
         Push {
             neighbours,
             current,
@@ -1032,33 +1041,15 @@ where
     let start: Vec<Vec3> = states.par_iter().map(S::position).collect();
     let grid = Columns::build(&start, scale, range, 2 * n + 16);
     drop(start);
-    let scales: Vec<f32> = if grid.scale.is_empty() {
-        vec![1.0; n]
-    } else {
-        grid.scale[..n].to_vec()
-    };
-    let push_scales = if grid.scale.is_empty() { &[][..] } else { &scales[..] };
+    // Per slot spacing scales, none when all are 1.
+    let scales = &grid.scale[..grid.scale.len().min(n)];
     let mut slot_states: Vec<S> = grid.order.par_iter().map(|&i| states[i as usize]).collect();
     let origin: Vec<Vec3> = slot_states.par_iter().map(S::position).collect();
     let mut normals: Vec<Vec3> = slot_states.par_iter().map(S::normal).collect();
     // Pairs within `reach * r_max * (s_j + s_k)`, as elimination's within `r_max (s_j + s_k)`.
-    let neighbours = if grid.scale.is_empty() {
-        Neighbours::find(
-            &grid,
-            &Pair::<false>::new(&grid, reach * r_max, range, 0.0),
-            range,
-            false,
-        )
-    } else {
-        Neighbours::find(
-            &grid,
-            &Pair::<true>::new(&grid, reach * r_max, range, 0.0),
-            range,
-            false,
-        )
-    };
+    let neighbours = Interactions::find(&grid, reach * r_max, range, 0.0, false);
     let within_drift = |j: usize, q: Vec3| {
-        let limit = MAX_DRIFT * 2.0 * r_max * scales[j];
+        let limit = MAX_DRIFT * 2.0 * r_max * scales.get(j).copied().unwrap_or(1.0);
         q.distance_squared(origin[j]) <= limit * limit
     };
     let marked: Vec<AtomicBool> = (0..n).map(|_| AtomicBool::new(false)).collect();
@@ -1068,7 +1059,7 @@ where
     let mut active: Vec<u32> = (0..n as u32).collect();
     for (tau, iterations) in RELAX_SCHEDULE {
         for _ in 0..iterations {
-            let push = Push::new(&neighbours, push_scales, tau * r_max, &current, &normals);
+            let push = Push::new(&neighbours, scales, tau * r_max, &current, &normals);
             let moves = push.moves(&active, |j, f| {
                 let q = current[j] + f;
                 within_drift(j, q).then_some((q, ()))
@@ -1104,7 +1095,7 @@ where
     let tau = RELAX_SCHEDULE[RELAX_SCHEDULE.len() - 1].0;
     let mut active: Vec<u32> = (0..n as u32).collect();
     for _ in 0..REPAIR_ITERATIONS {
-        let push = Push::new(&neighbours, push_scales, tau * r_max, &current, &normals);
+        let push = Push::new(&neighbours, scales, tau * r_max, &current, &normals);
         let moves = push.moves(&active, |j, f| {
             let moved = slide(&slot_states[j], f);
             let q = moved.position();
