@@ -49,6 +49,9 @@ pub const ID_RANK_BITS: u32 = 24;
 /// with 2.5 and 3, in 2.3 / 2.6 / 3.4 s; density CV 0.018 with 2 against 0.011 with 2.5.
 const CANDIDATES_PER_PARTICLE: f64 = 2.5;
 
+/// Triangles per parallel task of candidate generation.
+const GENERATE_BLOCK: usize = 1024;
+
 impl Particle {
     /// The particle's own random stream: a function of (scene seed, layer, id) only.
     pub fn stream(&self, seed: u64, purpose: u64) -> Stream {
@@ -179,15 +182,112 @@ impl Placement {
 /// Per-vertex mean curvature, for curvature masks (see `flow::mean_curvature`).
 pub type Curvature<'a> = Option<&'a [f32]>;
 
-/// A candidate point and what masks and density see of it.
-struct Candidate {
-    triangle: u32,
-    bary: Vec2,
-    position: Vec3,
-    /// Of the triangle's plane, in which relaxation moves the particle.
-    face_normal: Vec3,
-    scale: f32,
-    mask: f32,
+/// Candidate points and what masks and density see of them, as arrays: the elimination reads
+/// the positions in place.
+struct Candidates {
+    triangle: Vec<u32>,
+    bary: Vec<Vec2>,
+    position: Vec<Vec3>,
+    /// Spacing scale of each; empty without a density field (all 1).
+    scale: Vec<f32>,
+    /// Mask value of each; empty without masks (all 1).
+    mask: Vec<f32>,
+}
+
+impl Candidates {
+    /// `len` candidates (the arrays of the fields asked for), to be written in place.
+    fn zeroed(len: usize, scaled: bool, masked: bool) -> Self {
+        Candidates {
+            triangle: vec![0; len],
+            bary: vec![Vec2::ZERO; len],
+            position: vec![Vec3::ZERO; len],
+            scale: vec![0.0; if scaled { len } else { 0 }],
+            mask: vec![0.0; if masked { len } else { 0 }],
+        }
+    }
+
+    fn len(&self) -> usize {
+        self.position.len()
+    }
+
+    fn scale(&self, i: usize) -> f32 {
+        self.scale.get(i).copied().unwrap_or(1.0)
+    }
+
+    fn mask(&self, i: usize) -> f32 {
+        self.mask.get(i).copied().unwrap_or(1.0)
+    }
+
+    /// The candidates `..len` as [`CandidatesMut`].
+    fn as_mut(&mut self) -> CandidatesMut<'_> {
+        CandidatesMut {
+            triangle: &mut self.triangle,
+            bary: &mut self.bary,
+            position: &mut self.position,
+            scale: &mut self.scale,
+            mask: &mut self.mask,
+        }
+    }
+
+    /// Moves the pieces `(start, len)` (in order, not overlapping) together, dropping the rest.
+    fn compact(&mut self, pieces: &[(usize, usize)]) {
+        fn close<T: Copy>(v: &mut Vec<T>, pieces: &[(usize, usize)]) {
+            if v.is_empty() {
+                return;
+            }
+            let mut end = 0;
+            for &(start, len) in pieces {
+                v.copy_within(start..start + len, end);
+                end += len;
+            }
+            v.truncate(end);
+        }
+        close(&mut self.triangle, pieces);
+        close(&mut self.bary, pieces);
+        close(&mut self.position, pieces);
+        close(&mut self.scale, pieces);
+        close(&mut self.mask, pieces);
+    }
+}
+
+/// A stretch of [`Candidates`] one parallel task writes.
+struct CandidatesMut<'a> {
+    triangle: &'a mut [u32],
+    bary: &'a mut [Vec2],
+    position: &'a mut [Vec3],
+    scale: &'a mut [f32],
+    mask: &'a mut [f32],
+}
+
+impl<'a> CandidatesMut<'a> {
+    /// The first `n` candidates and the rest.
+    fn split_at(self, n: usize) -> (Self, Self) {
+        fn split<T>(v: &mut [T], n: usize) -> (&mut [T], &mut [T]) {
+            let n = n.min(v.len());
+            v.split_at_mut(n)
+        }
+        let (triangle, triangle_rest) = split(self.triangle, n);
+        let (bary, bary_rest) = split(self.bary, n);
+        let (position, position_rest) = split(self.position, n);
+        let (scale, scale_rest) = split(self.scale, n);
+        let (mask, mask_rest) = split(self.mask, n);
+        (
+            CandidatesMut {
+                triangle,
+                bary,
+                position,
+                scale,
+                mask,
+            },
+            CandidatesMut {
+                triangle: triangle_rest,
+                bary: bary_rest,
+                position: position_rest,
+                scale: scale_rest,
+                mask: mask_rest,
+            },
+        )
+    }
 }
 
 /// A particle's place while relaxation moves it.
@@ -259,8 +359,11 @@ pub fn seed_layer(
         1.0,
     );
     let probe_rate = 4096.0 / total;
-    let effective = probe.iter().map(|c| 1.0 / (c.scale * c.scale) as f64).sum::<f64>() / probe_rate.max(1e-300);
-    let effective = if probe.is_empty() { 0.0 } else { effective };
+    let effective = (0..probe.len())
+        .map(|i| 1.0 / (probe.scale(i) * probe.scale(i)) as f64)
+        .sum::<f64>()
+        / probe_rate.max(1e-300);
+    let effective = if probe.len() == 0 { 0.0 } else { effective };
     if effective <= 0.0 {
         return Vec::new();
     }
@@ -276,30 +379,36 @@ pub fn seed_layer(
     // Pass 2: candidates at CANDIDATES_PER_PARTICLE × the target rate, then elimination.
     let rate = CANDIDATES_PER_PARTICLE * target as f64 / effective / (s_min * s_min) as f64;
     let candidates = generate(surface, &selected, &below, rate, &key, place, curvature, s_min);
-    let points: Vec<Vec3> = candidates.par_iter().map(|c| c.position).collect();
     let uniform = place.density.is_empty();
-    let scales: Vec<f32> = if uniform {
-        Vec::new()
-    } else {
-        candidates.par_iter().map(|c| c.scale).collect()
-    };
-    let kept = poisson::eliminate(&points, (!uniform).then_some(&scales[..]), effective, target);
+    let kept = poisson::eliminate(
+        &candidates.position,
+        (!uniform).then_some(&candidates.scale[..]),
+        effective,
+        target,
+    );
 
     // Soft masks thin the set in blue-noise order, so the density follows the mask.
-    let soft = !place.masks.is_empty() && candidates.par_iter().any(|c| c.mask < 1.0);
+    let soft = candidates.mask.par_iter().any(|&m| m < 1.0);
     // With a soft mask, ∫ mask / s² dA: the effective area the thinned set covers at its own spacing.
     let area = if soft {
-        kept.iter().map(|&i| candidates[i as usize].mask as f64).sum::<f64>() / kept.len().max(1) as f64 * effective
+        kept.iter().map(|&i| candidates.mask(i as usize) as f64).sum::<f64>() / kept.len().max(1) as f64 * effective
     } else {
         effective
     };
     let kept: Vec<u32> = if soft {
-        let field = |f: fn(&Candidate) -> f32| kept.iter().map(|&i| f(&candidates[i as usize])).collect::<Vec<f32>>();
-        let kept_points: Vec<Vec3> = kept.iter().map(|&i| points[i as usize]).collect();
-        thin_by_mask(&field(|c| c.mask), &kept_points, &field(|c| c.scale), effective, &key)
-            .into_iter()
-            .map(|k| kept[k as usize])
-            .collect()
+        let field =
+            |f: fn(&Candidates, usize) -> f32| kept.iter().map(|&i| f(&candidates, i as usize)).collect::<Vec<f32>>();
+        let kept_points: Vec<Vec3> = kept.iter().map(|&i| candidates.position[i as usize]).collect();
+        thin_by_mask(
+            &field(Candidates::mask),
+            &kept_points,
+            &field(Candidates::scale),
+            effective,
+            &key,
+        )
+        .into_iter()
+        .map(|k| kept[k as usize])
+        .collect()
     } else {
         kept
     };
@@ -310,22 +419,19 @@ pub fn seed_layer(
     let mut located: Vec<Spot> = kept
         .par_iter()
         .map(|&i| {
-            let c = &candidates[i as usize];
+            let i = i as usize;
             Spot {
-                triangle: c.triangle,
-                bary: c.bary,
-                position: c.position,
-                normal: c.face_normal,
+                triangle: candidates.triangle[i],
+                bary: candidates.bary[i],
+                position: candidates.position[i],
+                normal: surface.face_normal(candidates.triangle[i] as usize),
             }
         })
         .collect();
     let spaced = !uniform || soft;
     let spacing: Vec<f32> = if spaced {
         kept.par_iter()
-            .map(|&i| {
-                let c = &candidates[i as usize];
-                c.scale / c.mask.clamp(1.0 / 16.0, 1.0).sqrt()
-            })
+            .map(|&i| candidates.scale(i as usize) / candidates.mask(i as usize).clamp(1.0 / 16.0, 1.0).sqrt())
             .collect()
     } else {
         Vec::new()
@@ -387,7 +493,7 @@ pub fn seed_layer(
                 part: surface.triangle_part[triangle as usize],
                 size: 1.0,
             };
-            p.size = candidates[i as usize].scale * (1.0 + place.size_variation * p.stream(seed, 1).signed());
+            p.size = candidates.scale(i as usize) * (1.0 + place.size_variation * p.stream(seed, 1).signed());
             p
         })
         .collect()
@@ -407,60 +513,77 @@ fn generate(
     place: &Placement,
     curvature: Curvature,
     s_min: f32,
-) -> Vec<Candidate> {
+) -> Candidates {
     let carry = Stream::new(hash(&[key[0], key[1], 0x5EED])).f32() as f64;
-    let offsets: Vec<u64> = below
+    // Where each triangle's candidates start (one entry more than `selected`).
+    let offsets: Vec<usize> = below
         .par_iter()
-        .map(|&a| ((carry + a * rate).floor() - carry.floor()) as u64)
+        .map(|&a| ((carry + a * rate).floor() - carry.floor()) as usize)
         .collect();
-    selected
-        .par_iter()
-        .enumerate()
-        .flat_map_iter(|(k, &t)| {
-            let n = offsets[k + 1] - offsets[k];
-            let face_normal = if n > 0 {
-                surface.face_normal(t as usize)
-            } else {
-                Vec3::Z
-            };
-            (0..n).filter_map(move |j| {
-                let mut s = Stream::new(hash(&[key[0], key[1], key.get(2).copied().unwrap_or(0), t as u64, j]));
-                let (mut u, mut v) = (s.f32(), s.f32());
-                if u + v > 1.0 {
-                    (u, v) = (1.0 - u, 1.0 - v);
+    let scaled = !place.density.is_empty();
+    let masked = !place.masks.is_empty();
+    let mut out = Candidates::zeroed(offsets[selected.len()], scaled, masked);
+    // Blocks of triangles, each writing its own stretch; rejected candidates leave gaps there,
+    // closed afterwards.
+    let block_starts: Vec<usize> = (0..selected.len()).step_by(GENERATE_BLOCK).collect();
+    let mut blocks = Vec::with_capacity(block_starts.len());
+    let mut rest = out.as_mut();
+    for &k in &block_starts {
+        let end = (k + GENERATE_BLOCK).min(selected.len());
+        let (own, tail) = rest.split_at(offsets[end] - offsets[k]);
+        blocks.push((k..end, own));
+        rest = tail;
+    }
+    let kept: Vec<usize> = blocks
+        .into_par_iter()
+        .map(|(triangles, own)| {
+            let mut n_kept = 0;
+            for k in triangles {
+                let t = selected[k];
+                let [a, b, c] = surface.corners(t as usize);
+                for j in 0..(offsets[k + 1] - offsets[k]) as u64 {
+                    let mut s = Stream::new(hash(&[key[0], key[1], key.get(2).copied().unwrap_or(0), t as u64, j]));
+                    let (mut u, mut v) = (s.f32(), s.f32());
+                    if u + v > 1.0 {
+                        (u, v) = (1.0 - u, 1.0 - v);
+                    }
+                    let bary = Vec2::new(u, v);
+                    let position = a * (1.0 - u - v) + b * u + c * v;
+                    let scale = place.density.iter().fold(1.0f32, |acc, d| {
+                        acc * (1.0 + (d.scale - 1.0) * d.region.weight(position))
+                    });
+                    let ratio = s_min / scale;
+                    if ratio < 1.0 && s.f32() >= ratio * ratio {
+                        continue;
+                    }
+                    // Normal and UV only for the masks that read them.
+                    if masked {
+                        let (_, normal, uv) = surface.point(t as usize, bary);
+                        let mask = place.masks.iter().fold(1.0f32, |acc, m| {
+                            acc * mask_value(m, surface, curvature, t as usize, bary, position, normal, uv)
+                        });
+                        if mask <= 0.0 {
+                            continue;
+                        }
+                        own.mask[n_kept] = mask;
+                    }
+                    if scaled {
+                        own.scale[n_kept] = scale;
+                    }
+                    own.triangle[n_kept] = t;
+                    own.bary[n_kept] = bary;
+                    own.position[n_kept] = position;
+                    n_kept += 1;
                 }
-                let bary = Vec2::new(u, v);
-                let position = surface.position(t as usize, bary);
-                let scale = place.density.iter().fold(1.0f32, |acc, d| {
-                    acc * (1.0 + (d.scale - 1.0) * d.region.weight(position))
-                });
-                let ratio = s_min / scale;
-                if ratio < 1.0 && s.f32() >= ratio * ratio {
-                    return None;
-                }
-                // Normal and UV only for the masks that read them.
-                let mask = if place.masks.is_empty() {
-                    1.0
-                } else {
-                    let (_, normal, uv) = surface.point(t as usize, bary);
-                    place.masks.iter().fold(1.0f32, |acc, m| {
-                        acc * mask_value(m, surface, curvature, t as usize, bary, position, normal, uv)
-                    })
-                };
-                if mask <= 0.0 {
-                    return None;
-                }
-                Some(Candidate {
-                    triangle: t,
-                    bary,
-                    position,
-                    face_normal,
-                    scale,
-                    mask,
-                })
-            })
+            }
+            n_kept
         })
-        .collect()
+        .collect();
+    if kept.iter().sum::<usize>() < out.len() {
+        let pieces: Vec<(usize, usize)> = block_starts.iter().map(|&k| offsets[k]).zip(kept).collect();
+        out.compact(&pieces);
+    }
+    out
 }
 
 #[allow(clippy::too_many_arguments)]
