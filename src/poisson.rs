@@ -77,6 +77,8 @@ const GAMMA: f64 = 1.5;
 
 /// Kernel lane count (one SSE register, `glam::Vec4`).
 const LANES: usize = 4;
+/// Slots per parallel task when the grid gathers coordinates.
+const GATHER_CHUNK: usize = 4096;
 /// Bound of a full scan for the sweep's coming levels, relative to the level that made it.
 const LOOKAHEAD: f32 = 0.5;
 /// Rows of columns per stripe of the parallel sweep (at least 2, so that stripes two apart
@@ -188,7 +190,10 @@ impl Columns {
             .map(|p| (cell(p[b_axis], origin[1], nb) * na + cell(p[a_axis], origin[0], na)) as u32)
             .collect();
 
-        // Counting sort by column (stable: ascending index within a column).
+        // Counting sort by column, then each column sorted along c (ties by index, so the layout
+        // is unique). Done in parts of whole columns: each part reads every point's column but
+        // writes only its own slots, so the parts run in parallel, and any split gives the same
+        // layout.
         let mut start = vec![0u32; ncols + 1];
         for &c in &col_of {
             start[c as usize + 1] += 1;
@@ -196,42 +201,59 @@ impl Columns {
         for i in 0..ncols {
             start[i + 1] += start[i];
         }
-        let mut cursor: Vec<u32> = start[..ncols].to_vec();
-        let mut sorted: Vec<(f32, u32)> = vec![(0.0, 0); points.len()];
-        for (i, &c) in col_of.iter().enumerate() {
-            let slot = &mut cursor[c as usize];
-            sorted[*slot as usize] = (points[i][c_axis], i as u32);
-            *slot += 1;
+        let m = points.len();
+        let parts = rayon::current_num_threads().clamp(1, 64);
+        let mut sorted: Vec<(f32, u32)> = vec![(0.0, 0); m];
+        let mut pieces = Vec::with_capacity(parts);
+        let (mut rest, mut col0) = (&mut sorted[..], 0);
+        for p in 1..=parts {
+            let col1 = if p == parts {
+                ncols
+            } else {
+                start
+                    .partition_point(|&s| (s as usize) < p * m / parts)
+                    .clamp(col0, ncols)
+            };
+            let (own, tail) = rest.split_at_mut((start[col1] - start[col0]) as usize);
+            pieces.push((col0..col1, own));
+            (rest, col0) = (tail, col1);
         }
-        drop(col_of);
-        drop(cursor);
-
-        // Sort each column along c (ties by index, so the layout is unique).
-        let mut segs: Vec<&mut [(f32, u32)]> = Vec::new();
-        let mut rest: &mut [(f32, u32)] = &mut sorted;
-        for c in 0..ncols {
-            let len = (start[c + 1] - start[c]) as usize;
-            let (seg, tail) = rest.split_at_mut(len);
-            rest = tail;
-            if len > 1 {
-                segs.push(seg);
+        pieces.into_par_iter().for_each(|(cols, own)| {
+            let base = start[cols.start];
+            let mut cursor: Vec<u32> = start[cols.clone()].iter().map(|&s| s - base).collect();
+            for (i, &c) in col_of.iter().enumerate() {
+                if cols.contains(&(c as usize)) {
+                    let slot = &mut cursor[c as usize - cols.start];
+                    own[*slot as usize] = (points[i][c_axis], i as u32);
+                    *slot += 1;
+                }
             }
-        }
-        segs.par_iter_mut().for_each(|seg| {
-            seg.sort_unstable_by(|x, y| x.0.total_cmp(&y.0).then(x.1.cmp(&y.1)));
+            for col in cols {
+                let seg = &mut own[(start[col] - base) as usize..(start[col + 1] - base) as usize];
+                if seg.len() > 1 {
+                    seg.sort_unstable_by(|x, y| x.0.total_cmp(&y.0).then(x.1.cmp(&y.1)));
+                }
+            }
         });
-        drop(segs);
+        drop(col_of);
 
-        let order: Vec<u32> = sorted.par_iter().map(|&(_, i)| i).collect();
+        // Coordinate arrays carry LANES padding slots (NaN: never inside) so the kernels always
+        // read whole blocks.
+        let mut order = vec![0u32; m];
+        let (mut xa, mut xb, mut xc) = (vec![f32::NAN; m + LANES], vec![0.0; m + LANES], vec![0.0; m + LANES]);
+        order
+            .par_chunks_mut(GATHER_CHUNK)
+            .zip(xa.par_chunks_mut(GATHER_CHUNK))
+            .zip(xb.par_chunks_mut(GATHER_CHUNK))
+            .zip(xc.par_chunks_mut(GATHER_CHUNK))
+            .zip(sorted.par_chunks(GATHER_CHUNK))
+            .for_each(|((((order, xa), xb), xc), sorted)| {
+                for (k, &(_, i)) in sorted.iter().enumerate() {
+                    let p = points[i as usize];
+                    (order[k], xa[k], xb[k], xc[k]) = (i, p[a_axis], p[b_axis], p[c_axis]);
+                }
+            });
         drop(sorted);
-        // Coordinate arrays carry LANES padding slots (NaN: never inside) so
-        // the kernels always read whole blocks.
-        let axis = |ax: usize, pad: f32| -> Vec<f32> {
-            let mut v: Vec<f32> = order.par_iter().map(|&i| points[i as usize][ax]).collect();
-            v.resize(order.len() + LANES, pad);
-            v
-        };
-        let (xa, xb, xc) = (axis(a_axis, f32::NAN), axis(b_axis, 0.0), axis(c_axis, 0.0));
         let scale: Vec<f32> = scale.map_or(Vec::new(), |s| {
             let mut v: Vec<f32> = order.par_iter().map(|&i| sanitize_scale(s[i as usize])).collect();
             v.resize(order.len() + LANES, 1.0);
@@ -441,9 +463,7 @@ pub fn eliminate(points: &[Vec3], scale: Option<&[f32]>, area: f64, target: usiz
         return (0..target as u32).collect();
     }
     let grid = Columns::build(points, scale, range, 2 * m + 16);
-    let mut kept = run(&grid, r_max as f32, range, frac, target);
-    kept.par_sort_unstable();
-    kept
+    run(&grid, r_max as f32, range, frac, target)
 }
 
 /// `A ~ pi * sum_i (nn_i / s_i)^2` (for a Poisson process E[nn^2] = 1/(pi rho)).
@@ -826,32 +846,55 @@ fn run(grid: &Columns, r_max: f32, range: f32, frac: f32, target: usize) -> Vec<
         theta_prev = theta;
     }
 
-    // Endgame: exact greedy with a lazy max-heap over the live candidates.
-    if budget > 0 {
-        let mut heap: std::collections::BinaryHeap<HeapEntry> = (0..m)
-            .filter(|&j| w[j] != REMOVED)
-            .map(|j| HeapEntry {
-                w: w[j],
-                idx: order[j],
-                slot: j as u32,
-            })
-            .collect();
-        while budget > 0 {
-            let Some(e) = heap.pop() else { break };
-            let j = e.slot as usize;
-            if w[j] != e.w {
-                heap.push(HeapEntry { w: w[j], ..e });
-                continue;
-            }
-            let wj = w[j];
-            examine(&mut Stripe { base: 0, w: &mut w }, j, wj, false);
-            budget -= 1;
+    // Endgame: exact greedy with a lazy max-heap. It holds the live slots down to `lo`, lowered
+    // (the heap refilled with the slots between) whenever its top falls below it: every slot
+    // outside is lighter than `lo`, so a top above it is the greedy's next removal.
+    let mut heap = std::collections::BinaryHeap::new();
+    let (mut lo, mut hi) = (theta_prev * LOOKAHEAD, f32::INFINITY);
+    while budget > 0 {
+        if heap.peek().is_none_or(|e: &HeapEntry| e.w < lo) && hi > f32::NEG_INFINITY {
+            let all = lo <= floor;
+            let between = |v: f32| v != REMOVED && if all { v < hi || v.is_nan() } else { v < hi && v >= lo };
+            heap.extend(
+                (0..m)
+                    .into_par_iter()
+                    .filter(|&j| between(w[j]))
+                    .map(|j| HeapEntry {
+                        w: w[j],
+                        idx: order[j],
+                        slot: j as u32,
+                    })
+                    .collect::<Vec<_>>(),
+            );
+            (hi, lo) = if all {
+                (f32::NEG_INFINITY, f32::NEG_INFINITY)
+            } else {
+                (lo, lo * LOOKAHEAD)
+            };
+            continue;
         }
+        let Some(e) = heap.pop() else { break };
+        let j = e.slot as usize;
+        // A slot may be queued twice (again when a refill found it below its first key).
+        if w[j] == REMOVED {
+            continue;
+        }
+        if w[j] != e.w {
+            heap.push(HeapEntry { w: w[j], ..e });
+            continue;
+        }
+        let wj = w[j];
+        examine(&mut Stripe { base: 0, w: &mut w }, j, wj, false);
+        budget -= 1;
     }
-    w.iter()
-        .zip(order)
-        .filter(|(w, _)| **w != REMOVED)
-        .map(|(_, &i)| i)
+    // The kept candidates, in their own order.
+    let keep: Vec<AtomicBool> = (0..m).map(|_| AtomicBool::new(false)).collect();
+    (0..m).into_par_iter().filter(|&j| w[j] != REMOVED).for_each(|j| {
+        keep[order[j] as usize].store(true, Ordering::Relaxed);
+    });
+    (0..m as u32)
+        .into_par_iter()
+        .filter(|&i| keep[i as usize].load(Ordering::Relaxed))
         .collect()
 }
 
