@@ -118,13 +118,17 @@ struct Columns {
     order: Vec<u32>,
 }
 
+/// Columns of the 3 x 3 around a slot's that come after it in slot order (its own, the next in
+/// its row, and the three of the next row).
+const FORWARD_COLUMNS: usize = 5;
+
 /// Column bounds of the previous query, reused by the next one.
 struct Finger {
     center: usize,
     n: usize,
-    runs: [(u32, u32); 9],
+    runs: [(u32, u32); FORWARD_COLUMNS],
     /// Column of each run.
-    col: [u32; 9],
+    col: [u32; FORWARD_COLUMNS],
 }
 
 impl Finger {
@@ -132,8 +136,8 @@ impl Finger {
         Finger {
             center: usize::MAX,
             n: 0,
-            runs: [(0, 0); 9],
-            col: [u32::MAX; 9],
+            runs: [(0, 0); FORWARD_COLUMNS],
+            col: [u32::MAX; FORWARD_COLUMNS],
         }
     }
 }
@@ -286,19 +290,23 @@ impl Columns {
         (a, b)
     }
 
-    /// Slot runs holding every slot within `range` (<= `h`) of slot `j`: per column of the 3 x 3
-    /// around it, the part within `range` along `c`. Callers query every slot in slot order, so
-    /// within a column `c` only grows: the previous query's bounds (`f`) then only move forward,
-    /// and walking them costs in all no more than one pass over each neighbouring column; a new
-    /// column starts from binary searches.
+    /// Slot runs holding every slot after `j` (in slot order) within `range` (<= `h`) of it: the
+    /// rest of its own column up to `range` along `c`, and the part within `range` along `c` of
+    /// the columns after its own among the 3 x 3 around it (the next in its row, the three of the
+    /// next row). So every pair is found once, from its first slot. Callers query every slot in
+    /// slot order, so within a column `c` only grows: the previous query's bounds (`f`) then only
+    /// move forward, and walking them costs in all no more than one pass over each neighbouring
+    /// column; a new column starts from binary searches.
     #[inline(always)]
-    fn runs<'f>(&self, j: usize, range: f32, f: &'f mut Finger) -> &'f [(u32, u32)] {
+    fn forward_runs<'f>(&self, j: usize, range: f32, f: &'f mut Finger) -> &'f [(u32, u32)] {
         let p = self.point(j);
         let (ca, cb) = self.cell_of(&p);
         let center = cb * self.na + ca;
         let (clo, chi) = (p[2] - range, p[2] + range);
         let c = &self.xc[..];
         if center == f.center {
+            // The own column's run starts right after `j` (its column is sorted along `c`).
+            f.runs[0].0 = j as u32 + 1;
             for k in 0..f.n {
                 let e = self.start[f.col[k] as usize + 1] as usize;
                 let (mut lo, mut hi) = (f.runs[k].0 as usize, f.runs[k].1 as usize);
@@ -313,17 +321,24 @@ impl Columns {
             }
             return &f.runs[..f.n];
         }
-        let mut k = 0;
-        for b in cb.saturating_sub(1)..=(cb + 1).min(self.nb - 1) {
-            for a in ca.saturating_sub(1)..=(ca + 1).min(self.na - 1) {
-                let col = b * self.na + a;
-                let (s, e) = (self.start[col] as usize, self.start[col + 1] as usize);
-                let lo = s + c[s..e].partition_point(|&v| v < clo);
-                let hi = lo + c[lo..e].partition_point(|&v| v <= chi);
-                f.runs[k] = (lo as u32, hi as u32);
-                f.col[k] = col as u32;
-                k += 1;
-            }
+        let e = self.start[center + 1] as usize;
+        f.runs[0] = (
+            j as u32 + 1,
+            (j + 1 + c[j + 1..e].partition_point(|&v| v <= chi)) as u32,
+        );
+        f.col[0] = center as u32;
+        let mut k = 1;
+        let row_next = (ca + 1 < self.na).then_some((cb, ca + 1));
+        let next_row =
+            (cb + 1 < self.nb).then(|| (ca.saturating_sub(1)..=(ca + 1).min(self.na - 1)).map(|a| (cb + 1, a)));
+        for (b, a) in row_next.into_iter().chain(next_row.into_iter().flatten()) {
+            let col = b * self.na + a;
+            let (s, e) = (self.start[col] as usize, self.start[col + 1] as usize);
+            let lo = s + c[s..e].partition_point(|&v| v < clo);
+            let hi = lo + c[lo..e].partition_point(|&v| v <= chi);
+            f.runs[k] = (lo as u32, hi as u32);
+            f.col[k] = col as u32;
+            k += 1;
         }
         f.center = center;
         f.n = k;
@@ -504,14 +519,6 @@ impl<'a, const SCALED: bool> Pair<'a, SCALED> {
         }
     }
 
-    /// The weight of a slot's pair with itself, as [`Pair::blocks`] computes it.
-    fn self_weight(&self) -> f32 {
-        let u = 1.0 - self.frac;
-        let u2 = u * u;
-        let u4 = u2 * u2;
-        u4 * u4
-    }
-
     /// Evaluates `p` (of scale `sp`) against the run `s..e` in blocks of `LANES` slots, lanes
     /// past `e` masked out: `f(block start, inside, w)`, where `inside` says which slots interact
     /// with `p` and `w` is their pair weight (zero outside). The grid's arrays carry `LANES`
@@ -554,22 +561,37 @@ const PAIR_CHUNK: usize = 2048;
 
 /// Every slot's interacting neighbours, and optionally their pair weights, found once by grid
 /// queries: the sweep never queries the grid again (a removal reads its own list only, in slot
-/// order, which is also the order the sweep visits), nor does the relaxation. Kept in the chunks
-/// the parallel search built. About 9 pairs per slot, both for elimination at 2.5 candidates per
-/// point and for the relaxation's reach.
+/// order, which is also the order the sweep visits), nor does the relaxation. Each pair is
+/// computed once, from its first slot, and written into the lists of both. Kept in chunks of
+/// `PAIR_CHUNK` slots. About 9 pairs per slot, both for elimination at 2.5 candidates per point
+/// and for the relaxation's reach.
 struct Interactions {
     chunks: Vec<InteractionChunk>,
 }
 
+/// The pairs of a chunk's slots, in two lists: with the slots after each (as the grid query found
+/// them) and with the slots before it.
 struct InteractionChunk {
+    after: PairList,
+    before: PairList,
+    /// Each slot's weight: the sum of its pair weights (in a fixed order); empty when not kept.
+    weight: Vec<f32>,
+}
+
+struct PairList {
     /// `near[start[k]..start[k + 1]]` are the other slots of the chunk's `k`-th slot's pairs.
     start: Vec<u32>,
     near: Vec<u32>,
     /// The weights of those pairs, beside `near` (apart, so that a local-maximum test reads only
     /// `near`); empty when not kept.
     pair_weight: Vec<f32>,
-    /// Each slot's weight: the sum of its pair weights (in a fixed order); empty when not kept.
-    weight: Vec<f32>,
+}
+
+impl PairList {
+    #[inline(always)]
+    fn span(&self, k: usize) -> std::ops::Range<usize> {
+        self.start[k] as usize..self.start[k + 1] as usize
+    }
 }
 
 impl Interactions {
@@ -577,25 +599,45 @@ impl Interactions {
     /// `r_max (s_j + s_k)`, or `range` without scales), with their weights (`frac` as for
     /// [`Pair`]) and each slot's weight if `keep_weights`.
     fn find(grid: &Columns, r_max: f32, range: f32, frac: f32, keep_weights: bool) -> Self {
-        if grid.scale.is_empty() {
-            Self::find_with(grid, &Pair::<false>::new(grid, r_max, range, frac), range, keep_weights)
+        let after = if grid.scale.is_empty() {
+            Self::after(grid, &Pair::<false>::new(grid, r_max, range, frac), range, keep_weights)
         } else {
-            Self::find_with(grid, &Pair::<true>::new(grid, r_max, range, frac), range, keep_weights)
-        }
+            Self::after(grid, &Pair::<true>::new(grid, r_max, range, frac), range, keep_weights)
+        };
+        let before: Vec<(PairList, Vec<f32>)> = (0..after.len())
+            .into_par_iter()
+            .map(|c| Self::before(grid, &after, c, keep_weights))
+            .collect();
+        let chunks = before
+            .into_par_iter()
+            .zip(after)
+            .map(|((before, weight_before), (after, weight_after))| InteractionChunk {
+                after,
+                before,
+                weight: weight_after.iter().zip(&weight_before).map(|(a, b)| a + b).collect(),
+            })
+            .collect();
+        Interactions { chunks }
     }
 
-    fn find_with<const SCALED: bool>(grid: &Columns, pair: &Pair<SCALED>, range: f32, keep_weights: bool) -> Self {
+    /// Per chunk, each slot's pairs with the slots after it, and the sums of their weights.
+    fn after<const SCALED: bool>(
+        grid: &Columns,
+        pair: &Pair<SCALED>,
+        range: f32,
+        keep_weights: bool,
+    ) -> Vec<(PairList, Vec<f32>)> {
         let m = grid.order.len();
-        let chunks = (0..m.div_ceil(PAIR_CHUNK))
+        (0..m.div_ceil(PAIR_CHUNK))
             .into_par_iter()
             .map(|c| {
                 let slots = c * PAIR_CHUNK..((c + 1) * PAIR_CHUNK).min(m);
                 let mut finger = Finger::new();
                 let mut start = Vec::with_capacity(slots.len() + 1);
                 // Blocks with a pair are written branch-free: every lane is stored, and the end
-                // moves past the ones kept. Room for 10 pairs a slot (about 9 on average); more is
-                // made when needed.
-                let room = slots.len() * 10 + LANES;
+                // moves past the ones kept. Room for 5 pairs a slot (about 4.5 on average); more
+                // is made when needed.
+                let room = slots.len() * 5 + LANES;
                 let mut near = vec![0u32; room];
                 let mut pair_weight = vec![0f32; if keep_weights { room } else { 0 }];
                 let mut end = 0;
@@ -605,7 +647,7 @@ impl Interactions {
                     let p = grid.point(i);
                     let s_i = if SCALED { grid.scale[i] } else { 1.0 };
                     let mut sum = Vec4::ZERO;
-                    for &(s, e) in grid.runs(i, range, &mut finger) {
+                    for &(s, e) in grid.forward_runs(i, range, &mut finger) {
                         pair.blocks(&p, s_i, s as usize, e as usize, |n0, inside, w| {
                             sum += w;
                             let inside = inside.bitmask();
@@ -623,49 +665,151 @@ impl Interactions {
                                 if keep_weights {
                                     pair_weight[end] = wl;
                                 }
-                                end += (inside >> l & 1 == 1 && n0 + l != i) as usize;
+                                end += (inside >> l & 1) as usize;
                             }
                         });
                     }
                     if keep_weights {
-                        // The sum included the slot's pair with itself.
-                        weight.push(sum.element_sum() - pair.self_weight());
+                        weight.push(sum.element_sum());
                     }
                     start.push(end as u32);
                 }
                 near.truncate(end);
                 pair_weight.truncate(end);
-                InteractionChunk {
+                (
+                    PairList {
+                        start,
+                        near,
+                        pair_weight,
+                    },
+                    weight,
+                )
+            })
+            .collect()
+    }
+
+    /// Chunk `c`'s pairs with earlier slots: read off the `after` lists of the slots that can
+    /// pair with its slots (those of the columns just before its own, in the same row and in the
+    /// row before), in slot order, with the sums of their weights.
+    fn before(grid: &Columns, after: &[(PairList, Vec<f32>)], c: usize, keep_weights: bool) -> (PairList, Vec<f32>) {
+        let own = c * PAIR_CHUNK..((c + 1) * PAIR_CHUNK).min(grid.order.len());
+        let column = |j: usize| {
+            let (a, b) = grid.cell_of(&grid.point(j));
+            b * grid.na + a
+        };
+        let (first, last) = (column(own.start), column(own.end - 1));
+        let slot = |col: usize| grid.start[col.min(grid.na * grid.nb)] as usize;
+        // The row before: columns first - na - 1 ..= last - na + 1; this row: first - 1 ..= last.
+        let row_before = slot(first.saturating_sub(grid.na + 1))..slot((last + 2).saturating_sub(grid.na));
+        let this_row = slot(first.saturating_sub(1))..own.end;
+        let windows = if row_before.end >= this_row.start {
+            [row_before.start..own.end, 0..0]
+        } else {
+            [row_before, this_row]
+        };
+        // (own slot, source slot, weight) of every pair with an earlier slot, in source order.
+        // Written branch-free: every entry of a window is stored, and the end moves past those
+        // whose other slot is in this chunk.
+        let mut found: Vec<(u32, u32, f32)> = Vec::new();
+        let mut end = 0;
+        for window in windows.iter().filter(|w| !w.is_empty()) {
+            let chunks = window.start / PAIR_CHUNK..=(window.end - 1) / PAIR_CHUNK;
+            for (s, (list, _)) in after.iter().enumerate().take(*chunks.end() + 1).skip(*chunks.start()) {
+                let base = s * PAIR_CHUNK;
+                for k in window.start.max(base) - base..window.end.min(base + PAIR_CHUNK) - base {
+                    let span = list.span(k);
+                    if found.len() < end + span.len() {
+                        found.resize(2 * (end + span.len()), (0, 0, 0.0));
+                    }
+                    for e in span {
+                        let j = (list.near[e] as usize).wrapping_sub(own.start);
+                        let w = if keep_weights { list.pair_weight[e] } else { 0.0 };
+                        found[end] = (j as u32, (base + k) as u32, w);
+                        end += (j < own.len()) as usize;
+                    }
+                }
+            }
+        }
+        found.truncate(end);
+        let mut start = vec![0u32; own.len() + 1];
+        for &(k, _, _) in &found {
+            start[k as usize + 1] += 1;
+        }
+        for k in 0..own.len() {
+            start[k + 1] += start[k];
+        }
+        let mut near = vec![0u32; end];
+        let mut pair_weight = vec![0f32; if keep_weights { end } else { 0 }];
+        let mut weight = vec![0f32; if keep_weights { own.len() } else { 0 }];
+        let mut cursor = start[..own.len()].to_vec();
+        for &(k, i, w) in &found {
+            let at = &mut cursor[k as usize];
+            near[*at as usize] = i;
+            if keep_weights {
+                pair_weight[*at as usize] = w;
+                weight[k as usize] += w;
+            }
+            *at += 1;
+        }
+        (
+            PairList {
+                start,
+                near,
+                pair_weight,
+            },
+            weight,
+        )
+    }
+
+    /// The slots `j` pairs with and the weights of those pairs: those after it, then those before.
+    #[inline(always)]
+    fn of(&self, j: usize) -> [(&[u32], &[f32]); 2] {
+        let (c, k) = (&self.chunks[j / PAIR_CHUNK], j % PAIR_CHUNK);
+        let (after, before) = (c.after.span(k), c.before.span(k));
+        [
+            (&c.after.near[after.clone()], &c.after.pair_weight[after]),
+            (&c.before.near[before.clone()], &c.before.pair_weight[before]),
+        ]
+    }
+}
+
+/// Each slot's neighbours in one list per chunk of `PAIR_CHUNK` slots: what the relaxation reads,
+/// many times over (one list per slot is faster to read there than [`Interactions`]' two).
+struct Neighbours {
+    chunks: Vec<PairList>,
+}
+
+impl Neighbours {
+    /// The pairs of `found` (their weights dropped), a slot's after then before.
+    fn merge(found: Interactions) -> Self {
+        let chunks = found
+            .chunks
+            .into_par_iter()
+            .map(|c| {
+                let slots = c.after.start.len() - 1;
+                let mut start = Vec::with_capacity(slots + 1);
+                let mut near = Vec::with_capacity(c.after.near.len() + c.before.near.len());
+                start.push(0);
+                for k in 0..slots {
+                    near.extend_from_slice(&c.after.near[c.after.span(k)]);
+                    near.extend_from_slice(&c.before.near[c.before.span(k)]);
+                    start.push(near.len() as u32);
+                }
+                PairList {
                     start,
                     near,
-                    pair_weight,
-                    weight,
+                    pair_weight: Vec::new(),
                 }
             })
             .collect();
-        Interactions { chunks }
-    }
-
-    /// The chunk holding slot `j`'s pairs, and where they are in it.
-    #[inline(always)]
-    fn span(&self, j: usize) -> (&InteractionChunk, std::ops::Range<usize>) {
-        let c = &self.chunks[j / PAIR_CHUNK];
-        let k = j % PAIR_CHUNK;
-        (c, c.start[k] as usize..c.start[k + 1] as usize)
+        Neighbours { chunks }
     }
 
     /// The slots `j` pairs with.
     #[inline(always)]
     fn of(&self, j: usize) -> &[u32] {
-        let (c, at) = self.span(j);
-        &c.near[at]
-    }
-
-    /// The weights of `j`'s pairs, in the order of [`Interactions::of`].
-    #[inline(always)]
-    fn weights_of(&self, j: usize) -> &[f32] {
-        let (c, at) = self.span(j);
-        &c.pair_weight[at]
+        let c = &self.chunks[j / PAIR_CHUNK];
+        &c.near[c.span(j % PAIR_CHUNK)]
     }
 }
 
@@ -731,18 +875,20 @@ fn run(grid: &Columns, r_max: f32, range: f32, frac: f32, target: usize) -> Vec<
     // unchecked), returning whether it did.
     let examine = |st: &mut Stripe, j: usize, wj: f32, check: bool| -> bool {
         let base = st.base;
-        let near = interactions.of(j);
+        let lists = interactions.of(j);
         let beaten = |&n: &u32| {
             let wn = st.w[n as usize - base];
             // Equal weights: the smaller caller index goes first.
             wn > wj || (wn == wj && order[n as usize] < order[j])
         };
-        if check && near.iter().any(beaten) {
+        if check && lists.iter().any(|(near, _)| near.iter().any(beaten)) {
             return false;
         }
         st.w[j - base] = REMOVED;
-        for (&n, &wn) in near.iter().zip(interactions.weights_of(j)) {
-            st.w[n as usize - base] -= wn;
+        for (near, weights) in lists {
+            for (&n, &wn) in near.iter().zip(weights) {
+                st.w[n as usize - base] -= wn;
+            }
         }
         true
     };
@@ -929,7 +1075,7 @@ const CHUNK: usize = 1024;
 
 /// One relaxation iteration's geometry: positions, tangent planes and pair ranges.
 struct Push<'a> {
-    neighbours: &'a Interactions,
+    neighbours: &'a Neighbours,
     current: &'a [Vec3],
     normal: &'a [Vec3],
     /// Per slot spacing scale: a pair's range is `unit * (scale_j + scale_k)`; empty when all are
@@ -939,7 +1085,7 @@ struct Push<'a> {
 }
 
 impl<'a> Push<'a> {
-    fn new(neighbours: &'a Interactions, scale: &'a [f32], unit: f32, current: &'a [Vec3], normal: &'a [Vec3]) -> Self {
+    fn new(neighbours: &'a Neighbours, scale: &'a [f32], unit: f32, current: &'a [Vec3], normal: &'a [Vec3]) -> Self {
         Push {
             neighbours,
             current,
@@ -1090,7 +1236,7 @@ where
     let origin: Vec<Vec3> = slot_states.par_iter().map(S::position).collect();
     let mut normals: Vec<Vec3> = slot_states.par_iter().map(S::normal).collect();
     // Pairs within `reach * r_max * (s_j + s_k)`, as elimination's within `r_max (s_j + s_k)`.
-    let neighbours = Interactions::find(&grid, reach * r_max, range, 0.0, false);
+    let neighbours = Neighbours::merge(Interactions::find(&grid, reach * r_max, range, 0.0, false));
     let within_drift = |j: usize, q: Vec3| {
         let limit = MAX_DRIFT * 2.0 * r_max * scales.get(j).copied().unwrap_or(1.0);
         q.distance_squared(origin[j]) <= limit * limit
@@ -1525,6 +1671,70 @@ mod tests {
         assert_eq!(mean_nearest_neighbour(&same), 0.0);
         assert_eq!(mean_nearest_neighbour(&[v]), 0.0);
         assert!((mean_nearest_neighbour(&line) - 0.001).abs() < 1e-5);
+    }
+
+    /// Every pair within range is in both slots' lists, once, with its weight, and the slot weights
+    /// are their sums: on a plane (one cell deep), a sphere (tall rim columns), with and without
+    /// scales, and on a strip whose rows of columns span several chunks.
+    #[test]
+    fn interactions_match_brute_force() {
+        // A long strip: 3 rows of 100 columns, each row about 6000 slots (three chunks).
+        let strip: Vec<Vec3> = plane(18000, 6)
+            .iter()
+            .map(|p| Vec3::new(4.0 * p.x, 0.1 * p.y, 0.0))
+            .collect();
+        for (points, scaled) in [
+            (plane(6000, 3), false),
+            (sphere(9000, 4), false),
+            (sphere(7000, 5), true),
+            (strip, false),
+        ] {
+            let m = points.len();
+            let scales: Vec<f32> = (0..m as u64).map(|i| 0.5 + unit(9, i, 2)).collect();
+            let scale = scaled.then_some(&scales[..]);
+            let r_max = 0.02f32;
+            let frac = 0.3;
+            let range = 2.0 * r_max * if scaled { 1.5 } else { 1.0 };
+            let grid = Columns::build(&points, scale, range, 2 * m + 16);
+            let found = Interactions::find(&grid, r_max, range, frac, true);
+            let slot_of: Vec<usize> = {
+                let mut v = vec![0; m];
+                for (k, &i) in grid.order.iter().enumerate() {
+                    v[i as usize] = k;
+                }
+                v
+            };
+            for i in 0..m {
+                let j = slot_of[i];
+                let mut listed: Vec<(u32, f32)> = found
+                    .of(j)
+                    .iter()
+                    .flat_map(|(near, weights)| near.iter().zip(weights.iter()))
+                    .map(|(&k, &w)| (grid.order[k as usize], w))
+                    .collect();
+                listed.sort_by_key(|e| e.0);
+                let mut expected = Vec::new();
+                for k in 0..m {
+                    let d = points[i].distance(points[k]);
+                    let d_max = r_max * scale.map_or(2.0, |s| s[i] + s[k]);
+                    if k != i && d < d_max {
+                        let w = (1.0 - (d / d_max).max(frac)).powi(8);
+                        expected.push((k as u32, w));
+                    }
+                }
+                assert_eq!(listed.len(), expected.len(), "point {i}: pairs listed");
+                for (&(k, w), &(k_ref, w_ref)) in listed.iter().zip(&expected) {
+                    assert_eq!(k, k_ref, "point {i}");
+                    assert!(
+                        (w - w_ref).abs() < 1e-5,
+                        "point {i} with {k}: weight {w} against {w_ref}"
+                    );
+                }
+                let sum: f32 = expected.iter().map(|e| e.1).sum();
+                let weight = found.chunks[j / PAIR_CHUNK].weight[j % PAIR_CHUNK];
+                assert!((weight - sum).abs() < 1e-4, "point {i}: weight {weight} against {sum}");
+            }
+        }
     }
 
     #[test]
