@@ -902,6 +902,9 @@ fn run(grid: &Columns, r_max: f32, range: f32, frac: f32, target: usize) -> Vec<
         .map(|k| row_start(k * STRIPE_ROWS))
         .collect();
 
+    // A level's candidates when they were more than the removals left (its threshold is then
+    // raised, and its candidates are among these).
+    let mut too_many: Option<Vec<u32>> = None;
     while budget > 0 {
         let theta = theta_prev * step;
         if theta <= floor || theta.is_nan() || 1.0 - step < MIN_LEVEL_GAP {
@@ -909,22 +912,22 @@ fn run(grid: &Columns, r_max: f32, range: f32, frac: f32, target: usize) -> Vec<
         }
         // Candidates of this level, in slot order. Weights only decrease, so only the slots at or
         // above the last full scan's bound can be: later levels look at those alone.
-        if theta < bound {
-            bound = theta * LOOKAHEAD;
-            pending = (0..m as u32)
-                .into_par_iter()
-                .filter(|&j| w[j as usize] >= bound)
-                .collect();
+        let mut list = if let Some(longer) = too_many.take() {
+            at_least(&w, Some(&longer), theta, theta).0
         } else {
-            pending = pending.into_par_iter().filter(|&j| w[j as usize] >= bound).collect();
-        }
-        let mut list: Vec<u32> = pending
-            .par_iter()
-            .copied()
-            .filter(|&j| w[j as usize] >= theta)
-            .collect();
+            let from = if theta < bound {
+                bound = theta * LOOKAHEAD;
+                None
+            } else {
+                Some(&pending[..])
+            };
+            let (above_bound, list) = at_least(&w, from, bound, theta);
+            pending = above_bound;
+            list
+        };
         if list.len() > budget {
             step = step.sqrt();
+            too_many = Some(list);
             continue;
         }
         // Few candidates for the removals left: take bigger steps.
@@ -1042,6 +1045,45 @@ fn run(grid: &Columns, r_max: f32, range: f32, frac: f32, target: usize) -> Vec<
         .into_par_iter()
         .filter(|&i| keep[i as usize].load(Ordering::Relaxed))
         .collect()
+}
+
+/// Slots scanned per parallel task when the sweep selects slots by weight.
+const SCAN_CHUNK: usize = 16384;
+
+/// The slots of `from` (every slot when `None`) weighing at least `bound`, and those of them
+/// weighing at least `theta` (>= `bound`), in slot order.
+fn at_least(w: &[f32], from: Option<&[u32]>, bound: f32, theta: f32) -> (Vec<u32>, Vec<u32>) {
+    // Branch-free: every slot is written, and each end moves past those that qualify.
+    fn sift(w: &[f32], slots: impl Iterator<Item = u32>, len: usize, bound: f32, theta: f32) -> (Vec<u32>, Vec<u32>) {
+        let (mut above_bound, mut above_theta) = (vec![0u32; len], vec![0u32; len]);
+        let (mut a, mut b) = (0, 0);
+        for j in slots {
+            let v = w[j as usize];
+            above_bound[a] = j;
+            above_theta[b] = j;
+            a += (v >= bound) as usize;
+            b += (v >= theta) as usize;
+        }
+        above_bound.truncate(a);
+        above_theta.truncate(b);
+        (above_bound, above_theta)
+    }
+    let parts: Vec<(Vec<u32>, Vec<u32>)> = match from {
+        None => (0..w.len().div_ceil(SCAN_CHUNK))
+            .into_par_iter()
+            .map(|c| {
+                let slots = c * SCAN_CHUNK..((c + 1) * SCAN_CHUNK).min(w.len());
+                let len = slots.len();
+                sift(w, slots.map(|j| j as u32), len, bound, theta)
+            })
+            .collect(),
+        Some(from) => from
+            .par_chunks(SCAN_CHUNK)
+            .map(|slots| sift(w, slots.iter().copied(), slots.len(), bound, theta))
+            .collect(),
+    };
+    let (above_bound, above_theta): (Vec<Vec<u32>>, Vec<Vec<u32>>) = parts.into_iter().unzip();
+    (above_bound.concat(), above_theta.concat())
 }
 
 /// Relaxation schedule after elimination: pairs closer than `tau * d_max_ij` push each other
