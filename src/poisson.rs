@@ -66,7 +66,7 @@
 //! sum, and the sweep's stripes are fixed by the grid, so results do not depend
 //! on the thread count.
 
-use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicU32, Ordering};
 
 use glam::{BVec4A, Vec3, Vec4};
 use rayon::prelude::*;
@@ -1191,7 +1191,7 @@ impl<'a> Push<'a> {
     /// Slots whose push may change after `moves` (slot, new position): the movers and their
     /// neighbours within range of the old or the new position. A pair closer than a level's
     /// `tau` is closer than the previous level's too, so the set stays valid as `tau` drops.
-    fn touched<T: Sync>(&self, moves: &[(u32, Vec3, T)], marked: &[AtomicBool]) -> Vec<u32> {
+    fn touched<T: Sync>(&self, moves: &[(u32, Vec3, T)], marks: &Marks) -> Vec<u32> {
         let reached = |&(j, q, _): &(u32, Vec3, T)| {
             let j = j as usize;
             let near = self.neighbours.of(j).iter().map(|&k| k as usize).filter(move |&k| {
@@ -1200,7 +1200,7 @@ impl<'a> Push<'a> {
             });
             std::iter::once(j).chain(near)
         };
-        let n = marked.len();
+        let n = marks.slot.len();
         // Most points moved (the first iterations): look at all of them again (a point no move
         // reached has the push it had, so it would not move: the result is the same).
         if moves.len() * 2 > n {
@@ -1209,25 +1209,45 @@ impl<'a> Push<'a> {
         // Few moves (the late iterations): gather and sort what they reach rather than scan
         // every slot's mark.
         if moves.len() * 32 < n {
+            let epoch = marks.next();
             let mut slots: Vec<u32> = moves
                 .par_iter()
                 .flat_map_iter(reached)
-                .filter(|&k| !marked[k].swap(true, Ordering::Relaxed))
+                .filter(|&k| marks.slot[k].swap(epoch, Ordering::Relaxed) != epoch)
                 .map(|k| k as u32)
                 .collect();
             slots.par_sort_unstable();
-            slots
-                .par_iter()
-                .for_each(|&k| marked[k as usize].store(false, Ordering::Relaxed));
             return slots;
         }
+        let epoch = marks.next();
         moves
             .par_iter()
-            .for_each(|m| reached(m).for_each(|k| marked[k].store(true, Ordering::Relaxed)));
+            .for_each(|m| reached(m).for_each(|k| marks.slot[k].store(epoch, Ordering::Relaxed)));
         (0..n as u32)
             .into_par_iter()
-            .filter(|&j| marked[j as usize].swap(false, Ordering::Relaxed))
+            .filter(|&j| marks.slot[j as usize].load(Ordering::Relaxed) == epoch)
             .collect()
+    }
+}
+
+/// Per slot marks of [`Push::touched`]: a slot is marked in a round when it holds that round's
+/// number, so no round has to clear the marks of the one before.
+struct Marks {
+    slot: Vec<AtomicU32>,
+    round: AtomicU32,
+}
+
+impl Marks {
+    fn new(n: usize) -> Self {
+        Marks {
+            slot: (0..n).map(|_| AtomicU32::new(0)).collect(),
+            round: AtomicU32::new(0),
+        }
+    }
+
+    /// The number of a new round.
+    fn next(&self) -> u32 {
+        self.round.fetch_add(1, Ordering::Relaxed) + 1
     }
 }
 
@@ -1283,7 +1303,7 @@ where
         let limit = MAX_DRIFT * 2.0 * r_max * scales.get(j).copied().unwrap_or(1.0);
         q.distance_squared(origin[j]) <= limit * limit
     };
-    let marked: Vec<AtomicBool> = (0..n).map(|_| AtomicBool::new(false)).collect();
+    let marks = Marks::new(n);
 
     // In the tangent planes.
     let mut current = origin.clone();
@@ -1298,7 +1318,7 @@ where
             if moves.is_empty() {
                 break;
             }
-            active = push.touched(&moves, &marked);
+            active = push.touched(&moves, &marks);
             for &(j, q, _) in &moves {
                 current[j as usize] = q;
             }
@@ -1335,7 +1355,7 @@ where
         if moves.is_empty() {
             break;
         }
-        active = push.touched(&moves, &marked);
+        active = push.touched(&moves, &marks);
         for &(j, q, state) in &moves {
             current[j as usize] = q;
             normals[j as usize] = state.normal();
