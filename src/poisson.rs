@@ -1097,9 +1097,11 @@ const RELAX_SCHEDULE: [(f32, usize); 3] = [(0.85, 2), (0.80, 4), (0.76, 8)];
 /// 1 in 500 points moves here, for 4 iterations: relative radius 0.71, 12: 0.75, 30: 0.76).
 const REPAIR_ITERATIONS: usize = 30;
 /// Farthest a point may drift from its eliminated position, in units of its own `d_max`: bounds
-/// the neighbour lists, and keeps the density field where elimination put it (0.15 stalls points
-/// in the clumps that elimination from few candidates leaves).
-const MAX_DRIFT: f32 = 0.35;
+/// the neighbour lists, and keeps the density field where elimination put it. 0.15 stalls points
+/// in the clumps that elimination from few candidates leaves; 0.35 (until session 5) left pairs
+/// facing across thin plates stuck (the snowden bust at 30k particles: relative radius 0.63-0.75
+/// over 8 seeds, against 0.74-0.76 with 0.5, which costs about 0.05 s per 1M points: wider lists).
+const MAX_DRIFT: f32 = 0.5;
 /// Over-relaxation of the Jacobi pushes (1 = each pair asks for exactly its overlap; 1.3 needed a
 /// sixth fewer moves and gave a higher relative radius in a 2D test).
 const OVER_RELAX: f32 = 1.3;

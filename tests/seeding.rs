@@ -329,21 +329,31 @@ fn real_head_scan_is_seeded_evenly() {
         return;
     };
     let s = Surface::assemble(impasto::load::load_mesh_file(&path).unwrap());
-    let ps = seed::seed_layer(
-        &s,
-        &Adjacency::new(&s),
-        None,
-        3,
-        &Placement::uniform(0, vec![], Count::Amount(50_000)),
-    );
-    assert_eq!(ps.len(), 50_000);
-    let st = seed::stats(&s, &[], &ps);
+    let adjacency = Adjacency::new(&s);
+    let seeded = |amount: u32, seed: u64| {
+        let ps = seed::seed_layer(
+            &s,
+            &adjacency,
+            None,
+            seed,
+            &Placement::uniform(0, vec![], Count::Amount(amount)),
+        );
+        assert_eq!(ps.len(), amount as usize);
+        seed::stats(&s, &[], &ps)
+    };
+    let st = seeded(50_000, 3);
     // Euclidean spacing thins folds a little (hair curls), so small triangles hold slightly fewer.
     assert!(st.density_cv < 0.05, "{st:?}");
     assert!(st.mean_nearest > 0.80, "{st:?}");
     // Pairs facing each other across thin parts (ears) part sideways, so the scan's closest pair
     // is no closer than a plane's.
     assert!(st.relative_radius >= 0.74, "{st:?}");
+
+    // Sparser, the bust's thin plates are about 0.6 d_max thick: a pair facing across one has to
+    // move about half d_max sideways to part (it stayed at 0.63 d_max when a point could drift
+    // only 0.35 d_max from where elimination put it).
+    let st = seeded(30_000, 1);
+    assert!(st.relative_radius >= 0.72, "{st:?}");
 }
 
 #[test]
