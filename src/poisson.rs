@@ -62,6 +62,17 @@
 //! level step 2^-1/8 or 2^-1/2 (no gain); packing pairs through a small
 //! buffer instead of writing whole blocks (10-20% slower).
 //!
+//! Session 5, the 1.13M-triangle head (2.5M candidates, 1M kept), medians of
+//! interleaved runs: each pair is computed once, from its first slot, which
+//! queries only the 5 columns after its own (`Columns::forward_runs`); the
+//! later slot's copy is read off two windows of source slots branch-free
+//! (`Interactions::before`): weights pass 0.29-0.32 -> 0.22-0.23 s. Reading
+//! the two lists of a slot as two slices cost the relaxation 10%, so it merges
+//! them (`Neighbours`). The sweep picks a level's slots and refreshes the
+//! pending set in one branch-free pass, and a level whose threshold is raised
+//! re-filters its own list: 0.27-0.30 -> 0.20-0.21 s (the rayon filter-collects
+//! it replaced took a third of the sweep).
+//!
 //! Initial weights are computed in parallel (rayon), each one a fixed-order
 //! sum, and the sweep's stripes are fixed by the grid, so results do not depend
 //! on the thread count.
@@ -444,8 +455,8 @@ fn stats_grid(points: &[Vec3], scale: Option<&[f32]>) -> Columns {
 /// by smaller index), up to `f32` rounding, deterministic and independent of the
 /// rayon thread count.
 ///
-/// Timing (release, 2-core VM): 1M kept of 2.5M candidates on a 1.75M-triangle
-/// head, 0.65-0.75 s with the grid (see the module notes for the history).
+/// Timing (release, 2-core VM): 1M kept of 2.5M candidates on a 1.13M-triangle
+/// head, 0.54-0.60 s with the grid (see the module notes for the history).
 /// Quality on 5x candidates: relative radius ~0.69-0.70, mean nearest
 /// neighbour ~0.79 `d_max`, the same as the exact greedy heap.
 pub fn eliminate(points: &[Vec3], scale: Option<&[f32]>, area: f64, target: usize) -> Vec<u32> {
@@ -1094,8 +1105,11 @@ fn at_least(w: &[f32], from: Option<&[u32]>, bound: f32, theta: f32) -> (Vec<u32
 const RELAX_SCHEDULE: [(f32, usize); 3] = [(0.85, 2), (0.80, 4), (0.76, 8)];
 /// Iterations at the last `tau` on the surface itself, after the tangent-plane steps are carried
 /// over to it (where the surface curves away from the plane, a few pairs end closer than planned;
-/// 1 in 500 points moves here, for 4 iterations: relative radius 0.71, 12: 0.75, 30: 0.76).
-const REPAIR_ITERATIONS: usize = 30;
+/// 1 in 500 points moves here, for 4 iterations: relative radius 0.71, 12: 0.75, 30: 0.76). The
+/// last few pairs, caught where a coarse scan folds, take longer: on the snowden bust at 30k the
+/// worst of 8 seeds is 0.741 after 30, 0.759 after 80 (a few ms more per 1M points: late
+/// iterations move a handful).
+const REPAIR_ITERATIONS: usize = 80;
 /// Farthest a point may drift from its eliminated position, in units of its own `d_max`: bounds
 /// the neighbour lists, and keeps the density field where elimination put it. 0.15 stalls points
 /// in the clumps that elimination from few candidates leaves; 0.35 (until session 5) left pairs

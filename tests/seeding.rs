@@ -351,9 +351,12 @@ fn real_head_scan_is_seeded_evenly() {
 
     // Sparser, the bust's thin plates are about 0.6 d_max thick: a pair facing across one has to
     // move about half d_max sideways to part (it stayed at 0.63 d_max when a point could drift
-    // only 0.35 d_max from where elimination put it).
-    let st = seeded(30_000, 1);
-    assert!(st.relative_radius >= 0.72, "{st:?}");
+    // only 0.35 d_max from where elimination put it; seed 7 stayed at 0.74 with 30 repair
+    // iterations instead of 80).
+    for seed in [1, 7] {
+        let st = seeded(30_000, seed);
+        assert!(st.relative_radius >= 0.75, "seed {seed}: {st:?}");
+    }
 }
 
 #[test]
