@@ -574,8 +574,8 @@ const PAIR_CHUNK: usize = 2048;
 /// queries: the sweep never queries the grid again (a removal reads its own list only, in slot
 /// order, which is also the order the sweep visits), nor does the relaxation. Each pair is
 /// computed once, from its first slot, and written into the lists of both. Kept in chunks of
-/// `PAIR_CHUNK` slots. About 9 pairs per slot, both for elimination at 2.5 candidates per point
-/// and for the relaxation's reach.
+/// `PAIR_CHUNK` slots. About 9 pairs per slot for elimination at 2.5 candidates per point, about
+/// 12 at the relaxation's reach.
 struct Interactions {
     chunks: Vec<InteractionChunk>,
 }
@@ -646,8 +646,8 @@ impl Interactions {
                 let mut finger = Finger::new();
                 let mut start = Vec::with_capacity(slots.len() + 1);
                 // Blocks with a pair are written branch-free: every lane is stored, and the end
-                // moves past the ones kept. Room for 5 pairs a slot (about 4.5 on average); more
-                // is made when needed.
+                // moves past the ones kept. Room for 5 pairs a slot (about 4.5 on average in the
+                // elimination, 6 in the relaxation); more is made when needed.
                 let room = slots.len() * 5 + LANES;
                 let mut near = vec![0u32; room];
                 let mut pair_weight = vec![0f32; if keep_weights { room } else { 0 }];
