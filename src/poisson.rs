@@ -294,6 +294,13 @@ impl Columns {
         [self.xa[i], self.xb[i], self.xc[i]]
     }
 
+    /// The column slot `j` lies in.
+    #[inline(always)]
+    fn column_of(&self, j: usize) -> usize {
+        let (a, b) = self.cell_of(&self.point(j));
+        b * self.na + a
+    }
+
     #[inline(always)]
     fn cell_of(&self, p: &[f32; 3]) -> (usize, usize) {
         let a = (((p[0] - self.origin[0]) * self.inv_h) as usize).min(self.na - 1);
@@ -704,11 +711,7 @@ impl Interactions {
     /// row before), in slot order, with the sums of their weights.
     fn before(grid: &Columns, after: &[(PairList, Vec<f32>)], c: usize, keep_weights: bool) -> (PairList, Vec<f32>) {
         let own = c * PAIR_CHUNK..((c + 1) * PAIR_CHUNK).min(grid.order.len());
-        let column = |j: usize| {
-            let (a, b) = grid.cell_of(&grid.point(j));
-            b * grid.na + a
-        };
-        let (first, last) = (column(own.start), column(own.end - 1));
+        let (first, last) = (grid.column_of(own.start), grid.column_of(own.end - 1));
         let slot = |col: usize| grid.start[col.min(grid.na * grid.nb)] as usize;
         // The row before: columns first - na - 1 ..= last - na + 1; this row: first - 1 ..= last.
         let row_before = slot(first.saturating_sub(grid.na + 1))..slot((last + 2).saturating_sub(grid.na));
@@ -1010,11 +1013,12 @@ fn run(grid: &Columns, r_max: f32, range: f32, frac: f32, target: usize) -> Vec<
     // (the heap refilled with the slots between) whenever its top falls below it: every slot
     // outside is lighter than `lo`, so a top above it is the greedy's next removal.
     let mut heap = std::collections::BinaryHeap::new();
-    let (mut lo, mut hi) = (theta_prev * LOOKAHEAD, f32::INFINITY);
+    let (mut lo, mut hi, mut all_queued) = (theta_prev * LOOKAHEAD, f32::INFINITY, false);
     while budget > 0 {
-        if heap.peek().is_none_or(|e: &HeapEntry| e.w < lo) && hi > f32::NEG_INFINITY {
-            let all = lo <= floor;
-            let between = |v: f32| v != REMOVED && if all { v < hi || v.is_nan() } else { v < hi && v >= lo };
+        if !all_queued && heap.peek().is_none_or(|e: &HeapEntry| e.w < lo) {
+            // The live slots below those queued so far: down to `lo`, or all once it is past the floor.
+            all_queued = lo <= floor;
+            let between = |v: f32| v != REMOVED && (v < hi || (all_queued && v.is_nan())) && (all_queued || v >= lo);
             heap.extend(
                 (0..m)
                     .into_par_iter()
@@ -1026,11 +1030,7 @@ fn run(grid: &Columns, r_max: f32, range: f32, frac: f32, target: usize) -> Vec<
                     })
                     .collect::<Vec<_>>(),
             );
-            (hi, lo) = if all {
-                (f32::NEG_INFINITY, f32::NEG_INFINITY)
-            } else {
-                (lo, lo * LOOKAHEAD)
-            };
+            (hi, lo) = (lo, lo * LOOKAHEAD);
             continue;
         }
         let Some(e) = heap.pop() else { break };
