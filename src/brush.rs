@@ -3,7 +3,6 @@
 use image::{DynamicImage, GrayImage, ImageEncoder, Luma};
 
 use crate::lanes::{LANES, Lanes};
-use std::io::Write;
 use std::path::{Path, PathBuf};
 
 // Why procedural bristles: a smooth ellipse reads as airbrush, not as Van Gogh. Each
@@ -542,44 +541,33 @@ pub fn height_path(path: &Path) -> PathBuf {
 /// Write every catalogue brush into `dir` (created if needed): `<name>.png` and, beside it,
 /// `<name>.height.png`.
 ///
-/// Each file is written to `<file>.tmp` and then renamed, so a reader never sees a half-written
+/// Each file goes through [`crate::output::write_atomic`], so a reader never sees a half-written
 /// brush. Returns the final paths in catalogue order, each opacity profile before its height.
-pub fn write_catalogue(dir: &Path) -> std::io::Result<Vec<PathBuf>> {
-    std::fs::create_dir_all(dir)?;
+pub fn write_catalogue(dir: &Path) -> crate::Result<Vec<PathBuf>> {
+    std::fs::create_dir_all(dir).map_err(|e| crate::Error::io(dir, e))?;
     let mut paths = Vec::with_capacity(18);
     for (name, images) in catalogue() {
         let path = dir.join(format!("{name}.png"));
         let height = height_path(&path);
-        write_png_atomically(&path, &images.opacity)?;
-        write_png_atomically(&height, &images.height)?;
+        crate::output::write_atomic(&path, &encode_png(&images.opacity))?;
+        crate::output::write_atomic(&height, &encode_png(&images.height))?;
         paths.extend([path, height]);
     }
     Ok(paths)
 }
 
-fn write_png_atomically(path: &Path, img: &GrayImage) -> std::io::Result<()> {
-    let mut tmp = path.as_os_str().to_owned();
-    tmp.push(".tmp");
-    let tmp = PathBuf::from(tmp);
-    let result = write_png(&tmp, img).and_then(|()| {
-        std::fs::rename(&tmp, path)
-            .map_err(|e| std::io::Error::new(e.kind(), format!("renaming to {}: {e}", path.display())))
-    });
-    if result.is_err() {
-        let _ = std::fs::remove_file(&tmp);
-    }
-    result
-}
-
-fn write_png(path: &Path, img: &GrayImage) -> std::io::Result<()> {
+/// An 8-bit greyscale PNG in memory.
+fn encode_png(img: &GrayImage) -> Vec<u8> {
     let mut bytes = Vec::new();
-    image::codecs::png::PngEncoder::new(&mut bytes)
-        .write_image(img.as_raw(), img.width(), img.height(), image::ExtendedColorType::L8)
-        .map_err(|e| std::io::Error::other(format!("encoding {}: {e}", path.display())))?;
-    let named = |e: std::io::Error| std::io::Error::new(e.kind(), format!("{}: {e}", path.display()));
-    let mut f = std::fs::File::create(path).map_err(named)?;
-    f.write_all(&bytes).map_err(named)?;
-    f.sync_all().map_err(named)
+    let result = image::codecs::png::PngEncoder::new(&mut bytes).write_image(
+        img.as_raw(),
+        img.width(),
+        img.height(),
+        image::ExtendedColorType::L8,
+    );
+    // Encoding into memory cannot fail for a well-formed buffer; the sizes are the image's own.
+    debug_assert!(result.is_ok(), "{result:?}");
+    bytes
 }
 
 /// A brush ready for sampling: its opacity (0..1) and height (0..1 of [`HEIGHT_RANGE`] paint

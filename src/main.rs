@@ -30,7 +30,7 @@ enum Command {
     Render {
         /// Scene file or mesh.
         input: PathBuf,
-        /// Output PNG.
+        /// Output image: .png (sRGB) or .exr (the linear image, float RGB).
         #[arg(short, long)]
         output: PathBuf,
         /// Image width in pixels (default: the scene's, 1024).
@@ -48,7 +48,7 @@ enum Command {
         /// Up axis of a bare mesh (default: detected).
         #[arg(long, value_parser = ["y", "z"])]
         up: Option<String>,
-        /// Bits per channel of the PNG.
+        /// Bits per channel of a PNG output (an .exr holds 32-bit floats).
         #[arg(long, default_value = "8", value_parser = ["8", "16"])]
         depth: String,
         /// Extra outputs beside OUT.png, comma-separated: depth, height, normal, albedo, stroke-id
@@ -131,7 +131,7 @@ fn main() -> ExitCode {
 fn run(cli: Cli) -> Result<(), Error> {
     match cli.command {
         Command::Brushes { out } => {
-            let written = impasto::brush::write_catalogue(&out).map_err(|e| Error::io(&out, e))?;
+            let written = impasto::brush::write_catalogue(&out)?;
             for p in written {
                 println!("{}", p.display());
             }
@@ -167,6 +167,7 @@ fn run(cli: Cli) -> Result<(), Error> {
             threads,
             quiet,
         } => {
+            let target = render_destination(&output, &depth, &aov)?;
             if let Some(w) = width {
                 sets.push(format!("width={w}"));
             }
@@ -193,50 +194,96 @@ fn run(cli: Cli) -> Result<(), Error> {
                 .num_threads(threads.unwrap_or(0))
                 .build()
                 .map_err(|e| Error::Usage(format!("--threads: {e}")))?;
-            pool.install(|| render(&scene, &output, depth, &aov, show == "flow", quiet))
+            pool.install(|| render(&scene, &target, depth, &aov, show == "flow", quiet))
         }
     }
 }
 
+/// Each AOV: its `--aov` name, the suffix of its file beside OUT, and its encoding.
+type Aov = (&'static str, &'static str, fn(&impasto::Frame, BitDepth) -> Vec<u8>);
+
+const AOVS: [Aov; 6] = {
+    use output::{Channel, encode_exr, vec3_channels};
+    [
+        ("depth", "depth.exr", |f, _| {
+            encode_exr(
+                f.camera.width,
+                f.camera.height,
+                vec![Channel::F32("Z", f.view.depth.clone())],
+            )
+        }),
+        ("height", "height.exr", |f, _| {
+            encode_exr(
+                f.camera.width,
+                f.camera.height,
+                vec![Channel::F32("Y", f.canvas.height_map.clone())],
+            )
+        }),
+        ("normal", "normal.exr", |f, _| {
+            let normals = impasto::impasto::normals(&f.canvas, &f.paint_light);
+            encode_exr(
+                f.camera.width,
+                f.camera.height,
+                vec3_channels(&normals, ["R", "G", "B"]),
+            )
+        }),
+        ("albedo", "albedo.exr", |f, _| {
+            encode_exr(
+                f.camera.width,
+                f.camera.height,
+                vec3_channels(&f.canvas.color, ["R", "G", "B"]),
+            )
+        }),
+        ("stroke-id", "stroke-id.exr", |f, _| {
+            encode_exr(
+                f.camera.width,
+                f.camera.height,
+                vec![Channel::U32("id", &f.canvas.stroke_id)],
+            )
+        }),
+        ("base", "base.png", |f, depth| {
+            output::encode_png(&f.base, f.camera.width, f.camera.height, depth)
+        }),
+    ]
+};
+
+/// The AOVs asked for.
+fn wanted_aovs(aovs: &[String]) -> impl Iterator<Item = &'static Aov> {
+    AOVS.iter()
+        .filter(|(name, _, _)| aovs.iter().any(|a| a == name || a == "all"))
+}
+
+/// Checks the render's output and the sidecars beside it before any work: the format from the
+/// extension, `--depth 16` only for a PNG, and `--aov` only beside a regular file (beside
+/// `/dev/null` the AOVs would go into `/dev`). A device or FIFO gets no `OUT.json` either.
+fn render_destination(out: &Path, depth: &str, aovs: &[String]) -> Result<output::Destination, Error> {
+    use output::Format;
+    let target = output::destination(out, &[Format::Png, Format::Exr])?;
+    if target.format == Format::Exr && depth == "16" {
+        return Err(Error::Usage(format!(
+            "--depth 16: {} is OpenEXR, which holds the linear image as 32-bit floats; --depth sets the bits of a PNG",
+            out.display()
+        )));
+    }
+    if !target.is_file {
+        if let Some(first) = aovs.first() {
+            return Err(Error::Usage(format!(
+                "--aov {first}: {} is not a regular file (a device or FIFO), so there is no folder to put OUT.<name>.exr beside it; write the render to a file",
+                out.display()
+            )));
+        }
+        return Ok(target);
+    }
+    for suffix in wanted_aovs(aovs).map(|(_, suffix, _)| *suffix).chain(["json"]) {
+        output::check_writable(&output::beside(out, suffix))?;
+    }
+    Ok(target)
+}
+
 /// The AOVs asked for, beside `out`: float (and uint) OpenEXR images and the base PNG.
 fn write_aovs(frame: &impasto::Frame, out: &Path, depth: BitDepth, aovs: &[String]) -> Result<(), Error> {
-    use output::{Channel, encode_exr, vec3_channels};
-    let (w, h) = (frame.camera.width, frame.camera.height);
-    let wants = |name: &str| aovs.iter().any(|a| a == name || a == "all");
-    let mut files: Vec<(&str, Vec<u8>)> = Vec::new();
-    if wants("depth") {
-        files.push((
-            "depth.exr",
-            encode_exr(w, h, vec![Channel::F32("Z", frame.view.depth.clone())]),
-        ));
-    }
-    if wants("height") {
-        files.push((
-            "height.exr",
-            encode_exr(w, h, vec![Channel::F32("Y", frame.canvas.height_map.clone())]),
-        ));
-    }
-    if wants("normal") {
-        let normals = impasto::impasto::normals(&frame.canvas, &frame.paint_light);
-        files.push(("normal.exr", encode_exr(w, h, vec3_channels(&normals, ["R", "G", "B"]))));
-    }
-    if wants("albedo") {
-        files.push((
-            "albedo.exr",
-            encode_exr(w, h, vec3_channels(&frame.canvas.color, ["R", "G", "B"])),
-        ));
-    }
-    if wants("stroke-id") {
-        files.push((
-            "stroke-id.exr",
-            encode_exr(w, h, vec![Channel::U32("id", &frame.canvas.stroke_id)]),
-        ));
-    }
-    if wants("base") {
-        files.push(("base.png", output::encode_png(&frame.base, w, h, depth)));
-    }
-    for (suffix, bytes) in files {
-        output::write_atomic(&output::beside(out, suffix), &bytes)?;
+    for (_, suffix, encode) in wanted_aovs(aovs) {
+        output::write_atomic(&output::beside(out, suffix), &encode(frame, depth))?;
     }
     Ok(())
 }
@@ -255,6 +302,7 @@ fn particles(
 ) -> Result<(), Error> {
     use impasto::geometry::Surface;
     use impasto::seed::{self, Count, Placement};
+    output::destination(out, &[output::Format::Ply])?;
     let count = match (amount, spacing) {
         (_, Some(d)) if d.is_nan() || d <= 0.0 => return Err(Error::Usage("--spacing must be positive".into())),
         (Some(0), _) => return Err(Error::Usage("--amount must be at least 1".into())),
@@ -338,6 +386,7 @@ fn no_sets_on_mesh(input: &Path, sets: &[String]) -> Result<(), Error> {
 fn flow(input: &Path, out: &Path, mode: Option<&str>, sets: &[String]) -> Result<(), Error> {
     use impasto::flow::{self, FlowMode, Topology};
     use impasto::geometry::Surface;
+    output::destination(out, &[output::Format::Ply])?;
     let curvature = mode.and_then(FlowMode::parse);
     let (surface, field) = if is_mesh_path(input) {
         if mode == Some("scene") {
@@ -368,12 +417,13 @@ fn flow(input: &Path, out: &Path, mode: Option<&str>, sets: &[String]) -> Result
 
 fn render(
     scene: &Scene,
-    out: &Path,
+    target: &output::Destination,
     depth: BitDepth,
     aovs: &[String],
     show_flow: bool,
     quiet: bool,
 ) -> Result<(), Error> {
+    let out = target.path.as_path();
     let start = Instant::now();
     let bar = if quiet {
         indicatif::ProgressBar::hidden()
@@ -390,13 +440,22 @@ fn render(
         impasto::render_frame(scene, &model, &camera, &progress)
     };
     bar.set_message("writing");
-    let png = output::encode_png(&frame.image, camera.width, camera.height, depth);
-    output::write_atomic(out, &png)?;
-    write_aovs(&frame, out, depth, aovs)?;
-    output::write_atomic(
-        &output::beside(out, "json"),
-        impasto::render::metadata_json(scene, &model, &frame).as_bytes(),
-    )?;
+    let image = match target.format {
+        output::Format::Exr => output::encode_exr(
+            camera.width,
+            camera.height,
+            output::vec3_channels(&frame.image, ["R", "G", "B"]),
+        ),
+        _ => output::encode_png(&frame.image, camera.width, camera.height, depth),
+    };
+    output::write_atomic(out, &image)?;
+    if target.is_file {
+        write_aovs(&frame, out, depth, aovs)?;
+        output::write_atomic(
+            &output::beside(out, "json"),
+            impasto::render::metadata_json(scene, &model, &frame).as_bytes(),
+        )?;
+    }
     bar.finish_and_clear();
     if !quiet {
         let stages: Vec<String> = model

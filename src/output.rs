@@ -1,7 +1,11 @@
-//! Writing images: linear RGB → display-referred sRGB PNG (8 or 16 bit), atomically (temporary file, then rename).
+//! Writing outputs: linear RGB → display-referred sRGB PNG (8 or 16 bit) or linear OpenEXR, PLY and
+//! JSON, each through one writer that never leaves a partial file and never replaces what it must not
+//! (a device, a FIFO, a read-only file, a symlink).
 
-use std::io::Write;
+use std::io::{ErrorKind, Write};
+use std::os::unix::fs::PermissionsExt;
 use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicU32, Ordering};
 
 use glam::Vec3;
 use image::ImageEncoder;
@@ -53,7 +57,8 @@ pub fn encode_png(pixels: &[Vec3], width: u32, height: u32, depth: BitDepth) -> 
             let data: Vec<u8> = pixels
                 .iter()
                 .flat_map(|c| c.to_array().map(|v| (linear_to_srgb(tone(v)) * 65535.0 + 0.5) as u16))
-                .flat_map(u16::to_be_bytes)
+                // The encoder takes native-endian samples and writes them big-endian itself.
+                .flat_map(u16::to_ne_bytes)
                 .collect();
             encoder.write_image(&data, width, height, image::ExtendedColorType::Rgb16)
         }
@@ -130,9 +135,14 @@ pub enum Channel<'a> {
     U32(&'static str, &'a [u32]),
 }
 
-/// Encodes channels (row-major, top row first) as an uncompressed-per-default OpenEXR image.
+/// Encodes channels (row-major, top row first) as a run-length compressed OpenEXR image, tiles
+/// in increasing line order: the tiles compress in parallel but are written in file order, so the
+/// bytes do not depend on which thread finishes first (in the crate's default unspecified order,
+/// encoding a 300 × 200 image of 20 tiles twice gave different bytes).
 pub fn encode_exr(width: u32, height: u32, channels: Vec<Channel>) -> Vec<u8> {
-    use exr::prelude::{AnyChannel, AnyChannels, Encoding, FlatSamples, Image, Layer, LayerAttributes, WritableImage};
+    use exr::prelude::{
+        AnyChannel, AnyChannels, Encoding, FlatSamples, Image, Layer, LayerAttributes, LineOrder, WritableImage,
+    };
     let list = channels
         .into_iter()
         .map(|c| match c {
@@ -143,7 +153,10 @@ pub fn encode_exr(width: u32, height: u32, channels: Vec<Channel>) -> Vec<u8> {
     let layer = Layer::new(
         (width as usize, height as usize),
         LayerAttributes::named("impasto"),
-        Encoding::FAST_LOSSLESS,
+        Encoding {
+            line_order: LineOrder::Increasing,
+            ..Encoding::FAST_LOSSLESS
+        },
         AnyChannels::sort(list),
     );
     let mut bytes = std::io::Cursor::new(Vec::new());
@@ -194,23 +207,198 @@ pub fn json_matrix(m: &glam::Mat4) -> String {
     format!("[{}]", rows.join(", "))
 }
 
-/// Writes `bytes` to `path` via a temporary file in the same folder, so a failed or interrupted
-/// write never leaves a partial file under the final name.
+/// The file formats impasto writes; the output's extension chooses one.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Format {
+    /// Display-referred sRGB, 8 or 16 bits per channel.
+    Png,
+    /// The linear image as 32-bit float `R G B`, before tone mapping and sRGB.
+    Exr,
+    /// Binary little-endian PLY (particles, flow fields).
+    Ply,
+}
+
+impl Format {
+    fn extension(self) -> &'static str {
+        match self {
+            Format::Png => "png",
+            Format::Exr => "exr",
+            Format::Ply => "ply",
+        }
+    }
+}
+
+/// An output path checked before any work is done: its format, and whether it is (or will be) a
+/// regular file. Sidecars (`OUT.json`, AOVs) go beside a regular file only: beside a device or
+/// FIFO they would land in `/dev`.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Destination {
+    pub path: PathBuf,
+    pub format: Format,
+    pub is_file: bool,
+}
+
+/// Checks `path` as an output of one of `formats` before any rendering: the extension (any case)
+/// names the format; a device or FIFO, which has none, takes the first. Refuses a directory, a
+/// missing folder and a read-only file, naming the path.
+pub fn destination(path: &Path, formats: &[Format]) -> Result<Destination> {
+    let is_file = !matches!(existing(path)?, Existing::Special);
+    let extension = path.extension().map(|e| e.to_string_lossy().to_lowercase());
+    let format = match &extension {
+        Some(ext) => formats.iter().copied().find(|f| f.extension() == ext),
+        None if !is_file => formats.first().copied(),
+        None => None,
+    };
+    let Some(format) = format else {
+        let names: Vec<String> = formats.iter().map(|f| format!(".{}", f.extension())).collect();
+        let expected = match names.split_last() {
+            Some((last, [])) => last.clone(),
+            Some((last, rest)) => format!("{} or {last}", rest.join(", ")),
+            None => String::new(),
+        };
+        let found = match &extension {
+            Some(_) => format!(
+                "unsupported output format `.{}`",
+                path.extension().unwrap_or_default().to_string_lossy()
+            ),
+            None => "no extension to choose the output format by".to_string(),
+        };
+        return Err(Error::Usage(format!(
+            "{}: {found}: expected {expected}",
+            path.display()
+        )));
+    };
+    Ok(Destination {
+        path: path.to_path_buf(),
+        format,
+        is_file,
+    })
+}
+
+/// Refuses an output path the writer would not write (a directory, a missing folder, a read-only
+/// file), before any work is done.
+pub fn check_writable(path: &Path) -> Result<()> {
+    existing(path).map(drop)
+}
+
+/// What an output path holds once its symbolic links are followed.
+enum Existing {
+    /// Nothing yet (in an existing folder): the target path to create.
+    Nothing(PathBuf),
+    /// A writable regular file: the target path and its permissions, which the replacement keeps.
+    File(PathBuf, std::fs::Permissions),
+    /// A device or FIFO: written in place, never replaced.
+    Special,
+}
+
+/// Looks at `path` (following every level of symbolic link, a dangling one to the file it names)
+/// and refuses what the writer must not touch.
+fn existing(path: &Path) -> Result<Existing> {
+    let fail = |kind: ErrorKind, message: String| Err(Error::io(path, std::io::Error::new(kind, message)));
+    let target = follow_links(path)?;
+    let named = if target == path {
+        String::new()
+    } else {
+        format!("its link target {} ", target.display())
+    };
+    match std::fs::metadata(&target) {
+        Ok(m) if m.is_dir() => fail(
+            ErrorKind::IsADirectory,
+            format!("{named}is a directory: expected a file path"),
+        ),
+        // Root may write any file, so the permission bits are what say "keep this".
+        Ok(m) if m.is_file() && m.permissions().mode() & 0o222 == 0 => fail(
+            ErrorKind::PermissionDenied,
+            format!("{named}is read-only (no write permission): not replacing it"),
+        ),
+        Ok(m) if m.is_file() => Ok(Existing::File(target, m.permissions())),
+        Ok(_) => Ok(Existing::Special),
+        Err(e) if e.kind() == ErrorKind::NotFound => {
+            let folder = match target.parent() {
+                Some(p) if !p.as_os_str().is_empty() => p,
+                _ => Path::new("."),
+            };
+            if folder.is_dir() {
+                Ok(Existing::Nothing(target))
+            } else {
+                fail(
+                    ErrorKind::NotFound,
+                    format!("{named}cannot be created: folder {} does not exist", folder.display()),
+                )
+            }
+        }
+        Err(e) => Err(Error::io(path, e)),
+    }
+}
+
+/// The path a chain of symbolic links ends at (the path itself when it is not a link); relative
+/// targets are taken from the link's folder, as the OS does. 40 levels, Linux's limit.
+fn follow_links(path: &Path) -> Result<PathBuf> {
+    let mut current = path.to_path_buf();
+    for _ in 0..40 {
+        match std::fs::symlink_metadata(&current) {
+            Ok(m) if m.file_type().is_symlink() => {
+                let target = std::fs::read_link(&current).map_err(|e| Error::io(path, e))?;
+                current = current.parent().unwrap_or(Path::new("")).join(target);
+            }
+            _ => return Ok(current),
+        }
+    }
+    Err(Error::io(
+        path,
+        std::io::Error::other("more than 40 levels of symbolic links (a loop?)"),
+    ))
+}
+
+/// Writes `bytes` to `path` without ever leaving a partial file or replacing what must stay:
+/// a new or regular file is written to a temporary file beside it, synced and renamed over it
+/// (keeping its permissions); a symbolic link is followed and its target replaced that way, so the
+/// link stays a link; a device or FIFO is opened without creating or truncating and written in
+/// place (`/dev/null` is a sink, `/dev/full` reports no space). A directory, a missing folder and
+/// a read-only file are refused, naming the path.
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
-    let tmp = temporary_name(path);
-    let result = std::fs::File::create(&tmp)
-        .and_then(|mut f| f.write_all(bytes).and_then(|_| f.sync_all()))
-        .and_then(|_| std::fs::rename(&tmp, path));
+    match existing(path)? {
+        Existing::Special => std::fs::OpenOptions::new()
+            .write(true)
+            .open(path)
+            .and_then(|mut f| f.write_all(bytes).and_then(|()| f.flush()))
+            .map_err(|e| Error::io(path, e)),
+        Existing::File(target, permissions) => replace(path, &target, bytes, Some(permissions)),
+        Existing::Nothing(target) => replace(path, &target, bytes, None),
+    }
+}
+
+/// Writes `target` through a fresh temporary file in its folder and a rename; errors name `path`,
+/// the name the user gave.
+fn replace(path: &Path, target: &Path, bytes: &[u8], permissions: Option<std::fs::Permissions>) -> Result<()> {
+    let (tmp, mut file) = create_temporary(target).map_err(|e| Error::io(path, e))?;
+    let result = permissions
+        .map_or(Ok(()), |p| file.set_permissions(p))
+        .and_then(|()| file.write_all(bytes))
+        .and_then(|()| file.sync_all())
+        .and_then(|()| std::fs::rename(&tmp, target));
     result.map_err(|e| {
         let _ = std::fs::remove_file(&tmp);
         Error::io(path, e)
     })
 }
 
-fn temporary_name(path: &Path) -> PathBuf {
-    let mut name = path.file_name().map(|n| n.to_os_string()).unwrap_or_default();
-    name.push(format!(".{}.tmp", std::process::id()));
-    path.with_file_name(name)
+/// A new file `NAME.<pid>.<n>.tmp` beside `target`, never one that exists already.
+fn create_temporary(target: &Path) -> std::io::Result<(PathBuf, std::fs::File)> {
+    static COUNTER: AtomicU32 = AtomicU32::new(0);
+    loop {
+        let mut name = target.file_name().map(|n| n.to_os_string()).unwrap_or_default();
+        name.push(format!(
+            ".{}.{}.tmp",
+            std::process::id(),
+            COUNTER.fetch_add(1, Ordering::Relaxed)
+        ));
+        let tmp = target.with_file_name(name);
+        match std::fs::OpenOptions::new().write(true).create_new(true).open(&tmp) {
+            Err(e) if e.kind() == ErrorKind::AlreadyExists => continue,
+            other => return other.map(|f| (tmp, f)),
+        }
+    }
 }
 
 #[cfg(test)]
@@ -268,21 +456,205 @@ mod tests {
         }
     }
 
-    #[test]
-    fn atomic_write_leaves_no_temporary_file() {
-        let dir = std::env::temp_dir().join(format!("impasto-out-{}", std::process::id()));
+    /// A fresh folder under the system temp dir, unique to the test.
+    fn scratch(name: &str) -> PathBuf {
+        let dir = std::env::temp_dir().join(format!("impasto-output-{}-{name}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
         std::fs::create_dir_all(&dir).unwrap();
-        let path = dir.join("x.png");
-        let png = encode_png(&[Vec3::splat(0.2); 4], 2, 2, BitDepth::Sixteen);
-        write_atomic(&path, &png).unwrap();
-        let img = image::open(&path).unwrap();
-        assert_eq!(img.color(), image::ColorType::Rgb16);
-        let names: Vec<_> = std::fs::read_dir(&dir)
+        dir
+    }
+
+    fn mkfifo(path: &Path) {
+        let status = std::process::Command::new("mkfifo").arg(path).status().unwrap();
+        assert!(status.success(), "mkfifo {}", path.display());
+    }
+
+    fn names(dir: &Path) -> Vec<String> {
+        let mut names: Vec<String> = std::fs::read_dir(dir)
             .unwrap()
-            .map(|e| e.unwrap().file_name())
+            .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
             .collect();
-        assert_eq!(names.len(), 1);
-        assert!(write_atomic(&dir.join("missing").join("y.png"), &png).is_err());
+        names.sort();
+        names
+    }
+
+    #[test]
+    fn png_samples_are_the_toned_srgb_values_at_both_depths() {
+        let pixels = [Vec3::new(0.0, 0.2, 0.5), Vec3::new(1.0, 0.05, 3.0)];
+        let expected = |scale: f32| -> Vec<u32> {
+            pixels
+                .iter()
+                .flat_map(|c| c.to_array())
+                .map(|v| (linear_to_srgb(tone(v)) * scale + 0.5) as u32)
+                .collect()
+        };
+        let eight = image::load_from_memory(&encode_png(&pixels, 2, 1, BitDepth::Eight)).unwrap();
+        let eight: Vec<u32> = eight.to_rgb8().into_raw().into_iter().map(u32::from).collect();
+        assert_eq!(eight, expected(255.0));
+        let sixteen = image::load_from_memory(&encode_png(&pixels, 2, 1, BitDepth::Sixteen)).unwrap();
+        assert_eq!(sixteen.color(), image::ColorType::Rgb16);
+        let sixteen: Vec<u32> = sixteen.to_rgb16().into_raw().into_iter().map(u32::from).collect();
+        // linear 0.5 is sRGB 0.7354: 48192 = 0xBC40, which a second byte swap turned into 0x40BC.
+        assert_eq!(sixteen[2], 48192);
+        assert_eq!(sixteen, expected(65535.0));
+    }
+
+    #[test]
+    fn exr_tiles_are_written_in_increasing_order_whatever_the_threads() {
+        // 300 × 200 is 5 × 4 tiles of 64 px: enough for parallel compression to finish out of order.
+        let (w, h) = (300u32, 200u32);
+        let noise: Vec<f32> = (0..w * h)
+            .map(|i| (i.wrapping_mul(2_654_435_761) >> 8) as f32 / 16_777_216.0)
+            .collect();
+        let encode = || encode_exr(w, h, vec![Channel::F32("Y", noise.clone())]);
+        let first = encode();
+        let meta = exr::meta::MetaData::read_from_buffered(std::io::Cursor::new(&first), false).unwrap();
+        assert_eq!(meta.headers[0].line_order, exr::meta::attribute::LineOrder::Increasing);
+        for threads in [1, 2, 4] {
+            let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+            for _ in 0..4 {
+                assert!(
+                    pool.install(encode) == first,
+                    "EXR bytes changed with {threads} threads"
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn destination_takes_the_format_from_the_extension_in_any_case() {
+        let dir = scratch("destination");
+        let both = [Format::Png, Format::Exr];
+        assert_eq!(destination(&dir.join("a.PNG"), &both).unwrap().format, Format::Png);
+        let exr = destination(&dir.join("a.Exr"), &both).unwrap();
+        assert_eq!((exr.format, exr.is_file), (Format::Exr, true));
+        let jpg = dir.join("x.jpg");
+        assert_eq!(
+            destination(&jpg, &both).unwrap_err().to_string(),
+            format!(
+                "{}: unsupported output format `.jpg`: expected .png or .exr",
+                jpg.display()
+            )
+        );
+        let bare = dir.join("x");
+        assert!(
+            destination(&bare, &[Format::Ply])
+                .unwrap_err()
+                .to_string()
+                .ends_with("x: no extension to choose the output format by: expected .ply")
+        );
+        // A FIFO has no extension to go by: it takes the command's first format.
+        let fifo = dir.join("pipe");
+        mkfifo(&fifo);
+        let d = destination(&fifo, &both).unwrap();
+        assert_eq!((d.format, d.is_file), (Format::Png, false));
+        assert_eq!(names(&dir), ["pipe"]);
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[test]
+    fn a_regular_file_is_replaced_keeping_its_permissions_and_no_temporary_file() {
+        let dir = scratch("regular");
+        let path = dir.join("x.png");
+        write_atomic(&path, b"first").unwrap();
+        std::fs::set_permissions(&path, std::fs::Permissions::from_mode(0o600)).unwrap();
+        write_atomic(&path, b"second").unwrap();
+        assert_eq!(std::fs::read(&path).unwrap(), b"second");
+        assert_eq!(std::fs::metadata(&path).unwrap().permissions().mode() & 0o777, 0o600);
+        assert_eq!(names(&dir), ["x.png"]);
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[test]
+    fn symlinks_are_followed_to_their_target_which_is_replaced() {
+        let dir = scratch("symlink");
+        std::fs::create_dir(dir.join("real")).unwrap();
+        std::fs::write(dir.join("real/target.png"), b"old").unwrap();
+        std::os::unix::fs::symlink("real/target.png", dir.join("one.png")).unwrap();
+        std::os::unix::fs::symlink("one.png", dir.join("two.png")).unwrap();
+        write_atomic(&dir.join("two.png"), b"new").unwrap();
+        assert_eq!(std::fs::read(dir.join("real/target.png")).unwrap(), b"new");
+        for link in ["one.png", "two.png"] {
+            assert!(
+                std::fs::symlink_metadata(dir.join(link))
+                    .unwrap()
+                    .file_type()
+                    .is_symlink()
+            );
+        }
+        assert_eq!(names(&dir.join("real")), ["target.png"]);
+        // A dangling link gets its target created, and stays a link.
+        std::os::unix::fs::symlink("real/later.png", dir.join("dangling.png")).unwrap();
+        write_atomic(&dir.join("dangling.png"), b"made").unwrap();
+        assert_eq!(std::fs::read(dir.join("real/later.png")).unwrap(), b"made");
+        assert!(
+            std::fs::symlink_metadata(dir.join("dangling.png"))
+                .unwrap()
+                .file_type()
+                .is_symlink()
+        );
+        // A loop is an error naming the link, not a hang.
+        std::os::unix::fs::symlink("loop-b", dir.join("loop-a")).unwrap();
+        std::os::unix::fs::symlink("loop-a", dir.join("loop-b")).unwrap();
+        let err = write_atomic(&dir.join("loop-a"), b"x").unwrap_err().to_string();
+        assert!(err.contains("loop-a") && err.contains("symbolic links"), "{err}");
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[test]
+    fn read_only_files_directories_and_missing_folders_are_refused_by_name() {
+        let dir = scratch("refused");
+        let ro = dir.join("ro.png");
+        std::fs::write(&ro, b"keep").unwrap();
+        std::fs::set_permissions(&ro, std::fs::Permissions::from_mode(0o444)).unwrap();
+        let err = write_atomic(&ro, b"lost").unwrap_err().to_string();
+        assert_eq!(
+            err,
+            format!("{}: is read-only (no write permission): not replacing it", ro.display())
+        );
+        assert_eq!(std::fs::read(&ro).unwrap(), b"keep");
+        // Through a link, the message names both.
+        std::os::unix::fs::symlink("ro.png", dir.join("link.png")).unwrap();
+        let err = write_atomic(&dir.join("link.png"), b"lost").unwrap_err().to_string();
+        assert!(
+            err.contains("link.png: its link target") && err.contains("is read-only"),
+            "{err}"
+        );
+        assert_eq!(std::fs::read(&ro).unwrap(), b"keep");
+        let sub = dir.join("sub.png");
+        std::fs::create_dir(&sub).unwrap();
+        let err = write_atomic(&sub, b"x").unwrap_err().to_string();
+        assert_eq!(err, format!("{}: is a directory: expected a file path", sub.display()));
+        let missing = dir.join("missing").join("y.png");
+        let err = write_atomic(&missing, b"x").unwrap_err().to_string();
+        assert!(
+            err.starts_with(&format!("{}: cannot be created: folder ", missing.display())),
+            "{err}"
+        );
+        assert!(err.ends_with("missing does not exist"), "{err}");
+        assert_eq!(names(&dir), ["link.png", "ro.png", "sub.png"]);
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[test]
+    fn a_fifo_is_written_in_place_and_stays_a_fifo() {
+        use std::io::Read;
+        use std::os::unix::fs::FileTypeExt;
+        let dir = scratch("fifo");
+        let fifo = dir.join("pipe.png");
+        mkfifo(&fifo);
+        let reader = {
+            let fifo = fifo.clone();
+            std::thread::spawn(move || {
+                let mut bytes = Vec::new();
+                std::fs::File::open(fifo).unwrap().read_to_end(&mut bytes).unwrap();
+                bytes
+            })
+        };
+        write_atomic(&fifo, b"through the pipe").unwrap();
+        assert_eq!(reader.join().unwrap(), b"through the pipe");
+        assert!(std::fs::symlink_metadata(&fifo).unwrap().file_type().is_fifo());
+        assert_eq!(names(&dir), ["pipe.png"]);
         std::fs::remove_dir_all(&dir).unwrap();
     }
 }
