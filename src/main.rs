@@ -23,7 +23,7 @@ struct Cli {
 
 #[derive(Subcommand)]
 enum Command {
-    /// Render a scene file (.toml) or a bare mesh (.obj, .gltf, .glb) to a PNG.
+    /// Render a scene file (.toml) or a bare mesh (.obj, .gltf, .glb) to a PNG or a linear OpenEXR image.
     #[command(
         after_help = "A bare mesh is fitted to a head's size, framed in three-quarter view and painted with the default layers.\nKEY for --set: `seed`, `width`, `SECTION.KEY` (e.g. camera.fov, lighting.preset) or `layer.NAME.KEY`."
     )]
