@@ -640,7 +640,7 @@ impl Brush {
     /// since the shade carries no shape. A height file is read as luma (any bit depth; alpha
     /// ignored) and must have the brush's size. The brush is named after the file stem.
     pub fn from_png_file(path: &Path) -> Result<Brush, String> {
-        let img = read_image(path).map_err(|e| format!("cannot load brush {}: {e}", path.display()))?;
+        let img = read_image(path, MAX_BRUSH_SIDE).map_err(|e| format!("cannot load brush {}: {e}", path.display()))?;
         let name = path
             .file_stem()
             .map(|s| s.to_string_lossy().into_owned())
@@ -652,7 +652,7 @@ impl Brush {
         let height_file = height_path(path);
         if height_file.exists() {
             let fail = |what: String| format!("cannot load height profile {}: {what}", height_file.display());
-            let img = read_image(&height_file).map_err(fail)?;
+            let img = read_image(&height_file, MAX_BRUSH_SIDE).map_err(fail)?;
             if (img.width(), img.height()) != (brush.width, brush.height) {
                 return Err(fail(format!(
                     "it is {}×{} pixels, its brush {} is {}×{}",
@@ -752,14 +752,26 @@ impl Brush {
     }
 }
 
-/// Decodes an image file of any format `image` reads, guessing the format from its bytes.
-fn read_image(path: &Path) -> Result<DynamicImage, String> {
-    image::ImageReader::open(path)
-        .map_err(|e| e.to_string())?
-        .with_guessed_format()
-        .map_err(|e| e.to_string())?
-        .decode()
-        .map_err(|e| e.to_string())
+/// Sides of a brush profile, in pixels: the catalogue's are 64 × 160, and a stroke is rarely
+/// drawn more than a few hundred pixels long.
+const MAX_BRUSH_SIDE: u32 = 4096;
+
+/// Decodes an image file of any format `image` reads, guessing the format from its bytes, and
+/// refuses one with a side over `max_side` pixels before decoding it.
+pub(crate) fn read_image(path: &Path, max_side: u32) -> Result<DynamicImage, String> {
+    let open = || {
+        image::ImageReader::open(path)
+            .map_err(|e| e.to_string())?
+            .with_guessed_format()
+            .map_err(|e| e.to_string())
+    };
+    let (w, h) = open()?.into_dimensions().map_err(|e| e.to_string())?;
+    if w > max_side || h > max_side {
+        return Err(format!(
+            "it is {w}×{h} pixels, more than the {max_side}×{max_side} it may be"
+        ));
+    }
+    open()?.decode().map_err(|e| e.to_string())
 }
 
 /// A brush laid out for sampling many pixels at once: texel `i` packs the four bilinear taps of

@@ -16,6 +16,8 @@ pub enum Error {
     Brush { path: PathBuf, message: String },
     /// A command-line value is wrong.
     Usage(String),
+    /// The work asked for exceeds a limit (particles, memory); the message names the source and both figures.
+    Budget(String),
 }
 
 impl Error {
@@ -41,7 +43,7 @@ impl fmt::Display for Error {
             Error::Scene { location, message } => write!(f, "{location}: {message}"),
             Error::Mesh { path, message } => write!(f, "{}: {message}", path.display()),
             Error::Brush { path, message } => write!(f, "{}: {message}", path.display()),
-            Error::Usage(message) => f.write_str(message),
+            Error::Usage(message) | Error::Budget(message) => f.write_str(message),
         }
     }
 }

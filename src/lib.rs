@@ -4,6 +4,7 @@
 //! `light` → `view` → `paint` → `impasto` → `output`, orchestrated by `render`.
 
 pub mod brush;
+pub mod budget;
 pub mod camera;
 pub mod color;
 pub mod error;
@@ -29,5 +30,5 @@ pub mod view;
 pub mod walk;
 
 pub use error::{Error, Result};
-pub use render::{Frame, Model, camera_for, prepare, render_frame};
+pub use render::{Frame, Model, camera_for, check_view, prepare, prepare_within, render_frame};
 pub use scene::Scene;

@@ -61,6 +61,9 @@ enum Command {
         /// Worker threads (default: all cores). The image does not depend on it.
         #[arg(long)]
         threads: Option<usize>,
+        /// Refuse scenes that would seed more particles than this, in all layers together.
+        #[arg(long, value_name = "N", default_value_t = impasto::budget::DEFAULT_MAX_PARTICLES)]
+        max_particles: u64,
         /// No progress display and no summary.
         #[arg(short, long)]
         quiet: bool,
@@ -92,6 +95,9 @@ enum Command {
         /// Print count, relative radius, mean nearest-neighbour distance and density variation.
         #[arg(long)]
         stats: bool,
+        /// Refuse to seed more particles than this, in all layers together.
+        #[arg(long, value_name = "N", default_value_t = impasto::budget::DEFAULT_MAX_PARTICLES)]
+        max_particles: u64,
     },
     /// Compute the tangent flow field of a mesh or scene and write it as a PLY mesh (x y z tx ty tz confidence per vertex).
     #[command(
@@ -152,7 +158,21 @@ fn run(cli: Cli) -> Result<(), Error> {
             seed,
             sets,
             stats,
-        } => particles(&input, &output, layer.as_deref(), amount, spacing, seed, &sets, stats),
+            max_particles,
+        } => {
+            let budget = impasto::budget::Budget::new(max_particles);
+            particles(
+                &input,
+                &output,
+                layer.as_deref(),
+                amount,
+                spacing,
+                seed,
+                &sets,
+                stats,
+                &budget,
+            )
+        }
         Command::Render {
             input,
             output,
@@ -166,6 +186,7 @@ fn run(cli: Cli) -> Result<(), Error> {
             show,
             threads,
             quiet,
+            max_particles,
         } => {
             if let Some(w) = width {
                 sets.push(format!("width={w}"));
@@ -193,7 +214,8 @@ fn run(cli: Cli) -> Result<(), Error> {
                 .num_threads(threads.unwrap_or(0))
                 .build()
                 .map_err(|e| Error::Usage(format!("--threads: {e}")))?;
-            pool.install(|| render(&scene, &output, depth, &aov, show == "flow", quiet))
+            let budget = impasto::budget::Budget::new(max_particles);
+            pool.install(|| render(&scene, &budget, &output, depth, &aov, show == "flow", quiet))
         }
     }
 }
@@ -252,26 +274,37 @@ fn particles(
     seed: Option<u64>,
     sets: &[String],
     stats: bool,
+    budget: &impasto::budget::Budget,
 ) -> Result<(), Error> {
     use impasto::geometry::Surface;
     use impasto::seed::{self, Count, Placement};
     let count = match (amount, spacing) {
         (_, Some(d)) if d.is_nan() || d <= 0.0 => return Err(Error::Usage("--spacing must be positive".into())),
         (Some(0), _) => return Err(Error::Usage("--amount must be at least 1".into())),
-        (Some(n), _) => Some(Count::Amount(n)),
-        (None, Some(d)) => Some(Count::Spacing(d)),
+        (Some(n), _) => Some((Count::Amount(n), "--amount")),
+        (None, Some(d)) => Some((Count::Spacing(d), "--spacing")),
         (None, None) => None,
     };
-    let mut all = Vec::new();
     let mut report = Vec::new();
-    if is_mesh_path(input) {
+    let all: Vec<seed::Particle> = if is_mesh_path(input) {
         no_sets_on_mesh(input, sets)?;
         let surface = Surface::assemble(impasto::load::load_mesh_file(input)?);
-        let place = Placement::uniform(0, Vec::new(), count.unwrap_or(Count::Amount(100_000)));
+        let (count, source) = count.unwrap_or((Count::Amount(100_000), "the default amount"));
+        let place = Placement::uniform(0, Vec::new(), count);
         let adjacency = impasto::walk::Adjacency::new(&surface);
-        let ps = seed::seed_layer(&surface, &adjacency, None, seed.unwrap_or(0), &place);
+        let source = format!("{}: {source}", input.display());
+        let mut seeded = impasto::render::seed_within(
+            &surface,
+            &adjacency,
+            None,
+            seed.unwrap_or(0),
+            &[(source, place)],
+            budget,
+            0,
+        )?;
+        let ps = seeded.remove(0);
         report.push(("mesh".to_string(), seed::stats(&surface, &[], &ps)));
-        all = ps;
+        ps
     } else {
         let mut sets = sets.to_vec();
         if let Some(s) = seed {
@@ -291,25 +324,34 @@ fn particles(
         let topo = impasto::flow::Topology::new(&model_surface);
         let curvature = impasto::render::curvature_for_masks(&scene, &topo);
         let adjacency = impasto::walk::Adjacency::from_welded(&model_surface, &topo.welded);
+        let mut places = Vec::new();
         for (i, spec) in scene.file.layers.iter().enumerate() {
             if layer.is_some_and(|n| n != spec.name) {
                 continue;
             }
             let mut place = impasto::render::placement(&scene, &model_surface, i, spec)?;
-            if let Some(c) = count {
+            let mut source = impasto::render::layer_source(&scene, i);
+            if let Some((c, flag)) = count {
                 place.count = c;
+                source = format!("{flag} for layer `{}`", spec.name);
             }
-            let ps = seed::seed_layer(
-                &model_surface,
-                &adjacency,
-                curvature.as_deref(),
-                scene.file.seed,
-                &place,
-            );
-            report.push((spec.name.clone(), seed::stats(&model_surface, &place.parts, &ps)));
-            all.extend(ps);
+            places.push((source, place));
         }
-    }
+        let seeded = impasto::render::seed_within(
+            &model_surface,
+            &adjacency,
+            curvature.as_deref(),
+            scene.file.seed,
+            &places,
+            budget,
+            0,
+        )?;
+        for ((_, place), ps) in places.iter().zip(&seeded) {
+            let name = &scene.file.layers[place.layer as usize].name;
+            report.push((name.clone(), seed::stats(&model_surface, &place.parts, ps)));
+        }
+        seeded.into_iter().flatten().collect()
+    };
     output::write_atomic(out, &output::encode_ply(&all))?;
     if stats {
         for (name, s) in report {
@@ -368,6 +410,7 @@ fn flow(input: &Path, out: &Path, mode: Option<&str>, sets: &[String]) -> Result
 
 fn render(
     scene: &Scene,
+    budget: &impasto::budget::Budget,
     out: &Path,
     depth: BitDepth,
     aovs: &[String],
@@ -382,8 +425,9 @@ fn render(
     };
     bar.enable_steady_tick(std::time::Duration::from_millis(120));
     let progress = |stage: &str| bar.set_message(stage.to_string());
-    let model = impasto::prepare(scene, &progress)?;
+    let model = impasto::prepare_within(scene, budget, &progress)?;
     let camera = impasto::camera_for(scene, &model);
+    impasto::check_view(scene, &model, &camera)?;
     let frame = if show_flow {
         impasto::render::render_flow(scene, &model, &camera, &progress)
     } else {

@@ -6,6 +6,7 @@ use std::time::{Duration, Instant};
 use glam::{EulerRot, Mat4, Quat, Vec3};
 
 use crate::brush::{Brush, BrushKind};
+use crate::budget::{Budget, LayerDemand};
 use crate::camera::Camera;
 use crate::color;
 use crate::error::Result;
@@ -123,9 +124,16 @@ pub type Progress<'a> = &'a (dyn Fn(&str) + Sync);
 
 /// Loads and prepares the model of a scene: everything that does not change from frame to frame.
 pub fn prepare(scene: &Scene, progress: Progress) -> Result<Model> {
+    prepare_within(scene, &Budget::default(), progress)
+}
+
+/// `prepare`, refusing a scene over `budget` before the work it would overrun.
+pub fn prepare_within(scene: &Scene, budget: &Budget, progress: Progress) -> Result<Model> {
     let mut stages = Stages::start();
-    progress("loading meshes");
     let f = &scene.file;
+    let pixels = f.width as u64 * f.height as u64;
+    budget.check(&[], pixels)?;
+    progress("loading meshes");
     let (surface, up) = load_surface(scene)?;
     let front = if up == Vec3::Z { -Vec3::Y } else { Vec3::Z };
     part_indices(
@@ -134,6 +142,18 @@ pub fn prepare(scene: &Scene, progress: Progress) -> Result<Model> {
         &f.camera.frame,
         &[Seg::Key("camera"), Seg::Key("frame")],
     )?;
+    let topo = Topology::new(&surface);
+    let adjacency = Adjacency::from_welded(&surface, &topo.welded);
+    // Seeding is planned (and the budget checked) before the BVH and the flow field, which would
+    // otherwise run for seconds before a runaway spacing is refused.
+    let curvature = curvature_for_masks(scene, &topo);
+    let places = f
+        .layers
+        .iter()
+        .enumerate()
+        .map(|(i, spec)| Ok((layer_source(scene, i), placement(scene, &surface, i, spec)?)))
+        .collect::<Result<Vec<_>>>()?;
+    let plans = plan_within(&surface, curvature.as_deref(), f.seed, &places, budget, pixels)?;
     stages.lap("load");
 
     progress("building BVH");
@@ -154,17 +174,13 @@ pub fn prepare(scene: &Scene, progress: Progress) -> Result<Model> {
     stages.lap("brushes");
 
     progress("computing flow");
-    let topo = Topology::new(&surface);
-    let adjacency = Adjacency::from_welded(&surface, &topo.welded);
     let flows = layer_flows(scene, &surface, &topo)?;
     stages.lap("flow");
 
     progress("seeding particles");
-    let curvature = curvature_for_masks(scene, &topo);
+    let seeded = seed_plans(&surface, &adjacency, curvature.as_deref(), f.seed, &places, plans);
     let mut layers = Vec::new();
-    for (i, (spec, brushes)) in f.layers.iter().zip(layer_brushes).enumerate() {
-        let place = placement(scene, &surface, i, spec)?;
-        let particles = seed::seed_layer(&surface, &adjacency, curvature.as_deref(), f.seed, &place);
+    for (i, ((spec, brushes), particles)) in f.layers.iter().zip(layer_brushes).zip(seeded).enumerate() {
         let source = match spec.color.as_str() {
             "reference" => ColorSource::Reference,
             "base" => ColorSource::Base,
@@ -206,6 +222,73 @@ pub fn prepare(scene: &Scene, progress: Progress) -> Result<Model> {
     })
 }
 
+/// Seeds layers (each with the source of its count, for errors) after checking their planned
+/// particles and memory against `budget`; `pixels` is the image the particles will be painted on.
+pub fn seed_within(
+    surface: &Surface,
+    adjacency: &Adjacency,
+    curvature: seed::Curvature,
+    seed_value: u64,
+    places: &[(String, Placement)],
+    budget: &Budget,
+    pixels: u64,
+) -> Result<Vec<Vec<Particle>>> {
+    let plans = plan_within(surface, curvature, seed_value, places, budget, pixels)?;
+    Ok(seed_plans(surface, adjacency, curvature, seed_value, places, plans))
+}
+
+/// Plans every layer's seeding and checks the whole against `budget`, before anything of the
+/// layers' size is allocated.
+fn plan_within(
+    surface: &Surface,
+    curvature: seed::Curvature,
+    seed_value: u64,
+    places: &[(String, Placement)],
+    budget: &Budget,
+    pixels: u64,
+) -> Result<Vec<seed::LayerPlan>> {
+    let plans: Vec<seed::LayerPlan> = places
+        .iter()
+        .map(|(_, place)| seed::plan_layer(surface, curvature, seed_value, place))
+        .collect();
+    let demands: Vec<LayerDemand> = places
+        .iter()
+        .zip(&plans)
+        .map(|((source, _), plan)| LayerDemand {
+            source: source.clone(),
+            particles: plan.particles(),
+            candidates: plan.candidates(),
+        })
+        .collect();
+    budget.check(&demands, pixels)?;
+    Ok(plans)
+}
+
+/// Seeds the layers as planned.
+fn seed_plans(
+    surface: &Surface,
+    adjacency: &Adjacency,
+    curvature: seed::Curvature,
+    seed_value: u64,
+    places: &[(String, Placement)],
+    plans: Vec<seed::LayerPlan>,
+) -> Vec<Vec<Particle>> {
+    places
+        .iter()
+        .zip(plans)
+        .map(|((_, place), plan)| seed::seed_planned(surface, adjacency, curvature, seed_value, place, plan))
+        .collect()
+}
+
+/// Where layer `i`'s particle count is set, for budget errors: its `spacing` or `amount` key (for
+/// a bare mesh's default layers, the mesh file).
+pub fn layer_source(scene: &Scene, i: usize) -> String {
+    let spec = &scene.file.layers[i];
+    let key = if spec.amount.is_some() { "amount" } else { "spacing" };
+    let at = scene.locate(&[Seg::Key("layer"), Seg::Index(i), Seg::Key(key)]);
+    format!("{at}: layer `{}`", spec.name)
+}
+
 /// Loads and places every mesh of a scene into one surface; also returns the world up axis.
 pub fn load_surface(scene: &Scene) -> Result<(Surface, Vec3)> {
     let f = &scene.file;
@@ -235,7 +318,12 @@ pub fn load_surface(scene: &Scene) -> Result<(Surface, Vec3)> {
             Vec3::from(m.translate),
         );
         let fit = match m.fit {
-            Some(height) => fit_matrix(&items, up, height),
+            Some(height) => fit_matrix(&items, up, height).ok_or_else(|| {
+                scene.error(
+                    &[Seg::Key("mesh"), Seg::Index(i), Seg::Key("fit")],
+                    format!("the mesh is flat along the up axis {up}, so it has no height to fit; choose another up axis (`--up`, `camera.up`) or drop `fit`"),
+                )
+            })?,
             None => Mat4::IDENTITY,
         };
         let original: Vec<String> = items
@@ -260,10 +348,87 @@ pub fn load_surface(scene: &Scene) -> Result<(Surface, Vec3)> {
                 }
             }
             let name = m.name.clone().unwrap_or(name);
-            placed.push((name, transform * fit * local, data));
+            let model = transform * fit * local;
+            check_placement(scene, i, &name, &model, &data)?;
+            placed.push((name, model, data));
         }
     }
-    Ok((Surface::assemble(placed), up))
+    let surface = Surface::assemble(placed);
+    if surface.parts.len() > MAX_PARTS {
+        return Err(scene.error(
+            &[Seg::Key("mesh")],
+            format!(
+                "the model has {} parts, more than the {MAX_PARTS} a scene can paint; merge groups in the mesh file",
+                surface.parts.len()
+            ),
+        ));
+    }
+    let (lo, hi) = surface.bounds();
+    if (hi - lo).max_element() <= 0.0 {
+        return Err(scene.error(
+            &[Seg::Key("mesh")],
+            "the placed model has no size: all its vertices are at one point",
+        ));
+    }
+    Ok((surface, up))
+}
+
+/// How far from the origin a placed model may reach, in world units: a triangle area is the norm
+/// of a cross product of edges, whose square (up to 1.6e37 for edges of 2e9) must stay inside
+/// f32; at 1e30 the BVH builder runs for minutes.
+const MAX_COORDINATE: f32 = 1e9;
+
+/// Sides of a mask texture, in pixels: 16k × 16k RGBA is 1 GiB.
+const MAX_TEXTURE_SIDE: u32 = 16384;
+
+/// Parts a model may have: each costs a few hundred bytes per layer and frame, and no real head
+/// has more than a few hundred.
+const MAX_PARTS: usize = 1 << 20;
+
+/// Refuses a placement that makes a mesh non-finite, flat or lost in f32 rounding. The map is
+/// affine, so the images of the bounding box's corners bound those of all vertices.
+fn check_placement(scene: &Scene, i: usize, name: &str, model: &Mat4, data: &MeshData) -> Result<()> {
+    let at = [Seg::Key("mesh"), Seg::Index(i)];
+    let (lo, hi) = crate::geometry::bounds(&data.positions);
+    let corners: Vec<Vec3> = (0..8)
+        .map(|k| {
+            let pick = |bit: usize, a: f32, b: f32| if k & bit == 0 { a } else { b };
+            model.transform_point3(Vec3::new(pick(1, lo.x, hi.x), pick(2, lo.y, hi.y), pick(4, lo.z, hi.z)))
+        })
+        .collect();
+    let (plo, phi) = crate::geometry::bounds(&corners);
+    if !model.is_finite() || !plo.is_finite() || !phi.is_finite() {
+        return Err(scene.error(
+            &at,
+            format!("placing mesh `{name}` (its translate, rotate, scale and fit) gives non-finite coordinates"),
+        ));
+    }
+    let extent = (phi - plo).max_element();
+    let reach = plo.abs().max(phi.abs()).max_element();
+    if reach > MAX_COORDINATE {
+        return Err(scene.error(
+            &at,
+            format!(
+                "placing mesh `{name}` puts it {reach:.3e} from the origin, beyond the {MAX_COORDINATE:.0e} units the renderer works in (areas and the BVH overflow f32); check its scale, fit and translate"
+            ),
+        ));
+    }
+    // f32 resolves about 1e-7 of a coordinate: below 1e-5 of it a mesh collapses to a few points.
+    if (hi - lo).max_element() > 0.0 && !(extent > 1e-5 * reach && extent > 1e-30) {
+        return Err(scene.error(
+            &at,
+            format!(
+                "placing mesh `{name}` leaves it {extent:.3e} across at {reach:.3e} from the origin, too small for f32 coordinates to hold its shape; check its scale, fit and translate"
+            ),
+        ));
+    }
+    if model.determinant().abs() <= f32::MIN_POSITIVE {
+        return Err(scene.error(
+            &at,
+            format!("placing mesh `{name}` flattens it: its transform is singular (scale 0 along some axis)"),
+        ));
+    }
+    Ok(())
 }
 
 /// The flow fields the layers follow, one per flow mode they use, steered by the scene's guides.
@@ -428,7 +593,7 @@ pub fn placement(scene: &Scene, surface: &Surface, i: usize, spec: &LayerSpec) -
         } else if let Some(t) = &m.texture {
             let path = scene.resolve(t);
             let at = [Seg::Key("layer"), Seg::Index(i), Seg::Key("mask"), Seg::Index(k)];
-            let img = image::open(&path)
+            let img = crate::brush::read_image(&path, MAX_TEXTURE_SIDE)
                 .map_err(|e| scene.error(&at, format!("mask texture {}: {e}", path.display())))?
                 .to_rgba8();
             let (width, height) = img.dimensions();
@@ -524,6 +689,73 @@ pub fn camera_for(scene: &Scene, model: &Model) -> Camera {
             h,
         ),
     }
+}
+
+/// Refuses a view in which the painting would not show: a camera without a direction, a model
+/// wholly outside the frame, or strokes under half a pixel wide in every layer (a model spread
+/// so far that the framing shrinks its parts to dots). Checked before a frame, which cannot fail.
+pub fn check_view(scene: &Scene, model: &Model, camera: &Camera) -> Result<()> {
+    let at = [Seg::Key("camera")];
+    let (r, u, b) = camera.basis();
+    if !(r.is_finite() && u.is_finite() && b.is_finite()) {
+        return Err(scene.error(
+            &at,
+            format!(
+                "the camera at {} looking at {} has no view direction (at its target, or looking along the up axis {})",
+                camera.eye, camera.target, camera.up
+            ),
+        ));
+    }
+    // Up to 4096 particles of each layer, evenly spread over its ids.
+    let samples = |l: &Layer| {
+        let step = l.particles.len().div_ceil(4096).max(1);
+        l.particles.iter().step_by(step).map(|p| p.position).collect::<Vec<_>>()
+    };
+    let in_frame = |p: &Vec3| {
+        let (px, depth) = camera.project(*p);
+        depth > 0.0 && px.x >= 0.0 && px.y >= 0.0 && px.x < camera.width as f32 && px.y < camera.height as f32
+    };
+    let mut widest: Option<(f32, &str)> = None;
+    let mut any_in_frame = false;
+    for layer in &model.layers {
+        let mut depths: Vec<f32> = samples(layer)
+            .iter()
+            .filter(|p| in_frame(p))
+            .map(|p| camera.project(*p).1)
+            .collect();
+        if depths.is_empty() {
+            continue;
+        }
+        any_in_frame = true;
+        let mid = depths.len() / 2;
+        let depth = *depths.select_nth_unstable_by(mid, f32::total_cmp).1;
+        let width = layer.spec.size * camera.focal() / depth;
+        if widest.is_none_or(|(w, _)| width > w) {
+            widest = Some((width, layer.spec.name.as_str()));
+        }
+    }
+    if !any_in_frame && model.layers.iter().any(|l| !l.particles.is_empty()) {
+        return Err(scene.error(
+            &at,
+            format!(
+                "no part of the model is in view of the camera at {} looking at {}",
+                camera.eye, camera.target
+            ),
+        ));
+    }
+    if let Some((width, name)) = widest
+        && width < 0.5
+    {
+        let (lo, hi) = model.surface.bounds();
+        return Err(scene.error(
+            &at,
+            format!(
+                "the strokes are sub-pixel at this framing: the widest, of layer `{name}`, is {width:.2e} px; the model is {:.3e} units across, far larger than its strokes (parts far apart?): frame the painted parts (`camera.frame`) or bring them together",
+                (hi - lo).length()
+            ),
+        ));
+    }
+    Ok(())
 }
 
 /// The vertices automatic framing fits: those of the named parts, or all.
@@ -825,13 +1057,15 @@ fn detect_up<'a>(items: impl Iterator<Item = &'a (String, Mat4, MeshData)>) -> V
     }
 }
 
-/// Scales and centres a mesh so its extent along `up` is `height`, its centre at the origin.
-fn fit_matrix(items: &[(String, Mat4, MeshData)], up: Vec3, height: f32) -> Mat4 {
+/// Scales and centres a mesh so its extent along `up` is `height`, its centre at the origin;
+/// `None` when the mesh is flat along `up` (under 1e-9 of its largest extent: zero but for rounding).
+fn fit_matrix(items: &[(String, Mat4, MeshData)], up: Vec3, height: f32) -> Option<Mat4> {
     let points: Vec<Vec3> = items
         .iter()
         .flat_map(|(_, m, d)| d.positions.iter().map(move |p| m.transform_point3(*p)))
         .collect();
     let (lo, hi) = crate::geometry::bounds(&points);
-    let extent = (hi - lo).dot(up).abs().max(1e-12);
-    Mat4::from_scale(Vec3::splat(height / extent)) * Mat4::from_translation(-0.5 * (lo + hi))
+    let extent = (hi - lo).dot(up).abs();
+    (extent > 1e-9 * (hi - lo).max_element() && extent > 0.0)
+        .then(|| Mat4::from_scale(Vec3::splat(height / extent)) * Mat4::from_translation(-0.5 * (lo + hi)))
 }

@@ -644,11 +644,17 @@ impl Scene {
         });
         match span {
             Some(s) => location(self.path.as_deref(), &self.source, s.start),
-            None => self
-                .path
-                .as_ref()
-                .map(|p| p.display().to_string())
-                .unwrap_or_else(|| "scene".into()),
+            None => match &self.path {
+                Some(p) => p.display().to_string(),
+                // A bare mesh's scene: its mesh file is what the user named.
+                None => self
+                    .file
+                    .meshes
+                    .iter()
+                    .filter_map(|m| m.path.clone())
+                    .next()
+                    .unwrap_or_else(|| "scene".into()),
+            },
         }
     }
 

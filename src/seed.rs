@@ -309,14 +309,39 @@ impl poisson::OnSurface for Spot {
     }
 }
 
-/// Seeds one layer. Deterministic in (surface, seed, placement), whatever the thread count.
-pub fn seed_layer(
-    surface: &Surface,
-    adjacency: &Adjacency,
-    curvature: Curvature,
-    seed: u64,
-    place: &Placement,
-) -> Vec<Particle> {
+/// What seeding a layer will make, found from a fixed probe before anything of the layer's size is
+/// allocated, so a budget can refuse it first.
+pub struct LayerPlan {
+    /// The selected triangles, and the area before each of them (one entry more).
+    selected: Vec<u32>,
+    below: Vec<f64>,
+    /// ∫ [mask > 0] / s² dA over the selected triangles.
+    effective: f64,
+    /// The smallest density scale, which bounds the candidate rate.
+    s_min: f32,
+    /// The particle count the placement asks for, unrounded and unbounded.
+    particles: f64,
+}
+
+impl LayerPlan {
+    /// The number of particles the layer gets (before soft masks thin them).
+    pub fn particles(&self) -> f64 {
+        self.particles
+    }
+
+    /// The number of candidates the elimination reads: the largest allocation of seeding, about
+    /// 150 bytes each (1M particles from 2.5M candidates peak at 370 MB above the loaded mesh).
+    pub fn candidates(&self) -> f64 {
+        let total = self.below[self.below.len() - 1];
+        if self.effective <= 0.0 {
+            return 0.0;
+        }
+        CANDIDATES_PER_PARTICLE * self.particles * total / self.effective / (self.s_min * self.s_min) as f64
+    }
+}
+
+/// Plans one layer: its triangles, its effective area and its particle count.
+pub fn plan_layer(surface: &Surface, curvature: Curvature, seed: u64, place: &Placement) -> LayerPlan {
     debug_assert!(!place.needs_curvature() || curvature.is_some());
     let selected: Vec<u32> = (0..surface.triangles.len() as u32)
         .into_par_iter()
@@ -334,10 +359,6 @@ pub fn seed_layer(
     }
     drop(areas);
     let total = below[below.len() - 1];
-    if total <= 0.0 {
-        return Vec::new();
-    }
-    let key = [seed, place.layer as u64];
     // The smallest spacing scale bounds the candidate rate; candidates are then kept with
     // probability (s_min / s)², giving a density proportional to 1 / s².
     let s_min = place
@@ -346,32 +367,81 @@ pub fn seed_layer(
         .map(|d| d.scale.min(1.0))
         .fold(1.0f32, |a, b| a * b)
         .max(1e-3);
+    let mut plan = LayerPlan {
+        selected,
+        below,
+        effective: 0.0,
+        s_min,
+        particles: 0.0,
+    };
+    if !total.is_finite() {
+        // Areas overflowed: no count could be right, and the budget refuses an infinite one.
+        plan.particles = f64::INFINITY;
+        return plan;
+    }
+    if total <= 0.0 {
+        return plan;
+    }
 
-    // Pass 1: estimate the effective area ∫ [mask > 0] / s² dA from a fixed probe set.
+    // Estimate the effective area ∫ [mask > 0] / s² dA from a fixed probe set.
+    let probe_rate = 4096.0 / total;
     let probe = generate(
         surface,
-        &selected,
-        &below,
-        4096.0 / total,
-        &[key[0], key[1], 0x9B0BE],
+        &plan.selected,
+        &plan.below,
+        probe_rate,
+        &[seed, place.layer as u64, 0x9B0BE],
         place,
         curvature,
         1.0,
     );
-    let probe_rate = 4096.0 / total;
-    let effective = (0..probe.len())
+    if probe.len() == 0 {
+        return plan;
+    }
+    plan.effective = (0..probe.len())
         .map(|i| 1.0 / (probe.scale(i) * probe.scale(i)) as f64)
         .sum::<f64>()
         / probe_rate.max(1e-300);
-    let effective = if probe.len() == 0 { 0.0 } else { effective };
+    plan.particles = match place.count {
+        Count::Amount(n) => n as f64,
+        Count::Spacing(d) => plan.effective / (d as f64 * d as f64 * 3f64.sqrt() / 2.0),
+    };
+    plan
+}
+
+/// Seeds one layer. Deterministic in (surface, seed, placement), whatever the thread count.
+pub fn seed_layer(
+    surface: &Surface,
+    adjacency: &Adjacency,
+    curvature: Curvature,
+    seed: u64,
+    place: &Placement,
+) -> Vec<Particle> {
+    let plan = plan_layer(surface, curvature, seed, place);
+    seed_planned(surface, adjacency, curvature, seed, place, plan)
+}
+
+/// Seeds one layer as `plan_layer` planned it (with the same surface, seed and placement).
+pub fn seed_planned(
+    surface: &Surface,
+    adjacency: &Adjacency,
+    curvature: Curvature,
+    seed: u64,
+    place: &Placement,
+    plan: LayerPlan,
+) -> Vec<Particle> {
+    let LayerPlan {
+        selected,
+        below,
+        effective,
+        s_min,
+        particles,
+    } = plan;
     if effective <= 0.0 {
         return Vec::new();
     }
-    let target = match place.count {
-        Count::Amount(n) => n as f64,
-        Count::Spacing(d) => effective / (d as f64 * d as f64 * 3f64.sqrt() / 2.0),
-    };
-    let target = target.round().min(((1u64 << ID_RANK_BITS) - 1) as f64) as usize;
+    let key = [seed, place.layer as u64];
+    let target = particles.round().min(((1u64 << ID_RANK_BITS) - 1) as f64) as usize;
     if target == 0 {
         return Vec::new();
     }
