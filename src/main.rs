@@ -6,7 +6,7 @@ use std::time::Instant;
 
 use clap::{Parser, Subcommand};
 use impasto::output::{self, BitDepth};
-use impasto::scene::is_mesh_path;
+use impasto::scene::{Input, Overrides};
 use impasto::{Error, Scene};
 
 #[derive(Parser)]
@@ -82,7 +82,7 @@ enum Command {
         #[arg(long, conflicts_with = "spacing")]
         amount: Option<u32>,
         /// Distance between particles, world units.
-        #[arg(long)]
+        #[arg(long, allow_negative_numbers = true)]
         spacing: Option<f32>,
         #[arg(long)]
         seed: Option<u64>,
@@ -159,7 +159,7 @@ fn run(cli: Cli) -> Result<(), Error> {
             width,
             height,
             seed,
-            mut sets,
+            sets,
             up,
             depth,
             aov,
@@ -167,22 +167,17 @@ fn run(cli: Cli) -> Result<(), Error> {
             threads,
             quiet,
         } => {
-            if let Some(w) = width {
-                sets.push(format!("width={w}"));
-            }
-            if let Some(h) = height {
-                sets.push(format!("height={h}"));
-            }
-            if let Some(s) = seed {
-                sets.push(format!("seed={s}"));
-            }
-            let scene = if is_mesh_path(&input) {
-                Scene::for_mesh(&input, up.as_deref(), &sets)?
-            } else {
-                if up.is_some() {
-                    sets.push(format!("camera.up={}", up.unwrap_or_default()));
-                }
-                Scene::load(&input, &sets)?
+            let threads = thread_count(threads)?;
+            let overrides = Overrides {
+                sets,
+                width,
+                height,
+                seed,
+                up,
+            };
+            let scene = match Input::of(&input)? {
+                Input::Mesh => Scene::for_mesh(&input, &overrides)?,
+                Input::Scene => Scene::load_with(&input, &overrides)?,
             };
             let depth = if depth == "16" {
                 BitDepth::Sixteen
@@ -190,11 +185,27 @@ fn run(cli: Cli) -> Result<(), Error> {
                 BitDepth::Eight
             };
             let pool = rayon::ThreadPoolBuilder::new()
-                .num_threads(threads.unwrap_or(0))
+                .num_threads(threads)
                 .build()
                 .map_err(|e| Error::Usage(format!("--threads: {e}")))?;
             pool.install(|| render(&scene, &output, depth, &aov, show == "flow", quiet))
         }
+    }
+}
+
+/// Most `--threads` accepts beyond the machine's cores: more only adds switching, and a pool of
+/// 100,000 threads took 23-60 s to fail.
+const MAX_THREADS: usize = 256;
+
+/// `--threads` (0 or absent: all cores), bounded by `MAX_THREADS` or the core count if larger.
+fn thread_count(threads: Option<usize>) -> Result<usize, Error> {
+    let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+    let limit = MAX_THREADS.max(cores);
+    match threads.unwrap_or(0) {
+        n if n <= limit => Ok(n),
+        n => Err(Error::Usage(format!(
+            "--threads {n}: expected 0 (all {cores} cores) to {limit} threads"
+        ))),
     }
 }
 
@@ -256,15 +267,19 @@ fn particles(
     use impasto::geometry::Surface;
     use impasto::seed::{self, Count, Placement};
     let count = match (amount, spacing) {
-        (_, Some(d)) if d.is_nan() || d <= 0.0 => return Err(Error::Usage("--spacing must be positive".into())),
-        (Some(0), _) => return Err(Error::Usage("--amount must be at least 1".into())),
+        (_, Some(d)) if !d.is_finite() || d <= 0.0 => {
+            return Err(Error::Usage(format!(
+                "--spacing {d}: expected a positive distance in world units"
+            )));
+        }
+        (Some(0), _) => return Err(Error::Usage("--amount 0: expected at least 1 particle".into())),
         (Some(n), _) => Some(Count::Amount(n)),
         (None, Some(d)) => Some(Count::Spacing(d)),
         (None, None) => None,
     };
     let mut all = Vec::new();
     let mut report = Vec::new();
-    if is_mesh_path(input) {
+    if Input::of(input)? == Input::Mesh {
         no_sets_on_mesh(input, sets)?;
         let surface = Surface::assemble(impasto::load::load_mesh_file(input)?);
         let place = Placement::uniform(0, Vec::new(), count.unwrap_or(Count::Amount(100_000)));
@@ -273,11 +288,11 @@ fn particles(
         report.push(("mesh".to_string(), seed::stats(&surface, &[], &ps)));
         all = ps;
     } else {
-        let mut sets = sets.to_vec();
-        if let Some(s) = seed {
-            sets.push(format!("seed={s}"));
-        }
-        let scene = Scene::load(input, &sets)?;
+        let overrides = Overrides {
+            seed,
+            ..Overrides::sets(sets)
+        };
+        let scene = Scene::load_with(input, &overrides)?;
         if let Some(name) = layer
             && !scene.file.layers.iter().any(|l| l.name == name)
         {
@@ -339,7 +354,7 @@ fn flow(input: &Path, out: &Path, mode: Option<&str>, sets: &[String]) -> Result
     use impasto::flow::{self, FlowMode, Topology};
     use impasto::geometry::Surface;
     let curvature = mode.and_then(FlowMode::parse);
-    let (surface, field) = if is_mesh_path(input) {
+    let (surface, field) = if Input::of(input)? == Input::Mesh {
         if mode == Some("scene") {
             return Err(Error::Usage(format!(
                 "--mode scene takes a scene file (.toml), whose layers and guides it follows; {} is a bare mesh, which renders with curvature-min and no guides: use --mode curvature-min or curvature-max",

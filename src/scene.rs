@@ -2,6 +2,7 @@
 
 use std::path::{Path, PathBuf};
 
+use glam::Vec3;
 use serde::{Deserialize, Serialize};
 
 use crate::error::{Error, Result};
@@ -36,6 +37,11 @@ pub struct SceneFile {
     /// Flow guides (`[[guide]]`), steering every layer's flow field.
     #[serde(default, rename = "guide", skip_serializing_if = "Vec::is_empty")]
     pub guides: Vec<GuideSpec>,
+}
+
+impl SceneFile {
+    /// The plain tables a `--set SECTION.KEY` can reach.
+    const SECTIONS: [&'static str; 3] = ["camera", "lighting", "canvas"];
 }
 
 /// A flow guide: exactly one of `direction`, `curve`, `around`, `from` or `isolines`, with where it applies.
@@ -449,8 +455,8 @@ impl SelectSpec {
                 ));
             }
             return match self.scale {
-                Some(s) if s > 0.0 => None,
-                _ => Some("a [[layer.density]] needs a positive `scale` (the spacing multiplier)".into()),
+                Some(_) => None,
+                None => Some("a [[layer.density]] needs a positive `scale` (the spacing multiplier)".into()),
             };
         }
         if sel.len() != 1 {
@@ -474,14 +480,6 @@ impl SelectSpec {
         }
         if self.curvature.is_some() && !self.radius.is_some_and(|r| r > 0.0) {
             return Some("a curvature mask needs a positive `radius` (world units)".into());
-        }
-        if let Some(s) = &self.sphere
-            && (s.radius.is_nan() || s.radius < 0.0)
-        {
-            return Some("sphere radius must not be negative".into());
-        }
-        if self.falloff.is_some_and(|f| f.is_nan() || f < 0.0) {
-            return Some("falloff must not be negative".into());
         }
         None
     }
@@ -523,13 +521,68 @@ fn default_flow() -> String {
     "curvature-min".into()
 }
 
-/// A scene as loaded: its file (for resolving relative paths and locating errors) and its text.
+/// A scene as loaded: its file (for resolving relative paths and locating errors), its text, and
+/// which keys the command line overrode.
 #[derive(Debug, Clone)]
 pub struct Scene {
     pub file: SceneFile,
     /// The scene file's path (`None` for a scene built in code, e.g. for a bare mesh).
     pub path: Option<PathBuf>,
     source: String,
+    /// Key paths the command line set (`layer.2.size`), each with the `--set` or flag that did,
+    /// in the order applied: errors at these keys name the option, not a line of the file.
+    origins: Vec<(String, String)>,
+}
+
+/// What the command line changes in a scene: the `--set KEY=VALUE` overrides in order, then the
+/// flags, which win over both the file and the `--set`s.
+#[derive(Debug, Clone, Default)]
+pub struct Overrides {
+    pub sets: Vec<String>,
+    /// `--width`, `--height`, `--seed`.
+    pub width: Option<u32>,
+    pub height: Option<u32>,
+    pub seed: Option<u64>,
+    /// `--up`: the camera's `up` ("y" or "z").
+    pub up: Option<String>,
+}
+
+impl Overrides {
+    /// Only `--set`s.
+    pub fn sets(sets: &[String]) -> Overrides {
+        Overrides {
+            sets: sets.to_vec(),
+            ..Overrides::default()
+        }
+    }
+}
+
+/// What the CLI's INPUT is, by its extension (any case).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Input {
+    /// A scene file (`.toml`).
+    Scene,
+    /// A bare mesh (`.obj`, `.gltf`, `.glb`).
+    Mesh,
+}
+
+impl Input {
+    /// The kind of `path`; any other extension (or none) is refused by name, never parsed as TOML.
+    pub fn of(path: &Path) -> Result<Input> {
+        let ext = path.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase);
+        match ext.as_deref() {
+            Some("toml") => Ok(Input::Scene),
+            Some("obj" | "gltf" | "glb") => Ok(Input::Mesh),
+            other => Err(Error::Usage(format!(
+                "{}: {}: expected a scene file (.toml) or a mesh (.obj, .gltf, .glb)",
+                path.display(),
+                match other {
+                    Some(e) => format!("unsupported format `.{e}`"),
+                    None => "no extension to tell its format".into(),
+                }
+            ))),
+        }
+    }
 }
 
 impl Scene {
@@ -539,19 +592,20 @@ impl Scene {
             file,
             path: None,
             source: String::new(),
+            origins: Vec::new(),
         };
         scene.check()?;
         Ok(scene)
     }
 
     /// The default look for a bare mesh: fitted to a head's size, framed automatically, broad light.
-    pub fn for_mesh(path: &Path, up: Option<&str>, sets: &[String]) -> Result<Scene> {
+    pub fn for_mesh(path: &Path, overrides: &Overrides) -> Result<Scene> {
         let file = SceneFile {
             seed: 0,
             width: default_width(),
             height: default_height(),
             camera: CameraSpec {
-                up: up.unwrap_or("auto").to_string(),
+                up: "auto".into(),
                 ..CameraSpec::default()
             },
             meshes: vec![MeshSpec {
@@ -574,17 +628,23 @@ impl Scene {
             file,
             path: None,
             source: String::new(),
+            origins: Vec::new(),
         };
-        scene.apply_sets(sets)?;
+        scene.apply(overrides)?;
         scene.check()?;
         Ok(scene)
     }
 
     /// Reads, parses and checks a scene file, then applies `--set KEY=VALUE` overrides.
     pub fn load(path: &Path, sets: &[String]) -> Result<Scene> {
+        Scene::load_with(path, &Overrides::sets(sets))
+    }
+
+    /// Reads and parses a scene file, applies the command line's overrides, and checks the result.
+    pub fn load_with(path: &Path, overrides: &Overrides) -> Result<Scene> {
         let source = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
         let mut scene = Scene::parse(&source, Some(path))?;
-        scene.apply_sets(sets)?;
+        scene.apply(overrides)?;
         scene.check()?;
         Ok(scene)
     }
@@ -593,7 +653,7 @@ impl Scene {
     pub fn parse(source: &str, path: Option<&Path>) -> Result<Scene> {
         let file: SceneFile = toml::from_str(source).map_err(|e| {
             let at = e.span().map(|s| s.start).unwrap_or(0);
-            let table = table_header_before(source, at);
+            let table = table_header_at(source, at);
             Error::Scene {
                 location: location(path, source, at),
                 message: explain(e.message(), table.as_deref()),
@@ -603,6 +663,7 @@ impl Scene {
             file,
             path: path.map(Path::to_path_buf),
             source: source.to_string(),
+            origins: Vec::new(),
         })
     }
 
@@ -620,8 +681,18 @@ impl Scene {
         self.base_dir().join(relative)
     }
 
-    /// `file:line:col` of a key, e.g. `&[Key("layer"), Index(2), Key("parts")]`; the file alone if not found.
+    /// Where a key came from, e.g. `&[Key("layer"), Index(2), Key("parts")]`: the `--set` or flag
+    /// that last set it (or a table above it), else `file:line:col` in the scene file, else the
+    /// file alone.
     pub fn locate(&self, at: &[Seg]) -> String {
+        let key = key_path(at);
+        let overridden =
+            self.origins.iter().rev().find(|(set, _)| {
+                key == *set || key.strip_prefix(set.as_str()).is_some_and(|rest| rest.starts_with('.'))
+            });
+        if let Some((_, origin)) = overridden {
+            return origin.clone();
+        }
         let span = toml::de::DeTable::parse(&self.source).ok().and_then(|doc| {
             let mut value: Option<&toml::de::DeValue> = None;
             let mut table = Some(doc.get_ref());
@@ -660,64 +731,114 @@ impl Scene {
         }
     }
 
-    /// `--set` overrides: `seed=3`, `camera.fov=30`, `layer.skin.size=0.02` (a layer by name), `lighting.preset=short`.
-    fn apply_sets(&mut self, sets: &[String]) -> Result<()> {
-        if sets.is_empty() {
-            return Ok(());
+    /// The command line over the file: `--set`s in order, then the flags; each key it sets
+    /// remembers the option, for errors.
+    fn apply(&mut self, overrides: &Overrides) -> Result<()> {
+        self.apply_sets(&overrides.sets)?;
+        let f = &mut self.file;
+        let mut flagged = Vec::new();
+        if let Some(w) = overrides.width {
+            f.width = w;
+            flagged.push(("width", "--width"));
         }
-        let usage = |s: &str, why: &str| Error::Usage(format!("--set {s}: {why}"));
-        let mut table = toml::Table::try_from(&self.file).map_err(|e| Error::Usage(format!("--set: {e}")))?;
+        if let Some(h) = overrides.height {
+            f.height = h;
+            flagged.push(("height", "--height"));
+        }
+        if let Some(s) = overrides.seed {
+            f.seed = s;
+            flagged.push(("seed", "--seed"));
+        }
+        if let Some(up) = &overrides.up {
+            f.camera.up = up.clone();
+            flagged.push(("camera.up", "--up"));
+        }
+        self.origins.extend(
+            flagged
+                .into_iter()
+                .map(|(key, flag)| (key.to_string(), flag.to_string())),
+        );
+        Ok(())
+    }
+
+    /// `--set` overrides: `seed=3`, `camera.fov=30`, `layer.skin.size=0.02` (a layer by name),
+    /// `lighting.preset=short`. A value is TOML (`24`, `[0, 1, 0]`, `"a b"`) with nothing after
+    /// it, or a bare word taken as a string (`short`, `#c08040`, `brush.png`).
+    fn apply_sets(&mut self, sets: &[String]) -> Result<()> {
+        let usage = |s: &str, why: &str| Error::Usage(format!("--set {}: {why}", escaped(s)));
         for set in sets {
             let Some((key, raw)) = set.split_once('=') else {
                 return Err(usage(set, "expected KEY=VALUE"));
             };
-            let value: toml::Value = toml::from_str::<toml::Table>(&format!("v = {raw}"))
-                .ok()
-                .and_then(|mut t| t.remove("v"))
-                .unwrap_or_else(|| toml::Value::String(raw.to_string()));
+            let value = set_value(raw).map_err(|why| usage(set, &why))?;
             let path: Vec<&str> = key.trim().split('.').collect();
-            let slot = match path.as_slice() {
+            if path.iter().any(|p| p.is_empty()) {
+                return Err(usage(set, "expected KEY, SECTION.KEY or layer.NAME.KEY"));
+            }
+            let mut table = toml::Table::try_from(&self.file).map_err(|e| usage(set, &e.to_string()))?;
+            // The key path as errors name it, and the table an unknown key is reported in.
+            let (at, place) = match path.as_slice() {
                 ["layer", name, field] => {
                     let layers = table.get_mut("layer").and_then(|v| v.as_array_mut());
-                    let layer = layers.and_then(|ls| {
+                    let found = layers.and_then(|ls| {
                         ls.iter_mut()
-                            .find(|l| l.get("name").and_then(|n| n.as_str()) == Some(name))
+                            .enumerate()
+                            .find(|(_, l)| l.get("name").and_then(|n| n.as_str()) == Some(name))
                     });
-                    let Some(layer) = layer.and_then(|l| l.as_table_mut()) else {
+                    let Some((i, layer)) = found else {
                         let names: Vec<&str> = self.file.layers.iter().map(|l| l.name.as_str()).collect();
                         return Err(usage(
                             set,
                             &format!("no layer named `{name}` (layers: {})", names.join(", ")),
                         ));
                     };
+                    let Some(layer) = layer.as_table_mut() else {
+                        return Err(usage(set, &format!("layer `{name}` is not a table")));
+                    };
                     layer.insert(field.to_string(), value);
-                    continue;
+                    (format!("layer.{i}.{field}"), Some("[[layer]]".to_string()))
                 }
-                [field] => table.entry(field.to_string()),
+                [field] => {
+                    table.insert(field.to_string(), value);
+                    (field.to_string(), None)
+                }
                 [section, field] => {
                     let t = table
                         .entry(section.to_string())
                         .or_insert_with(|| toml::Value::Table(toml::Table::new()));
                     let Some(t) = t.as_table_mut() else {
-                        return Err(usage(set, &format!("`{section}` is not a table")));
+                        let hint = if *section == "layer" {
+                            "; a layer's key is layer.NAME.KEY"
+                        } else {
+                            ""
+                        };
+                        return Err(usage(set, &format!("`{section}` is not a table{hint}")));
                     };
-                    t.entry(field.to_string())
+                    t.insert(field.to_string(), value);
+                    let unknown_section = !SceneFile::SECTIONS.contains(section);
+                    (
+                        format!("{section}.{field}"),
+                        (!unknown_section).then(|| format!("[{section}]")),
+                    )
                 }
                 _ => return Err(usage(set, "expected KEY, SECTION.KEY or layer.NAME.KEY")),
             };
-            *slot.or_insert(toml::Value::Boolean(false)) = value;
+            self.file = table
+                .try_into()
+                .map_err(|e: toml::de::Error| usage(set, &explain(e.message(), place.as_deref())))?;
+            self.origins.push((at, format!("--set {}", escaped(set))));
         }
-        self.file = table.try_into().map_err(|e: toml::de::Error| {
-            Error::Usage(format!("--set {}: {}", sets.join(" "), explain(e.message(), None)))
-        })?;
         Ok(())
     }
 
-    /// Value checks that serde cannot express.
+    /// Every value serde cannot check: numbers finite and in range, directions non-zero, names
+    /// known, the camera able to see. Each error names the key where the value came from.
     fn check(&self) -> Result<()> {
         let f = &self.file;
-        if !(16..=16384).contains(&f.width) || !(16..=16384).contains(&f.height) {
-            return Err(self.error(&[Seg::Key("width")], "width and height must be 16..16384 pixels"));
+        for (key, v) in [("width", f.width), ("height", f.height)] {
+            if !(16..=16384).contains(&v) {
+                return Err(self.error(&[Seg::Key(key)], format!("{key} must be 16..16384 pixels, not {v}")));
+            }
         }
         if f.meshes.is_empty() {
             return Err(self.error(
@@ -726,76 +847,58 @@ impl Scene {
             ));
         }
         for (i, m) in f.meshes.iter().enumerate() {
-            let at = [Seg::Key("mesh"), Seg::Index(i)];
+            let at = |k: &'static str| [Seg::Key("mesh"), Seg::Index(i), Seg::Key(k)];
             match (&m.path, &m.builtin) {
                 (Some(_), None) => {}
                 (None, Some(b)) if b == "head" => {}
-                (None, Some(b)) => return Err(self.error(&at, format!("unknown builtin `{b}`: expected `head`"))),
-                _ => return Err(self.error(&at, "a [[mesh]] needs exactly one of `path` or `builtin`")),
+                (None, Some(b)) => {
+                    return Err(self.error(&at("builtin"), format!("unknown builtin `{b}`: expected `head`")));
+                }
+                _ => {
+                    return Err(self.error(
+                        &[Seg::Key("mesh"), Seg::Index(i)],
+                        "a [[mesh]] needs exactly one of `path` or `builtin`",
+                    ));
+                }
             }
-            if m.fit.is_some_and(|h| h.is_nan() || h <= 0.0) {
-                return Err(self.error(&[at[0], at[1], Seg::Key("fit")], "fit must be a positive height"));
+            self.point(&at("translate"), m.translate)?;
+            for r in m.rotate {
+                self.number(&at("rotate"), r, Range::Within(-360.0, 360.0))?;
             }
-            if m.scale.is_nan() || m.scale <= 0.0 {
-                return Err(self.error(&[at[0], at[1], Seg::Key("scale")], "scale must be positive"));
+            self.number(&at("scale"), m.scale, Range::Positive(SCALE_LIMIT))?;
+            if let Some(h) = m.fit {
+                self.number(&at("fit"), h, Range::Positive(WORLD_LIMIT))?;
             }
         }
-        if !["y", "z", "auto"].contains(&f.camera.up.as_str()) {
-            return Err(self.error(
-                &[Seg::Key("camera"), Seg::Key("up")],
-                "up must be \"y\", \"z\" or \"auto\"",
-            ));
-        }
-        if !(1.0..=120.0).contains(&f.camera.fov) {
-            return Err(self.error(&[Seg::Key("camera"), Seg::Key("fov")], "fov must be 1..120 degrees"));
-        }
-        if !crate::light::PRESETS.contains(&f.lighting.preset.as_str()) {
-            return Err(self.error(
-                &[Seg::Key("lighting"), Seg::Key("preset")],
-                format!(
-                    "unknown lighting preset `{}`: expected one of {}",
-                    f.lighting.preset,
-                    crate::light::PRESETS.join(", ")
-                ),
-            ));
-        }
-        parse_hex(&f.canvas.ground).ok_or_else(|| {
+        self.check_camera()?;
+        self.check_lighting()?;
+        let c = &f.canvas;
+        parse_hex(&c.ground).ok_or_else(|| {
             self.error(
                 &[Seg::Key("canvas"), Seg::Key("ground")],
                 "expected an sRGB colour \"#rrggbb\"",
             )
         })?;
-        for c in &f.canvas.background {
-            parse_hex(c).ok_or_else(|| {
+        for (k, colour) in c.background.iter().enumerate() {
+            parse_hex(colour).ok_or_else(|| {
                 self.error(
-                    &[Seg::Key("canvas"), Seg::Key("background")],
-                    format!("`{c}` is not an sRGB colour \"#rrggbb\""),
+                    &[Seg::Key("canvas"), Seg::Key("background"), Seg::Index(k)],
+                    format!("`{colour}` is not an sRGB colour \"#rrggbb\""),
                 )
             })?;
         }
-        for (i, g) in f.guides.iter().enumerate() {
-            let at = |k: &'static str| [Seg::Key("guide"), Seg::Index(i), Seg::Key(k)];
-            let shapes = [
-                g.direction.is_some(),
-                g.curve.is_some(),
-                g.around.is_some(),
-                g.from.is_some(),
-                g.isolines.is_some(),
-            ];
-            if shapes.iter().filter(|s| **s).count() != 1 {
-                return Err(self.error(
-                    &[Seg::Key("guide"), Seg::Index(i)],
-                    "a [[guide]] needs exactly one of `direction`, `curve`, `around`, `from` or `isolines`",
-                ));
-            }
-            if g.curve.as_ref().is_some_and(|c| c.len() < 2) {
-                return Err(self.error(&at("curve"), "a guide curve needs at least two points"));
-            }
-            for (k, v) in [("radius", g.radius), ("falloff", g.falloff), ("weight", g.weight)] {
-                if v.is_nan() || v < 0.0 {
-                    return Err(self.error(&at(k), format!("{k} must not be negative")));
-                }
-            }
+        self.number(
+            &[Seg::Key("canvas"), Seg::Key("background_size")],
+            c.background_size,
+            Range::Within(1.0, 1024.0),
+        )?;
+        self.number(
+            &[Seg::Key("canvas"), Seg::Key("weave")],
+            c.weave,
+            Range::Within(0.0, RELIEF_LIMIT),
+        )?;
+        for i in 0..f.guides.len() {
+            self.check_guide(i)?;
         }
         if let Some(p) = &f.palette
             && crate::color::palette(p).is_none()
@@ -811,80 +914,307 @@ impl Scene {
         if f.layers.is_empty() {
             return Err(self.error(&[], "the scene has no [[layer]] of paint"));
         }
-        for (i, l) in f.layers.iter().enumerate() {
-            let at = |k: &'static str| [Seg::Key("layer"), Seg::Index(i), Seg::Key(k)];
-            match (l.amount, l.spacing) {
-                (Some(0), _) => return Err(self.error(&at("amount"), "amount must be at least 1")),
-                (Some(_), None) => {}
-                (None, Some(s)) if s > 0.0 => {}
-                (None, Some(_)) => return Err(self.error(&at("spacing"), "spacing must be positive")),
-                _ => {
-                    return Err(self.error(
-                        &[Seg::Key("layer"), Seg::Index(i)],
-                        format!("layer `{}` needs exactly one of `amount` or `spacing`", l.name),
-                    ));
-                }
-            }
-            if l.size.is_nan() || l.size <= 0.0 {
-                return Err(self.error(&at("size"), "size must be positive"));
-            }
-            if l.length.is_nan() || l.length < 0.5 {
-                return Err(self.error(&at("length"), "length (a multiple of the width) must be at least 0.5"));
-            }
-            for (k, v) in [
-                ("size_variation", l.size_variation),
-                ("color_jitter", l.color_jitter),
-                ("accents", l.accents),
-                ("dryness", l.dryness),
-                ("opacity", l.opacity),
-            ] {
-                if !(0.0..=1.0).contains(&v) {
-                    return Err(self.error(&at(k), format!("{k} must be between 0 and 1")));
-                }
-            }
-            if l.thickness.is_nan() || l.thickness < 0.0 {
-                return Err(self.error(&at("thickness"), "thickness must not be negative"));
-            }
-            if !["reference", "base", "field"].contains(&l.color.as_str()) && parse_hex(&l.color).is_none() {
-                return Err(self.error(
-                    &at("color"),
-                    "expected \"reference\", \"base\", \"field\" or an sRGB colour \"#rrggbb\"",
-                ));
-            }
-            if l.color == "field" && l.field_colors.is_empty() {
-                return Err(self.error(&at("field_colors"), "color = \"field\" needs `field_colors`"));
-            }
-            if let Some(bad) = l.field_colors.iter().find(|c| parse_hex(c).is_none()) {
-                return Err(self.error(
-                    &at("field_colors"),
-                    format!("`{bad}` is not an sRGB colour \"#rrggbb\""),
-                ));
-            }
-            if l.field_scale.is_nan() || l.field_scale <= 0.0 {
-                return Err(self.error(&at("field_scale"), "field_scale must be positive"));
-            }
-            if !["curvature-min", "curvature-max"].contains(&l.flow.as_str()) {
-                return Err(self.error(&at("flow"), "expected \"curvature-min\" or \"curvature-max\""));
-            }
-            for (k, d) in l.density.iter().enumerate() {
-                if let Some(p) = d.problem(true) {
-                    return Err(self.error(
-                        &[Seg::Key("layer"), Seg::Index(i), Seg::Key("density"), Seg::Index(k)],
-                        p,
-                    ));
-                }
-            }
-            for (k, m) in l.masks.iter().enumerate() {
-                if let Some(p) = m.problem(false) {
-                    return Err(self.error(&[Seg::Key("layer"), Seg::Index(i), Seg::Key("mask"), Seg::Index(k)], p));
-                }
-            }
-            if f.layers[..i].iter().any(|o| o.name == l.name) {
-                return Err(self.error(&at("name"), format!("two layers are named `{}`", l.name)));
-            }
+        for i in 0..f.layers.len() {
+            self.check_layer(i)?;
         }
         Ok(())
     }
+
+    /// Automatic framing sees the model from a sensible angle; a placed camera is somewhere
+    /// other than its target and does not look along the up axis.
+    fn check_camera(&self) -> Result<()> {
+        let c = &self.file.camera;
+        let at = |k: &'static str| [Seg::Key("camera"), Seg::Key(k)];
+        let up = match c.up.as_str() {
+            "y" => Some(Vec3::Y),
+            "z" => Some(Vec3::Z),
+            "auto" => None,
+            _ => return Err(self.error(&at("up"), "up must be \"y\", \"z\" or \"auto\"")),
+        };
+        self.number(&at("fov"), c.fov, Range::Within(1.0, 120.0))?;
+        self.number(&at("azimuth"), c.azimuth, Range::Within(-360.0, 360.0))?;
+        // At ±90° the automatic view runs along the up axis, which leaves the image no "right".
+        self.number(&at("elevation"), c.elevation, Range::Within(-89.0, 89.0))?;
+        // 0.01 leaves a 1280-pixel-high model 13 pixels; 10 shows a tenth of it.
+        self.number(&at("fill"), c.fill, Range::Within(0.01, 10.0))?;
+        let target = c.target.map(|t| self.point(&at("target"), t)).transpose()?;
+        let Some(eye) = c.position.map(|p| self.point(&at("position"), p)).transpose()? else {
+            return Ok(());
+        };
+        if let (Some(target), Some(up)) = (target, up)
+            && let Some(problem) = view_problem(eye, target, up)
+        {
+            let keys: &[&[Seg]] = &[&at("position"), &at("target"), &at("up")];
+            return Err(self.error(self.blame(keys), problem));
+        }
+        Ok(())
+    }
+
+    fn check_lighting(&self) -> Result<()> {
+        let l = &self.file.lighting;
+        if !crate::light::PRESETS.contains(&l.preset.as_str()) {
+            return Err(self.error(
+                &[Seg::Key("lighting"), Seg::Key("preset")],
+                format!(
+                    "unknown lighting preset `{}`: expected one of {}",
+                    l.preset,
+                    crate::light::PRESETS.join(", ")
+                ),
+            ));
+        }
+        self.number(
+            &[Seg::Key("lighting"), Seg::Key("exposure")],
+            l.exposure,
+            Range::Within(0.0, LIGHT_LIMIT),
+        )?;
+        for (i, light) in l.lights.iter().enumerate() {
+            let at = |k: &'static str| [Seg::Key("lighting"), Seg::Key("light"), Seg::Index(i), Seg::Key(k)];
+            self.direction(&at("direction"), light.direction)?;
+            for c in light.color {
+                self.number(&at("color"), c, Range::Within(0.0, LIGHT_LIMIT))?;
+            }
+            self.number(&at("intensity"), light.intensity, Range::Within(0.0, LIGHT_LIMIT))?;
+            // An angular radius of 90° already spreads the light over the whole hemisphere.
+            self.number(&at("size"), light.size, Range::Within(0.0, 90.0))?;
+        }
+        Ok(())
+    }
+
+    fn check_guide(&self, i: usize) -> Result<()> {
+        let g = &self.file.guides[i];
+        let at = |k: &'static str| [Seg::Key("guide"), Seg::Index(i), Seg::Key(k)];
+        let shapes = [
+            g.direction.is_some(),
+            g.curve.is_some(),
+            g.around.is_some(),
+            g.from.is_some(),
+            g.isolines.is_some(),
+        ];
+        if shapes.iter().filter(|s| **s).count() != 1 {
+            return Err(self.error(
+                &[Seg::Key("guide"), Seg::Index(i)],
+                "a [[guide]] needs exactly one of `direction`, `curve`, `around`, `from` or `isolines`",
+            ));
+        }
+        if let Some(d) = g.direction {
+            self.direction(&at("direction"), d)?;
+        }
+        if let Some(curve) = &g.curve {
+            if curve.len() < 2 {
+                return Err(self.error(&at("curve"), "a guide curve needs at least two points"));
+            }
+            for (k, p) in curve.iter().enumerate() {
+                let here = [Seg::Key("guide"), Seg::Index(i), Seg::Key("curve"), Seg::Index(k)];
+                self.point(&here, *p)?;
+                if k > 0 && curve[k - 1] == *p {
+                    return Err(self.error(
+                        &here,
+                        format!("curve points {k} and {} coincide: a curve needs a direction", k + 1),
+                    ));
+                }
+            }
+        }
+        for (k, p) in [("around", g.around), ("from", g.from)] {
+            if let Some(p) = p {
+                self.point(&at(k), p)?;
+            }
+        }
+        self.number(&at("radius"), g.radius, Range::Within(0.0, WORLD_LIMIT))?;
+        self.number(&at("falloff"), g.falloff, Range::Within(0.0, WORLD_LIMIT))?;
+        // 100 pulls fifty times the most confident curvature: the field is all guide already.
+        self.number(&at("weight"), g.weight, Range::Within(0.0, 100.0))
+    }
+
+    fn check_layer(&self, i: usize) -> Result<()> {
+        let layers = &self.file.layers;
+        let l = &layers[i];
+        let at = |k: &'static str| [Seg::Key("layer"), Seg::Index(i), Seg::Key(k)];
+        match (l.amount, l.spacing) {
+            (Some(0), _) => return Err(self.error(&at("amount"), "amount must be at least 1")),
+            (Some(_), None) => {}
+            (None, Some(s)) => self.number(&at("spacing"), s, Range::Positive(WORLD_LIMIT))?,
+            _ => {
+                return Err(self.error(
+                    &[Seg::Key("layer"), Seg::Index(i)],
+                    format!("layer `{}` needs exactly one of `amount` or `spacing`", l.name),
+                ));
+            }
+        }
+        self.number(&at("size"), l.size, Range::Positive(WORLD_LIMIT))?;
+        // Longer strokes than 100 widths are lines, and their walk's cost grows with the length.
+        self.number(&at("length"), l.length, Range::Within(0.5, 100.0))?;
+        for (k, v) in [
+            ("size_variation", l.size_variation),
+            ("color_jitter", l.color_jitter),
+            ("accents", l.accents),
+            ("dryness", l.dryness),
+            ("opacity", l.opacity),
+        ] {
+            self.number(&at(k), v, Range::Within(0.0, 1.0))?;
+        }
+        self.number(&at("thickness"), l.thickness, Range::Within(0.0, RELIEF_LIMIT))?;
+        if !["reference", "base", "field"].contains(&l.color.as_str()) && parse_hex(&l.color).is_none() {
+            return Err(self.error(
+                &at("color"),
+                "expected \"reference\", \"base\", \"field\" or an sRGB colour \"#rrggbb\"",
+            ));
+        }
+        if l.color == "field" && l.field_colors.is_empty() {
+            return Err(self.error(&at("field_colors"), "color = \"field\" needs `field_colors`"));
+        }
+        if let Some(bad) = l.field_colors.iter().find(|c| parse_hex(c).is_none()) {
+            return Err(self.error(
+                &at("field_colors"),
+                format!("`{bad}` is not an sRGB colour \"#rrggbb\""),
+            ));
+        }
+        self.number(&at("field_scale"), l.field_scale, Range::Positive(WORLD_LIMIT))?;
+        if !["curvature-min", "curvature-max"].contains(&l.flow.as_str()) {
+            return Err(self.error(&at("flow"), "expected \"curvature-min\" or \"curvature-max\""));
+        }
+        for (kind, entries) in [("density", &l.density), ("mask", &l.masks)] {
+            for (k, entry) in entries.iter().enumerate() {
+                let here = [Seg::Key("layer"), Seg::Index(i), Seg::Key(kind), Seg::Index(k)];
+                if let Some(p) = entry.problem(kind == "density") {
+                    return Err(self.error(&here, p));
+                }
+                self.check_select(&here, entry)?;
+            }
+        }
+        if layers[..i].iter().any(|o| o.name == l.name) {
+            return Err(self.error(&at("name"), format!("two layers are named `{}`", l.name)));
+        }
+        Ok(())
+    }
+
+    /// The numbers of a density or mask entry at `at` (its kind was checked by `problem`).
+    fn check_select(&self, at: &[Seg], s: &SelectSpec) -> Result<()> {
+        let key = |keys: &[&'static str]| -> Vec<Seg> {
+            at.iter().copied().chain(keys.iter().map(|k| Seg::Key(k))).collect()
+        };
+        if let Some(sphere) = &s.sphere {
+            self.point(&key(&["sphere", "centre"]), sphere.centre)?;
+            self.number(
+                &key(&["sphere", "radius"]),
+                sphere.radius,
+                Range::Within(0.0, WORLD_LIMIT),
+            )?;
+        }
+        if let Some(cuboid) = &s.cuboid {
+            self.point(&key(&["box", "centre"]), cuboid.centre)?;
+            for edge in cuboid.size {
+                self.number(&key(&["box", "size"]), edge, Range::Within(0.0, WORLD_LIMIT))?;
+            }
+        }
+        if let Some(plane) = &s.plane {
+            self.point(&key(&["plane", "point"]), plane.point)?;
+            self.direction(&key(&["plane", "normal"]), plane.normal)?;
+        }
+        if let Some(d) = s.facing {
+            self.direction(&key(&["facing"]), d)?;
+        }
+        if let Some(f) = s.falloff {
+            self.number(&key(&["falloff"]), f, Range::Within(0.0, WORLD_LIMIT))?;
+        }
+        if let Some(scale) = s.scale {
+            // A hundredth of the spacing is ten thousand times the strokes there.
+            self.number(&key(&["scale"]), scale, Range::Within(0.01, 100.0))?;
+        }
+        if let Some(r) = s.radius {
+            self.number(&key(&["radius"]), r, Range::Positive(WORLD_LIMIT))?;
+        }
+        Ok(())
+    }
+
+    /// A number finite and within `range`, else an error at `at` naming its key.
+    fn number(&self, at: &[Seg], value: f32, range: Range) -> Result<()> {
+        let ok = match range {
+            Range::Within(lo, hi) => (lo..=hi).contains(&value),
+            Range::Positive(hi) => value > 0.0 && value <= hi,
+        };
+        if ok {
+            return Ok(());
+        }
+        let expected = match range {
+            Range::Within(lo, hi) => format!("{lo}..{hi}"),
+            Range::Positive(hi) => format!("positive (at most {hi})"),
+        };
+        Err(self.error(at, format!("{} must be {expected}, not {value}", key_name(at))))
+    }
+
+    /// A world point: finite coordinates within ±`WORLD_LIMIT`.
+    fn point(&self, at: &[Seg], p: [f32; 3]) -> Result<Vec3> {
+        if p.iter().all(|c| c.abs() <= WORLD_LIMIT) {
+            return Ok(Vec3::from(p));
+        }
+        Err(self.error(
+            at,
+            format!(
+                "{} must be a point with finite coordinates within ±{WORLD_LIMIT}, not {}",
+                key_name(at),
+                show_vector(p)
+            ),
+        ))
+    }
+
+    /// A direction: finite and long enough to normalise.
+    fn direction(&self, at: &[Seg], d: [f32; 3]) -> Result<()> {
+        if d.iter().all(|c| c.is_finite()) && Vec3::from(d).try_normalize().is_some() {
+            return Ok(());
+        }
+        Err(self.error(
+            at,
+            format!(
+                "{} must be a non-zero, finite vector, not {}",
+                key_name(at),
+                show_vector(d)
+            ),
+        ))
+    }
+
+    /// Of the keys a problem involves, the one the command line set last (the likely culprit),
+    /// else the first.
+    fn blame<'k>(&self, keys: &[&'k [Seg]]) -> &'k [Seg] {
+        let paths: Vec<String> = keys.iter().map(|k| key_path(k)).collect();
+        self.origins
+            .iter()
+            .rev()
+            .find_map(|(set, _)| paths.iter().position(|p| p == set))
+            .map_or(keys[0], |k| keys[k])
+    }
+}
+
+/// What is wrong with a camera at `eye` looking at `target` with `up`, if anything: at its target
+/// it looks nowhere, and along `up` its image has no "right" (within 0.5°, where the view turns
+/// about the axis at the slightest change).
+pub fn view_problem(eye: Vec3, target: Vec3, up: Vec3) -> Option<String> {
+    let view = target - eye;
+    let scale = eye.abs().max(target.abs()).max_element().max(1.0);
+    let Some(dir) = view.try_normalize().filter(|_| view.length() > 1e-6 * scale) else {
+        return Some("the camera position is at its target: it looks nowhere".into());
+    };
+    (dir.cross(up).length() < 0.5f32.to_radians().sin()).then(|| {
+        "the camera looks along the up axis, which leaves the image no \"right\": tilt it, or set camera.up to another axis".into()
+    })
+}
+
+/// Coordinates and positions beyond ±1e6 world units: there an f32 keeps steps of 0.06, coarser
+/// than a stroke on a model of any size that fits the frame.
+const WORLD_LIMIT: f32 = 1e6;
+/// A mesh's `scale`: a millionfold (kilometres to millimetres) is the most a mesh can need.
+const SCALE_LIMIT: f32 = 1e6;
+/// Paint `thickness` and canvas `weave`: at 10 (ten times the default stroke) the relief
+/// is nearly vertical at every ridge (slopes of 16 per pixel).
+const RELIEF_LIMIT: f32 = 10.0;
+/// Light colours, intensities and the exposure: 100 is 70 times the brightest preset key (1.5).
+const LIGHT_LIMIT: f32 = 100.0;
+
+/// The range a scene number must lie in, ends included.
+#[derive(Debug, Clone, Copy)]
+enum Range {
+    Within(f32, f32),
+    /// Above zero, at most this.
+    Positive(f32),
 }
 
 /// Height bare meshes are fitted to: a head's, so the default layers' sizes suit them.
@@ -922,15 +1252,74 @@ pub fn default_layers(extent: f32) -> Vec<LayerSpec> {
     ]
 }
 
-/// Fits a path's extension to a mesh format (for the CLI's "is this a mesh or a scene?").
-pub fn is_mesh_path(path: &Path) -> bool {
-    matches!(
-        path.extension()
-            .and_then(|e| e.to_str())
-            .map(|e| e.to_ascii_lowercase())
-            .as_deref(),
-        Some("obj" | "gltf" | "glb")
-    )
+/// `layer.2.size` for `[Key("layer"), Index(2), Key("size")]`: how overridden keys are remembered.
+fn key_path(at: &[Seg]) -> String {
+    let segs: Vec<String> = at
+        .iter()
+        .map(|s| match s {
+            Seg::Key(k) => k.to_string(),
+            Seg::Index(i) => i.to_string(),
+        })
+        .collect();
+    segs.join(".")
+}
+
+/// The key an error is about, as its message names it: `size`, or `curve[2]` for an element.
+fn key_name(at: &[Seg]) -> String {
+    match at {
+        [.., Seg::Key(k), Seg::Index(i)] => format!("{k}[{i}]"),
+        [.., Seg::Key(k)] => k.to_string(),
+        _ => "value".into(),
+    }
+}
+
+fn show_vector(v: [f32; 3]) -> String {
+    format!("[{}, {}, {}]", v[0], v[1], v[2])
+}
+
+/// A `--set` value: one whole TOML value with nothing after it (`24`, `[0, 1, 0]`, `"a b"`,
+/// `nan`), or a bare word, which is a string (`short`, `#c08040`, `../brush.png`). A word that
+/// starts like a number or an array but is not one (`24x`) is an error, as is trailing text
+/// (`24 # x`, a newline and a second key).
+fn set_value(raw: &str) -> std::result::Result<toml::Value, String> {
+    let error = match raw.parse::<toml::Value>() {
+        Ok(v) => return Ok(v),
+        Err(e) => e,
+    };
+    let numeric = raw
+        .trim_start_matches(['+', '-', '.'])
+        .starts_with(|c: char| c.is_ascii_digit());
+    let structured = raw.starts_with(['[', '{', '"', '\'']);
+    let word = !raw.chars().any(|c| c.is_whitespace() || c.is_control());
+    if !raw.is_empty() && !numeric && !structured && word {
+        return Ok(toml::Value::String(raw.to_string()));
+    }
+    if raw.is_empty() {
+        return Err("no value after `=`".into());
+    }
+    let start = error.span().map_or(0, |s| s.start).min(raw.len());
+    let rest = raw.get(start..).unwrap_or("").trim();
+    if error.message().contains("expected nothing") && start > 0 && !rest.is_empty() {
+        return Err(format!("unexpected `{}` after the value", escaped(rest)));
+    }
+    Err(format!(
+        "`{}` is not a value ({}): write a number, true or false, an array [..], or a word; quote text with spaces as \"a b\"",
+        escaped(raw),
+        error.message().trim()
+    ))
+}
+
+/// `s` with control characters escaped, so an error stays on one line.
+fn escaped(s: &str) -> String {
+    s.chars()
+        .map(|c| {
+            if c.is_control() {
+                c.escape_default().to_string()
+            } else {
+                c.to_string()
+            }
+        })
+        .collect()
 }
 
 /// A step in a key path, for locating errors.
@@ -962,13 +1351,22 @@ fn location(path: Option<&Path>, source: &str, offset: usize) -> String {
     format!("{file}:{line}:{col}")
 }
 
-/// The `[table]` or `[[array]]` header that governs `offset`, if any.
-fn table_header_before(source: &str, offset: usize) -> Option<String> {
-    source[..offset.min(source.len())]
+/// The `[table]` or `[[array]]` header that governs `offset`, if any: the header on its line
+/// (a missing key is reported at its table's header) or the last one above. Lines that open
+/// with `[` inside a multi-line array (`[0.0, 1.0, 0.0],`) are not headers.
+fn table_header_at(source: &str, offset: usize) -> Option<String> {
+    let offset = offset.min(source.len());
+    let end = source[offset..].find('\n').map_or(source.len(), |n| offset + n);
+    source[..end]
         .lines()
         .rev()
         .map(str::trim)
-        .find(|l| l.starts_with('['))
+        .find(|l| {
+            l.trim_start_matches('[')
+                .trim_start()
+                .starts_with(|c: char| c.is_alphabetic() || c == '_' || c == '"')
+                && l.starts_with('[')
+        })
         .map(|l| l.split(']').next().unwrap_or(l).to_string() + if l.starts_with("[[") { "]]" } else { "]" })
 }
 
@@ -1033,8 +1431,12 @@ mod tests {
 
     #[test]
     fn finds_the_governing_header() {
-        let src = "seed = 1\n[[layer]]\nname = \"a\"\n";
-        assert_eq!(table_header_before(src, src.len()), Some("[[layer]]".into()));
-        assert_eq!(table_header_before(src, 3), None);
+        let src = "seed = 1\n[[mesh]]\nbuiltin = \"head\"\n[[layer]]\ncurve = [\n  [0, 0, 0],\n]\n";
+        assert_eq!(table_header_at(src, src.len()), Some("[[layer]]".into()));
+        assert_eq!(table_header_at(src, 3), None);
+        // A missing key is reported at its table's header: that table, not the one above.
+        let layer = src.find("[[layer]]").unwrap();
+        assert_eq!(table_header_at(src, layer), Some("[[layer]]".into()));
+        assert_eq!(table_header_at(src, layer - 1), Some("[[mesh]]".into()));
     }
 }

@@ -251,10 +251,11 @@ fn a_scene_with_one_user_brush_renders() {
     )
     .unwrap();
     let png = dir.join("out.png");
+    // A flag's seed is any u64, beyond the integers a TOML `--set` can carry.
     let out = impasto()
         .arg("render")
         .arg(&scene)
-        .args(["-q", "-o"])
+        .args(["-q", "--seed", "18446744073709551615", "-o"])
         .arg(&png)
         .output()
         .unwrap();
@@ -431,4 +432,145 @@ fn flow_of_a_scene_is_the_field_its_layers_paint_with() {
     assert_eq!(&run(&["--mode", "curvature-max"], "max.ply"), max);
     // A scene key overridden on the command line: the hair layer now paints along the form too.
     assert_eq!(&run(&["--set", "layer.hair.flow=curvature-min"], "set.ply"), min);
+}
+
+/// `args` (with `-o out_file`) exits 1 with one line on stderr saying every one of `expect` and
+/// none of `absent`, without a panic and without leaving a file.
+fn assert_refused(args: &[&str], out_file: &Path, expect: &[&str], absent: &[&str]) {
+    assert_fails_cleanly(args, out_file, expect);
+    let out = impasto().args(args).arg("-o").arg(out_file).output().unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{args:?}: {err}");
+    assert_eq!(err.lines().count(), 1, "{args:?}: one line expected: {err}");
+    for a in absent {
+        assert!(!err.contains(a), "{args:?}: should not mention `{a}`: {err}");
+    }
+}
+
+#[test]
+fn overrides_and_flags_are_blamed_by_name() {
+    let dir = common::scratch("cli-origins");
+    let portrait = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/portrait.toml");
+    let portrait = portrait.to_str().unwrap();
+    let placed = dir.join("placed.toml");
+    std::fs::write(
+        &placed,
+        "[camera]\nposition = [0, 0, 2]\ntarget = [0, 0, 0]\n\n[[mesh]]\nbuiltin = \"head\"\n\n[[layer]]\nname = \"a\"\nspacing = 0.01\nsize = 0.01\n",
+    )
+    .unwrap();
+    let no_name = dir.join("no-name.toml");
+    std::fs::write(
+        &no_name,
+        "[[mesh]]\nbuiltin = \"head\"\n\n[[layer]]\nspacing = 0.01\nsize = 0.01\n",
+    )
+    .unwrap();
+    let rows: &[(&[&str], &[&str])] = &[
+        (
+            &["--set", "lighting.preset=rembrandt"],
+            &["--set lighting.preset=rembrandt", "unknown lighting preset"],
+        ),
+        (&["--width", "0"], &["--width", "16..16384"]),
+        (&["--height", "99999"], &["--height", "16..16384"]),
+        (
+            &["--set", "camera.fvo=24"],
+            &[
+                "--set camera.fvo=24",
+                "unknown key `fvo` in [camera]; did you mean `fov`?",
+            ],
+        ),
+        (
+            &["--set", "camera.fov=24 # x"],
+            &["--set camera.fov=24 # x", "unexpected `# x`"],
+        ),
+        (
+            &["--set", "seed=3\nwidth=16"],
+            &["--set seed=3\\nwidth=16", "unexpected `width=16`"],
+        ),
+        (
+            &["--set", "camera.fov=24x"],
+            &["--set camera.fov=24x", "`24x` is not a value"],
+        ),
+        (
+            &["--set", "camera.elevation=90"],
+            &["--set camera.elevation=90", "-89..89"],
+        ),
+        (
+            &["--set", "layer.coat.size=inf"],
+            &["--set layer.coat.size=inf", "size must be positive"],
+        ),
+    ];
+    for (i, (args, expect)) in rows.iter().enumerate() {
+        let args: Vec<&str> = ["render", "-q", portrait].iter().chain(args.iter()).copied().collect();
+        assert_refused(&args, &dir.join(format!("{i}.png")), expect, &["portrait.toml"]);
+    }
+    assert_refused(
+        &["render", "-q", placed.to_str().unwrap(), "--up", "z"],
+        &dir.join("up.png"),
+        &["--up", "along the up axis"],
+        &["placed.toml"],
+    );
+    assert_refused(
+        &["render", "-q", no_name.to_str().unwrap()],
+        &dir.join("name.png"),
+        &["no-name.toml:4:1", "missing key `name` in [[layer]]"],
+        &["[[mesh]]"],
+    );
+    // Refused before any pool is built: 100,000 threads once ran 23-60 s before failing.
+    let start = std::time::Instant::now();
+    assert_refused(
+        &["render", "-q", portrait, "--threads", "100000"],
+        &dir.join("threads.png"),
+        &["--threads 100000", "256"],
+        &[],
+    );
+    assert!(start.elapsed().as_secs() < 10, "{:?}", start.elapsed());
+}
+
+#[test]
+fn inputs_are_told_apart_by_extension() {
+    let dir = common::scratch("cli-input-kind");
+    // An ASCII STL and a file without an extension: neither is read as a scene.
+    let stl = dir.join("mesh.stl");
+    std::fs::write(&stl, "solid x\nendsolid x\n").unwrap();
+    let bare = dir.join("head");
+    std::fs::write(&bare, "[[mesh]]\nbuiltin = \"head\"\n").unwrap();
+    for command in ["render", "particles", "flow"] {
+        assert_refused(
+            &[command, stl.to_str().unwrap()],
+            &dir.join("out.png"),
+            &["mesh.stl", "unsupported format `.stl`", ".toml", ".obj, .gltf, .glb"],
+            &[":1:"],
+        );
+        assert_refused(
+            &[command, bare.to_str().unwrap()],
+            &dir.join("out.png"),
+            &["head: no extension", ".obj, .gltf, .glb"],
+            &[],
+        );
+    }
+    // The extension's case does not matter.
+    let obj = dir.join("QUAD.OBJ");
+    std::fs::write(&obj, "v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nf 1 2 3 4\n").unwrap();
+    let out = impasto()
+        .args(["particles", obj.to_str().unwrap(), "--amount", "50", "-o"])
+        .arg(dir.join("q.ply"))
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+}
+
+#[test]
+fn particles_flags_are_checked() {
+    let dir = common::scratch("cli-particles-flags");
+    let obj = dir.join("quad.obj");
+    std::fs::write(&obj, "v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nf 1 2 3 4\n").unwrap();
+    for (flags, expect) in [
+        (["--spacing", "inf"], "--spacing inf"),
+        (["--spacing", "NaN"], "--spacing NaN"),
+        (["--spacing", "-1"], "--spacing -1"),
+        (["--amount", "0"], "--amount 0"),
+    ] {
+        let args: Vec<&str> = ["particles", obj.to_str().unwrap()].into_iter().chain(flags).collect();
+        assert_refused(&args, &dir.join("p.ply"), &[expect], &[]);
+    }
 }

@@ -3,6 +3,7 @@
 use std::path::Path;
 
 use impasto::Scene;
+use impasto::scene::Overrides;
 
 const MINIMAL: &str = r#"
 [[mesh]]
@@ -192,4 +193,468 @@ fn palette_presets_are_checked_and_accept_a_bare_year() {
         Some("1887")
     );
     std::fs::remove_dir_all(&dir).unwrap();
+}
+
+/// Writes `text` as `bad.toml` in a fresh folder and loads it with `overrides`.
+fn load_text(dir_name: &str, text: &str, overrides: &Overrides) -> Result<Scene, String> {
+    let dir = std::env::temp_dir().join(format!("impasto-{dir_name}-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join("bad.toml");
+    std::fs::write(&path, text).unwrap();
+    let result = Scene::load_with(&path, overrides).map_err(|e| e.to_string());
+    std::fs::remove_dir_all(&dir).unwrap();
+    result
+}
+
+/// One bad value: `MINIMAL` with `from` replaced by `to` (or `to` appended when `from` is empty);
+/// the error must point at the last line holding `key` and say `words`.
+struct Bad {
+    from: &'static str,
+    to: &'static str,
+    key: &'static str,
+    words: &'static str,
+}
+
+const fn bad(from: &'static str, to: &'static str, key: &'static str, words: &'static str) -> Bad {
+    Bad { from, to, key, words }
+}
+
+#[test]
+fn every_number_is_finite_and_in_range_with_its_line() {
+    let rows = [
+        bad(
+            "\n[[mesh]]",
+            "width = 0\n[[mesh]]",
+            "width",
+            "width must be 16..16384 pixels, not 0",
+        ),
+        bad(
+            "\n[[mesh]]",
+            "height = 20000\n[[mesh]]",
+            "height",
+            "height must be 16..16384 pixels, not 20000",
+        ),
+        bad("spacing = 0.01", "spacing = inf", "spacing", "spacing must be positive"),
+        bad("size = 0.01", "size = inf", "size", "size must be positive"),
+        bad("size = 0.01", "size = nan", "size", "size must be positive"),
+        bad("", "length = inf", "length", "length must be 0.5..100, not inf"),
+        bad("", "length = 1000", "length", "length must be 0.5..100, not 1000"),
+        bad("", "thickness = inf", "thickness", "thickness must be 0..10"),
+        bad("", "field_scale = inf", "field_scale", "field_scale must be positive"),
+        bad("", "opacity = nan", "opacity", "opacity must be 0..1, not NaN"),
+        bad(
+            "",
+            "[lighting]\nexposure = nan",
+            "exposure",
+            "exposure must be 0..100, not NaN",
+        ),
+        bad(
+            "",
+            "[lighting]\nexposure = -1",
+            "exposure",
+            "exposure must be 0..100, not -1",
+        ),
+        bad(
+            "",
+            "[[lighting.light]]\ndirection = [nan, 0, 0]",
+            "direction",
+            "direction must be a non-zero",
+        ),
+        bad(
+            "",
+            "[[lighting.light]]\ndirection = [0, 0, 0]",
+            "direction",
+            "not [0, 0, 0]",
+        ),
+        bad(
+            "",
+            "[[lighting.light]]\ndirection = [0, 0, 1]\nintensity = inf",
+            "intensity",
+            "intensity must be 0..100",
+        ),
+        bad(
+            "",
+            "[[lighting.light]]\ndirection = [0, 0, 1]\nintensity = -2",
+            "intensity",
+            "not -2",
+        ),
+        bad(
+            "",
+            "[[lighting.light]]\ndirection = [0, 0, 1]\ncolor = [1, -1, 1]",
+            "color",
+            "color must be 0..100",
+        ),
+        bad(
+            "",
+            "[[lighting.light]]\ndirection = [0, 0, 1]\ncolor = [inf, 1, 1]",
+            "color",
+            "not inf",
+        ),
+        bad(
+            "",
+            "[[lighting.light]]\ndirection = [0, 0, 1]\nsize = 100",
+            "size = 100",
+            "size must be 0..90",
+        ),
+        bad("", "[canvas]\nweave = nan", "weave", "weave must be 0..10, not NaN"),
+        bad(
+            "",
+            "[canvas]\nbackground_size = 0",
+            "background_size",
+            "background_size must be 1..1024, not 0",
+        ),
+        bad(
+            "",
+            "[canvas]\nbackground_size = 1e9",
+            "background_size",
+            "background_size must be 1..1024",
+        ),
+        bad(
+            "",
+            "[camera]\nazimuth = nan",
+            "azimuth",
+            "azimuth must be -360..360, not NaN",
+        ),
+        bad("", "[camera]\nelevation = 90", "elevation", "elevation must be -89..89"),
+        bad("", "[camera]\nfill = 0", "fill", "fill must be 0.01..10, not 0"),
+        bad("", "[camera]\nfill = -1", "fill", "not -1"),
+        bad("", "[camera]\nfill = 1e6", "fill", "fill must be 0.01..10"),
+        bad(
+            "",
+            "[camera]\nposition = [nan, 0, 0]",
+            "position",
+            "position must be a point with finite coordinates",
+        ),
+        bad("", "[camera]\ntarget = [0, inf, 0]", "target", "target must be a point"),
+        bad(
+            "",
+            "[camera]\nposition = [0, 0, 1]\ntarget = [0, 0, 1]",
+            "position",
+            "position is at its target",
+        ),
+        bad(
+            "",
+            "[camera]\nposition = [0, 1, 0]\ntarget = [0, 0, 0]",
+            "position",
+            "looks along the up axis",
+        ),
+        bad(
+            "",
+            "[camera]\nup = \"z\"\nposition = [0, 0, 2]\ntarget = [0, 0, 0]",
+            "position",
+            "along the up axis",
+        ),
+        bad(
+            "",
+            "[[mesh]]\nbuiltin = \"head\"\nrotate = [nan, 0, 0]",
+            "rotate",
+            "rotate must be -360..360, not NaN",
+        ),
+        bad(
+            "",
+            "[[mesh]]\nbuiltin = \"head\"\nrotate = [0, inf, 0]",
+            "rotate",
+            "not inf",
+        ),
+        bad(
+            "",
+            "[[mesh]]\nbuiltin = \"head\"\ntranslate = [0, nan, 0]",
+            "translate",
+            "translate must be a point",
+        ),
+        bad(
+            "",
+            "[[mesh]]\nbuiltin = \"head\"\nscale = inf",
+            "scale",
+            "scale must be positive",
+        ),
+        bad(
+            "",
+            "[[mesh]]\nbuiltin = \"head\"\nfit = inf",
+            "fit",
+            "fit must be positive",
+        ),
+        bad(
+            "",
+            "[[guide]]\ncurve = [[0, 0, 0], [nan, 0, 0]]",
+            "curve",
+            "curve[1] must be a point",
+        ),
+        bad("", "[[guide]]\ncurve = [[0, 0, 0], [0, 0, 0]]", "curve", "coincide"),
+        bad(
+            "",
+            "[[guide]]\naround = [nan, 0, 0]",
+            "around",
+            "around must be a point",
+        ),
+        bad("", "[[guide]]\nfrom = [0, 0, inf]", "from", "from must be a point"),
+        bad(
+            "",
+            "[[guide]]\ndirection = [0, 0, 0]",
+            "direction",
+            "direction must be a non-zero",
+        ),
+        bad(
+            "",
+            "[[guide]]\naround = [0, 0, 0]\nradius = nan",
+            "radius",
+            "radius must be 0..1000000, not NaN",
+        ),
+        bad(
+            "",
+            "[[guide]]\naround = [0, 0, 0]\nweight = inf",
+            "weight",
+            "weight must be 0..100",
+        ),
+        bad(
+            "",
+            "[[layer.density]]\nsphere = { centre = [0, 0, 0], radius = -1 }\nscale = 0.5",
+            "sphere",
+            "radius must be 0..1000000, not -1",
+        ),
+        bad(
+            "",
+            "[[layer.density]]\nsphere = { centre = [0, 0, 0], radius = nan }\nscale = 0.5",
+            "sphere",
+            "radius must be",
+        ),
+        bad(
+            "",
+            "[[layer.density]]\nsphere = { centre = [nan, 0, 0], radius = 1 }\nscale = 0.5",
+            "sphere",
+            "centre must be a point",
+        ),
+        bad(
+            "",
+            "[[layer.density]]\nbox = { centre = [0, 0, 0], size = [1, -1, 1] }\nscale = 0.5",
+            "box",
+            "size must be 0..1000000, not -1",
+        ),
+        bad(
+            "",
+            "[[layer.density]]\nplane = { point = [0, 0, 0], normal = [0, 0, 0] }\nscale = 0.5",
+            "plane",
+            "normal must be a non-zero",
+        ),
+        bad(
+            "",
+            "[[layer.density]]\nplane = { point = [0, 0, 0], normal = [0, 1, 0] }\nscale = inf",
+            "scale",
+            "scale must be 0.01..100",
+        ),
+        bad(
+            "",
+            "[[layer.density]]\nplane = { point = [0, 0, 0], normal = [0, 1, 0] }\nscale = 0.5\nfalloff = -1",
+            "falloff",
+            "falloff must be",
+        ),
+        bad(
+            "",
+            "[[layer.mask]]\nfacing = [0, 0, 0]",
+            "facing",
+            "facing must be a non-zero",
+        ),
+        bad(
+            "",
+            "[[layer.mask]]\nbox = { centre = [0, 0, 0], size = [nan, 1, 1] }",
+            "box",
+            "size must be",
+        ),
+        bad(
+            "",
+            "[[layer.mask]]\ncurvature = \"convex\"\nradius = inf",
+            "radius",
+            "radius must be positive",
+        ),
+    ];
+    for row in rows {
+        let text = if row.from.is_empty() {
+            format!("{MINIMAL}{}\n", row.to)
+        } else {
+            MINIMAL.replace(row.from, row.to)
+        };
+        let line = text
+            .lines()
+            .collect::<Vec<_>>()
+            .iter()
+            .rposition(|l| l.contains(row.key))
+            .unwrap()
+            + 1;
+        let e = load_text("ranges", &text, &Overrides::default()).err();
+        let e = e.unwrap_or_else(|| panic!("`{}` was accepted", row.to));
+        assert!(
+            e.contains(&format!("/bad.toml:{line}:")) && e.contains(row.words),
+            "`{}`: expected line {line} and `{}`: {e}",
+            row.to,
+            row.words
+        );
+    }
+}
+
+#[test]
+fn a_missing_layer_key_names_the_layer_and_its_line() {
+    for (missing, key) in [("name = \"skin\"\n", "name"), ("size = 0.01\n", "size")] {
+        let e = parse_err(&MINIMAL.replace(missing, ""));
+        assert!(
+            e.starts_with("portrait.toml:5:1:") && e.contains(&format!("missing key `{key}` in [[layer]]")),
+            "{e}"
+        );
+    }
+}
+
+#[test]
+fn overridden_values_name_the_set_or_the_flag() {
+    let sets = |s: &[&str]| Overrides::sets(&s.iter().map(|s| s.to_string()).collect::<Vec<_>>());
+    let placed = format!("{MINIMAL}[camera]\nposition = [0, 0, 2]\ntarget = [0, 0, 0]\n");
+    let rows: [(&str, Overrides, &str, &str); 14] = [
+        (
+            MINIMAL,
+            sets(&["lighting.preset=rembrandt"]),
+            "--set lighting.preset=rembrandt: ",
+            "unknown lighting preset `rembrandt`",
+        ),
+        (
+            MINIMAL,
+            sets(&["camera.fvo=24"]),
+            "--set camera.fvo=24: ",
+            "unknown key `fvo` in [camera]; did you mean `fov`?",
+        ),
+        (
+            MINIMAL,
+            sets(&["camra.fov=24"]),
+            "--set camra.fov=24: ",
+            "unknown key `camra` at top level; did you mean `camera`?",
+        ),
+        (
+            MINIMAL,
+            sets(&["layer.skin.size=inf"]),
+            "--set layer.skin.size=inf: ",
+            "size must be positive",
+        ),
+        (
+            MINIMAL,
+            sets(&["lighting.exposure=nan"]),
+            "--set lighting.exposure=nan: ",
+            "exposure must be 0..100",
+        ),
+        (
+            MINIMAL,
+            sets(&["lighting.light=[{ direction = [0, 0, 0] }]"]),
+            "--set lighting.light=",
+            "direction must be a non-zero",
+        ),
+        (
+            MINIMAL,
+            sets(&["camera.fov=24 # x"]),
+            "--set camera.fov=24 # x: ",
+            "unexpected `# x` after the value",
+        ),
+        (
+            MINIMAL,
+            sets(&["seed=3\nwidth=16"]),
+            "--set seed=3\\nwidth=16: ",
+            "unexpected `width=16` after the value",
+        ),
+        (
+            MINIMAL,
+            sets(&["camera.fov=24x"]),
+            "--set camera.fov=24x: ",
+            "`24x` is not a value",
+        ),
+        (
+            MINIMAL,
+            sets(&["camera.position=[0, 0, 1]", "camera.target=[0, 0, 1]"]),
+            "--set camera.target=[0, 0, 1]: ",
+            "position is at its target",
+        ),
+        (
+            &placed,
+            Overrides {
+                up: Some("z".into()),
+                ..Overrides::default()
+            },
+            "--up: ",
+            "along the up axis",
+        ),
+        (
+            MINIMAL,
+            Overrides {
+                width: Some(0),
+                ..Overrides::default()
+            },
+            "--width: ",
+            "width must be 16..16384",
+        ),
+        (
+            MINIMAL,
+            Overrides {
+                height: Some(99999),
+                ..sets(&["height=20"])
+            },
+            "--height: ",
+            "height must be 16..16384",
+        ),
+        (
+            MINIMAL,
+            Overrides {
+                width: Some(100),
+                ..sets(&["height=8"])
+            },
+            "--set height=8: ",
+            "height must be 16..16384",
+        ),
+    ];
+    for (text, overrides, origin, words) in rows {
+        let e = load_text("origins", text, &overrides).err();
+        let e = e.unwrap_or_else(|| panic!("{overrides:?} was accepted"));
+        assert!(e.starts_with(origin) && e.contains(words), "{overrides:?}: {e}");
+    }
+    // The file's own values still point at the file, with or without overrides.
+    let e = load_text(
+        "origins",
+        &format!("seed = 99999999999999999999\n{MINIMAL}"),
+        &sets(&["width=100"]),
+    )
+    .err()
+    .unwrap();
+    assert!(e.contains("/bad.toml:1:"), "{e}");
+    let e = load_text(
+        "origins",
+        &MINIMAL.replace("size = 0.01", "size = -1"),
+        &sets(&["layer.skin.length=4"]),
+    )
+    .err()
+    .unwrap();
+    assert!(e.contains("/bad.toml:8:") && e.contains("size must be positive"), "{e}");
+}
+
+#[test]
+fn set_values_are_whole_values_or_bare_words() {
+    let ok = |sets: &[&str]| {
+        let overrides = Overrides::sets(&sets.iter().map(|s| s.to_string()).collect::<Vec<_>>());
+        load_text("bare", MINIMAL, &overrides).unwrap()
+    };
+    let s = ok(&[
+        "lighting.preset=short",
+        "layer.skin.color=#c08040",
+        "camera.frame=[\"skin\"]",
+    ]);
+    assert_eq!(s.file.lighting.preset, "short");
+    assert_eq!(s.file.layers[0].color, "#c08040");
+    assert_eq!(s.file.camera.frame, ["skin"]);
+    assert_eq!(
+        ok(&["layer.skin.brush=../brushes/flat.png"]).file.layers[0].brush,
+        "../brushes/flat.png"
+    );
+    // A flag's seed is any u64, beyond TOML's integers.
+    let s = load_text(
+        "bare",
+        MINIMAL,
+        &Overrides {
+            seed: Some(u64::MAX),
+            ..Overrides::default()
+        },
+    )
+    .unwrap();
+    assert_eq!(s.file.seed, u64::MAX);
 }
