@@ -8,7 +8,8 @@ use std::path::{Path, PathBuf};
 pub enum Error {
     /// A file could not be read or written.
     Io { path: PathBuf, source: std::io::Error },
-    /// A scene file is malformed: `location` is `file:line:column`, `message` says what was expected.
+    /// A scene value is wrong: `location` is `file:line:column`, or the `--set KEY=VALUE` or flag
+    /// that gave the value; `message` says what was expected.
     Scene { location: String, message: String },
     /// A mesh file is malformed or unsupported.
     Mesh { path: PathBuf, message: String },

@@ -33,10 +33,10 @@ enum Command {
         /// Output PNG.
         #[arg(short, long)]
         output: PathBuf,
-        /// Image width in pixels (default: the scene's, 1024).
+        /// Image width in pixels, 16..16384 (default: the scene's, 1024).
         #[arg(long)]
         width: Option<u32>,
-        /// Image height in pixels (default: the scene's, 1280).
+        /// Image height in pixels, 16..16384 (default: the scene's, 1280).
         #[arg(long)]
         height: Option<u32>,
         /// Random seed: the same seed gives the same image.
@@ -58,7 +58,7 @@ enum Command {
         /// What to draw: the painting, or the flow field as streaks over the smooth surface.
         #[arg(long, default_value = "paint", value_parser = ["paint", "flow"])]
         show: String,
-        /// Worker threads (default: all cores). The image does not depend on it.
+        /// Worker threads, up to 256 or the core count (default or 0: all cores). The image does not depend on it.
         #[arg(long)]
         threads: Option<usize>,
         /// No progress display and no summary.
