@@ -735,29 +735,23 @@ impl Scene {
     /// remembers the option, for errors.
     fn apply(&mut self, overrides: &Overrides) -> Result<()> {
         self.apply_sets(&overrides.sets)?;
-        let f = &mut self.file;
-        let mut flagged = Vec::new();
+        let mut flag = |key: &str, name: &str| self.origins.push((key.into(), name.into()));
         if let Some(w) = overrides.width {
-            f.width = w;
-            flagged.push(("width", "--width"));
+            self.file.width = w;
+            flag("width", "--width");
         }
         if let Some(h) = overrides.height {
-            f.height = h;
-            flagged.push(("height", "--height"));
+            self.file.height = h;
+            flag("height", "--height");
         }
         if let Some(s) = overrides.seed {
-            f.seed = s;
-            flagged.push(("seed", "--seed"));
+            self.file.seed = s;
+            flag("seed", "--seed");
         }
         if let Some(up) = &overrides.up {
-            f.camera.up = up.clone();
-            flagged.push(("camera.up", "--up"));
+            self.file.camera.up = up.clone();
+            flag("camera.up", "--up");
         }
-        self.origins.extend(
-            flagged
-                .into_iter()
-                .map(|(key, flag)| (key.to_string(), flag.to_string())),
-        );
         Ok(())
     }
 
@@ -815,11 +809,9 @@ impl Scene {
                         return Err(usage(set, &format!("`{section}` is not a table{hint}")));
                     };
                     t.insert(field.to_string(), value);
-                    let unknown_section = !SceneFile::SECTIONS.contains(section);
-                    (
-                        format!("{section}.{field}"),
-                        (!unknown_section).then(|| format!("[{section}]")),
-                    )
+                    // An unknown section is itself the unknown key, at top level.
+                    let place = SceneFile::SECTIONS.contains(section).then(|| format!("[{section}]"));
+                    (format!("{section}.{field}"), place)
                 }
                 _ => return Err(usage(set, "expected KEY, SECTION.KEY or layer.NAME.KEY")),
             };
@@ -1021,7 +1013,7 @@ impl Scene {
         }
         self.number(&at("radius"), g.radius, Range::Within(0.0, WORLD_LIMIT))?;
         self.number(&at("falloff"), g.falloff, Range::Within(0.0, WORLD_LIMIT))?;
-        // 100 pulls fifty times the most confident curvature: the field is all guide already.
+        // 100 pulls 200 times as hard as the most confident curvature: the field is all guide already.
         self.number(&at("weight"), g.weight, Range::Within(0.0, 100.0))
     }
 
