@@ -696,14 +696,10 @@ pub fn camera_for(scene: &Scene, model: &Model) -> Camera {
 /// so far that the framing shrinks its parts to dots). Checked before a frame, which cannot fail.
 pub fn check_view(scene: &Scene, model: &Model, camera: &Camera) -> Result<()> {
     let at = [Seg::Key("camera")];
-    let (r, u, b) = camera.basis();
-    if !(r.is_finite() && u.is_finite() && b.is_finite()) {
+    if let Some(problem) = crate::scene::view_problem(camera.eye, camera.target, camera.up) {
         return Err(scene.error(
             &at,
-            format!(
-                "the camera at {} looking at {} has no view direction (at its target, or looking along the up axis {})",
-                camera.eye, camera.target, camera.up
-            ),
+            format!("{problem} (the camera at {} looking at {})", camera.eye, camera.target),
         ));
     }
     // Up to 4096 particles of each layer, evenly spread over its ids.

@@ -7,10 +7,14 @@ use std::path::Path;
 use std::process::Command;
 use std::time::{Duration, Instant};
 
-/// Runs `impasto ARGS -o DIR/out.png` and returns (exit status, stderr, time taken); the output
-/// must not exist afterwards.
+/// Where `impasto ARGS` writes in `dir`: a PLY for `particles`, else a PNG.
+fn output(dir: &Path, args: &[&str]) -> std::path::PathBuf {
+    dir.join(if args[0] == "particles" { "out.ply" } else { "out.png" })
+}
+
+/// Runs `impasto ARGS -o OUTPUT` and returns (exit status, stderr, time taken).
 fn run(dir: &Path, args: &[&str]) -> (Option<i32>, String, Duration) {
-    let out = dir.join("out.png");
+    let out = output(dir, args);
     let start = Instant::now();
     let result = Command::new(env!("CARGO_BIN_EXE_impasto"))
         .args(args)
@@ -31,7 +35,7 @@ fn assert_refused(dir: &Path, args: &[&str], expect: &[&str]) -> Duration {
     for e in expect {
         assert!(err.contains(e), "stderr should mention `{e}`: {err}");
     }
-    assert!(!dir.join("out.png").exists());
+    assert!(!output(dir, args).exists());
     taken
 }
 
@@ -100,13 +104,21 @@ fn particles_command_bounds_its_flags() {
 fn placements_that_break_f32_are_refused_naming_the_mesh() {
     let dir = common::scratch("budget-placement");
     let layer = "spacing = 0.02";
-    let huge = scene(&dir, "huge.toml", layer, "scale = 1e30");
+    // Each value is in its range; the mesh they place is not.
+    let big = dir.join("big.obj");
+    std::fs::write(&big, "v 0 0 0\nv 1e5 0 0\nv 0 1e5 0\nf 1 2 3\n").unwrap();
+    let huge = dir.join("huge.toml");
+    std::fs::write(
+        &huge,
+        "[[mesh]]\npath = \"big.obj\"\nscale = 1e6\n\n[[layer]]\nname = \"a\"\nspacing = 0.05\nsize = 0.05\n",
+    )
+    .unwrap();
     assert_refused(
         &dir,
-        &["render", "-q", &huge],
-        &["huge.toml:4:1", "`head`", "from the origin"],
+        &["render", "-q", huge.to_str().unwrap()],
+        &["huge.toml:1:1", "`big`", "from the origin"],
     );
-    let far = scene(&dir, "far.toml", layer, "translate = [1e8, 0, 0]");
+    let far = scene(&dir, "far.toml", layer, "translate = [9e5, 0, 0]");
     assert_refused(&dir, &["render", "-q", &far], &["far.toml:4:1", "too small for f32"]);
     // A flat mesh cannot be fitted to a height along the axis it is flat in.
     let flat = dir.join("flat.obj");
