@@ -1,0 +1,28 @@
+//! Bytes as a brush PNG through `Brush::from_png_file`. Bytes after the first PNG's `IEND` chunk
+//! become its height profile (`NAME.height.png`), so both images and their size check are reached.
+//! The same bytes also go through the decode the mask-texture loader does (`image::open`, then
+//! RGBA8), which the library does not expose on its own.
+#![no_main]
+
+mod common;
+
+/// `IEND` chunk type plus its fixed CRC: the end of a PNG stream.
+const IEND: &[u8] = b"IEND\xae\x42\x60\x82";
+
+libfuzzer_sys::fuzz_target!(|data: &[u8]| {
+    let (opacity, height) = match data.windows(IEND.len()).position(|w| w == IEND) {
+        Some(i) => data.split_at(i + IEND.len()),
+        None => (data, &[][..]),
+    };
+    let path = common::file("brush.png", opacity);
+    let height_path = impasto::brush::height_path(&path);
+    if height.is_empty() {
+        let _ = std::fs::remove_file(&height_path);
+    } else {
+        std::fs::write(&height_path, height).expect("write the height profile");
+    }
+    let _ = impasto::brush::Brush::from_png_file(&path);
+    if let Ok(img) = image::open(&path) {
+        let _ = img.to_rgba8();
+    }
+});

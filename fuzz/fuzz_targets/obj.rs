@@ -1,0 +1,8 @@
+//! Bytes as an OBJ file through the OBJ loader and `Surface::assemble`.
+#![no_main]
+
+mod common;
+
+libfuzzer_sys::fuzz_target!(|data: &[u8]| {
+    common::load_and_assemble(&common::file("mesh.obj", data));
+});

@@ -1,0 +1,385 @@
+//! The regression corpus: every case of `tests/corpus/cases.toml` through the real CLI, each in a
+//! fresh folder, under a 60 s time limit and a 4 GB address-space limit. Invalid input must end in
+//! exit 1 with one stderr line naming the file (and key); valid input must render. All cases run,
+//! two at a time, and the failures are reported together.
+
+mod common;
+
+use std::fs;
+use std::io::{ErrorKind, Read};
+use std::os::unix::fs::{FileTypeExt, OpenOptionsExt, PermissionsExt};
+use std::path::{Path, PathBuf};
+use std::process::{Command, ExitStatus, Stdio};
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+use std::sync::{Arc, Mutex};
+use std::thread::{self, JoinHandle};
+use std::time::{Duration, Instant};
+
+use serde::Deserialize;
+
+/// The bound on any run: a case past it is killed and fails.
+const TIME_LIMIT: Duration = Duration::from_secs(60);
+/// The memory bound, as `ulimit -v` takes it (KiB): 4 GiB of address space.
+const MEMORY_LIMIT_KIB: u64 = 4 * 1024 * 1024;
+/// Cases run at once: the machine has two cores.
+const WORKERS: usize = 2;
+/// `O_NONBLOCK` on Linux, so the FIFO reader opens without waiting for a writer that may never come.
+const O_NONBLOCK: i32 = 0o4000;
+
+#[derive(Deserialize)]
+struct Manifest {
+    case: Vec<Case>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct Case {
+    name: String,
+    #[serde(default)]
+    files: Vec<String>,
+    #[serde(default)]
+    generate: Vec<String>,
+    args: Vec<String>,
+    expect: Expect,
+    #[serde(default)]
+    stderr: Vec<String>,
+    #[serde(default)]
+    unwanted: Vec<String>,
+    output: Option<Special>,
+}
+
+#[derive(Deserialize, Clone, Copy, PartialEq)]
+#[serde(rename_all = "lowercase")]
+enum Expect {
+    Ok,
+    Error,
+}
+
+/// A file put at the `-o` path before the run.
+#[derive(Deserialize, Clone, Copy, PartialEq)]
+#[serde(rename_all = "lowercase")]
+enum Special {
+    /// A FIFO, drained by a thread: it must get the PNG and stay a FIFO.
+    Fifo,
+    /// A link to `target.png`: the target gets the PNG, the link stays.
+    Symlink,
+    /// A read-only file: refused, left as it was.
+    Readonly,
+}
+
+/// What the readonly output holds before the run; it must hold it after.
+const KEEP: &[u8] = b"a file the render must not replace";
+/// What the symlink's target holds before the run.
+const OLD: &[u8] = b"the old target";
+
+fn corpus_dir() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/corpus")
+}
+
+#[test]
+fn every_corpus_case_fails_cleanly_or_renders() {
+    let text = fs::read_to_string(corpus_dir().join("cases.toml")).unwrap();
+    let manifest: Manifest = toml::from_str(&text).unwrap();
+    let cases = Arc::new(manifest.case);
+    let mut names: Vec<&str> = cases.iter().map(|c| c.name.as_str()).collect();
+    names.sort_unstable();
+    names.dedup();
+    assert_eq!(names.len(), cases.len(), "case names must be unique");
+
+    let start = Instant::now();
+    let next = Arc::new(AtomicUsize::new(0));
+    let results = Arc::new(Mutex::new(Vec::new()));
+    let workers: Vec<_> = (0..WORKERS)
+        .map(|_| {
+            let (cases, next, results) = (cases.clone(), next.clone(), results.clone());
+            thread::spawn(move || {
+                loop {
+                    let i = next.fetch_add(1, Ordering::Relaxed);
+                    let Some(case) = cases.get(i) else { break };
+                    let t = Instant::now();
+                    let outcome = run_case(case);
+                    results.lock().unwrap().push((i, t.elapsed(), outcome));
+                }
+            })
+        })
+        .collect();
+    for w in workers {
+        w.join().unwrap();
+    }
+    let mut results = Arc::try_unwrap(results).ok().unwrap().into_inner().unwrap();
+    results.sort_by_key(|r| r.0);
+    let mut failures = Vec::new();
+    for (i, took, outcome) in &results {
+        let name = &cases[*i].name;
+        match outcome {
+            Ok(()) => eprintln!("ok    {name} ({:.1} s)", took.as_secs_f32()),
+            Err(why) => {
+                eprintln!("FAIL  {name} ({:.1} s): {why}", took.as_secs_f32());
+                failures.push(format!("{name}: {why}"));
+            }
+        }
+    }
+    eprintln!(
+        "{} cases in {:.1} s, {} failed",
+        cases.len(),
+        start.elapsed().as_secs_f32(),
+        failures.len()
+    );
+    assert!(
+        failures.is_empty(),
+        "{} of {} corpus cases failed:\n{}",
+        failures.len(),
+        cases.len(),
+        failures.join("\n")
+    );
+}
+
+/// Runs one case; `Err` says what happened instead of what the manifest expects.
+fn run_case(case: &Case) -> Result<(), String> {
+    let root = common::scratch(&format!("corpus/{}", case.name));
+    let (dir, out) = (root.join("in"), root.join("out"));
+    fs::create_dir_all(&dir).unwrap();
+    fs::create_dir_all(&out).unwrap();
+    for f in &case.files {
+        fs::copy(corpus_dir().join(f), dir.join(f)).unwrap_or_else(|e| panic!("{}: copy {f}: {e}", case.name));
+    }
+    for rule in &case.generate {
+        generate(rule, &dir).unwrap_or_else(|e| panic!("{}: generate {rule}: {e}", case.name));
+    }
+    let args: Vec<String> = case
+        .args
+        .iter()
+        .map(|a| {
+            a.replace("{dir}", dir.to_str().unwrap())
+                .replace("{out}", out.to_str().unwrap())
+        })
+        .collect();
+    let target = args
+        .iter()
+        .position(|a| a == "-o")
+        .map(|i| PathBuf::from(&args[i + 1]))
+        .unwrap_or_else(|| panic!("{}: args have no `-o OUT`", case.name));
+
+    let fifo_done = Arc::new(AtomicBool::new(false));
+    let fifo = match case.output {
+        Some(Special::Fifo) => {
+            let made = Command::new("mkfifo").arg(&target).status().unwrap();
+            assert!(made.success(), "{}: mkfifo failed", case.name);
+            Some(drain_fifo(target.clone(), fifo_done.clone()))
+        }
+        Some(Special::Symlink) => {
+            fs::write(out.join("target.png"), OLD).unwrap();
+            std::os::unix::fs::symlink("target.png", &target).unwrap();
+            None
+        }
+        Some(Special::Readonly) => {
+            fs::write(&target, KEEP).unwrap();
+            fs::set_permissions(&target, fs::Permissions::from_mode(0o444)).unwrap();
+            None
+        }
+        None => None,
+    };
+    let before = listing(&out);
+
+    let run = run_limited(&args, &root);
+    fifo_done.store(true, Ordering::Release);
+    let fifo_bytes = fifo.map(|t| t.join().unwrap());
+    let (status, stderr) = run?;
+
+    let lines: Vec<&str> = stderr.lines().filter(|l| !l.trim().is_empty()).collect();
+    let said = lines.last().copied().unwrap_or("(nothing on stderr)");
+    if stderr.contains("panicked") {
+        return Err(format!("panicked: {}", first_line_with(&stderr, "panicked")));
+    }
+    if let Some(sig) = signal(status) {
+        return Err(format!("killed by signal {sig}: {said}"));
+    }
+    let leftovers = temporaries(&out)
+        .into_iter()
+        .chain(temporaries(&dir))
+        .collect::<Vec<_>>();
+    if !leftovers.is_empty() {
+        return Err(format!("left temporary files {leftovers:?}"));
+    }
+    let code = status.code().unwrap_or(-1);
+    match case.expect {
+        Expect::Error => {
+            if code == 0 {
+                return Err("exit 0: rendered instead of failing".into());
+            }
+            if code != 1 {
+                return Err(format!("exit {code} (expected 1): {said}"));
+            }
+            if lines.len() != 1 {
+                return Err(format!(
+                    "{} stderr lines (expected one): {}",
+                    lines.len(),
+                    lines.join(" | ")
+                ));
+            }
+            let missing: Vec<&String> = case.stderr.iter().filter(|w| !said.contains(w.as_str())).collect();
+            if !missing.is_empty() {
+                return Err(format!("error lacks {missing:?}: {said}"));
+            }
+            let blamed: Vec<&String> = case.unwanted.iter().filter(|w| said.contains(w.as_str())).collect();
+            if !blamed.is_empty() {
+                return Err(format!("error says {blamed:?}: {said}"));
+            }
+            let after = listing(&out);
+            if after != before {
+                return Err(format!("output folder changed: {before:?} -> {after:?}: {said}"));
+            }
+            if case.output == Some(Special::Readonly) {
+                let meta = fs::metadata(&target).map_err(|e| format!("read-only file gone: {e}"))?;
+                if fs::read(&target).ok().as_deref() != Some(KEEP) || meta.permissions().mode() & 0o222 != 0 {
+                    return Err(format!("read-only file was changed: {said}"));
+                }
+            }
+            Ok(())
+        }
+        Expect::Ok => {
+            if code != 0 {
+                return Err(format!("exit {code}: {said}"));
+            }
+            let png = match case.output {
+                Some(Special::Fifo) => {
+                    let is_fifo = fs::symlink_metadata(&target).is_ok_and(|m| m.file_type().is_fifo());
+                    if !is_fifo {
+                        return Err("the FIFO at the output path was replaced".into());
+                    }
+                    fifo_bytes.unwrap_or_default()
+                }
+                Some(Special::Symlink) => {
+                    let link = fs::read_link(&target).ok();
+                    if link.as_deref() != Some(Path::new("target.png")) {
+                        return Err(format!("the symlink was replaced (now {link:?})"));
+                    }
+                    fs::read(out.join("target.png")).unwrap_or_default()
+                }
+                _ => fs::read(&target).map_err(|e| format!("exit 0 but no output {}: {e}", target.display()))?,
+            };
+            image::load_from_memory_with_format(&png, image::ImageFormat::Png)
+                .map(|_| ())
+                .map_err(|e| format!("exit 0 but the output ({} bytes) is not a PNG: {e}", png.len()))
+        }
+    }
+}
+
+/// Runs the CLI under the time and memory limits; stdout and stderr go to files in `root`.
+fn run_limited(args: &[String], root: &Path) -> Result<(ExitStatus, String), String> {
+    let stderr_path = root.join("stderr.txt");
+    let mut child = Command::new("sh")
+        .arg("-c")
+        .arg(format!("ulimit -v {MEMORY_LIMIT_KIB}; exec \"$@\""))
+        .arg("sh")
+        .arg(env!("CARGO_BIN_EXE_impasto"))
+        .args(args)
+        .stdin(Stdio::null())
+        .stdout(fs::File::create(root.join("stdout.txt")).unwrap())
+        .stderr(fs::File::create(&stderr_path).unwrap())
+        .spawn()
+        .unwrap();
+    let start = Instant::now();
+    let status = loop {
+        if let Some(status) = child.try_wait().unwrap() {
+            break status;
+        }
+        if start.elapsed() > TIME_LIMIT {
+            let _ = child.kill();
+            let _ = child.wait();
+            return Err(format!("ran past {} s (killed)", TIME_LIMIT.as_secs()));
+        }
+        thread::sleep(Duration::from_millis(20));
+    };
+    Ok((status, fs::read_to_string(&stderr_path).unwrap_or_default()))
+}
+
+/// Reads a FIFO from a thread until the run is over (`done`) and the FIFO is empty. Non-blocking,
+/// so it returns even when the run never opens the FIFO (today's code renames a file over it).
+fn drain_fifo(path: PathBuf, done: Arc<AtomicBool>) -> JoinHandle<Vec<u8>> {
+    thread::spawn(move || {
+        let mut fifo = fs::OpenOptions::new()
+            .read(true)
+            .custom_flags(O_NONBLOCK)
+            .open(&path)
+            .unwrap();
+        let (mut bytes, mut buf) = (Vec::new(), vec![0; 1 << 16]);
+        loop {
+            let finished = done.load(Ordering::Acquire);
+            match fifo.read(&mut buf) {
+                Ok(0) if finished => break,
+                Ok(n) if n > 0 => bytes.extend_from_slice(&buf[..n]),
+                Ok(_) => thread::sleep(Duration::from_millis(5)),
+                Err(e) if e.kind() == ErrorKind::WouldBlock => thread::sleep(Duration::from_millis(5)),
+                Err(e) => panic!("reading the FIFO {}: {e}", path.display()),
+            }
+        }
+        bytes
+    })
+}
+
+/// Inputs too large to commit, from a `RULE:N:FILE` line.
+fn generate(rule: &str, dir: &Path) -> Result<(), String> {
+    let parts: Vec<&str> = rule.split(':').collect();
+    let [kind, n, file] = parts.as_slice() else {
+        return Err("expected RULE:N:FILE".into());
+    };
+    let n: usize = n.parse().map_err(|e| format!("N: {e}"))?;
+    let text = match *kind {
+        "obj-groups" => obj_groups(n),
+        "obj-repeated-triangle" => obj_repeated_triangle(n),
+        _ => return Err(format!("unknown rule `{kind}`")),
+    };
+    fs::write(dir.join(file), text).map_err(|e| e.to_string())
+}
+
+/// A square grid of `n` quads over a gentle dome, each quad its own group: one surface of `n` parts.
+fn obj_groups(n: usize) -> String {
+    use std::fmt::Write;
+    let side = (n as f64).sqrt().ceil() as usize;
+    let mut s = String::new();
+    for y in 0..=side {
+        for x in 0..=side {
+            let (u, v) = (x as f64 / side as f64 - 0.5, y as f64 / side as f64 - 0.5);
+            writeln!(s, "v {u:.5} {v:.5} {:.5}", 0.3 * (1.0 - u * u - v * v)).unwrap();
+        }
+    }
+    for q in 0..n {
+        let (x, y) = (q % side, q / side);
+        let a = y * (side + 1) + x + 1;
+        let (b, c, d) = (a + 1, a + side + 2, a + side + 1);
+        writeln!(s, "g g{q}\nf {a} {b} {c}\nf {a} {c} {d}").unwrap();
+    }
+    s
+}
+
+/// One triangle, `n` times in each winding.
+fn obj_repeated_triangle(n: usize) -> String {
+    let mut s = String::from("v 0 0 0\nv 1 0 0\nv 0 1 0\n");
+    s.push_str(&"f 1 2 3\n".repeat(n));
+    s.push_str(&"f 1 3 2\n".repeat(n));
+    s
+}
+
+/// Names in a folder (symlinks not followed), sorted.
+fn listing(dir: &Path) -> Vec<String> {
+    let mut names: Vec<String> = fs::read_dir(dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    names.sort();
+    names
+}
+
+fn temporaries(dir: &Path) -> Vec<String> {
+    listing(dir).into_iter().filter(|n| n.ends_with(".tmp")).collect()
+}
+
+fn signal(status: ExitStatus) -> Option<i32> {
+    use std::os::unix::process::ExitStatusExt;
+    status.signal()
+}
+
+fn first_line_with<'a>(text: &'a str, word: &str) -> &'a str {
+    text.lines().find(|l| l.contains(word)).unwrap_or(text)
+}
