@@ -2,7 +2,9 @@
 # Runs one fuzz target with the project's limits (nightly, outside CI):
 #   fuzz/run.sh obj|gltf|scene|image [SECONDS]   (default 600)
 # New inputs go to fuzz/corpus/TARGET (not committed); crashes to fuzz/artifacts/TARGET.
-# A crash is a panic, an abort, more than 2 GB of memory, or one input running past 20 s.
+# A crash is a panic, an abort, more than 2 GB of memory, or one input running past 20 s; the run
+# goes on after one (fork mode) so a single pass collects them all. `-O` builds as `cargo build
+# --release` does (no debug assertions), so a crash here is a crash of the shipped binary.
 set -euo pipefail
 cd "$(dirname "$0")"
 target=${1:?usage: fuzz/run.sh obj|gltf|scene|image [SECONDS]}
@@ -14,6 +16,7 @@ case "$target" in
 esac
 [ -d "seeds/$target" ] || ./make-seeds.sh
 mkdir -p "corpus/$target"
-exec cargo +nightly fuzz run "$target" "corpus/$target" "seeds/$target" -- \
+exec cargo +nightly fuzz run -O "$target" "corpus/$target" "seeds/$target" -- \
   -rss_limit_mb=2048 -malloc_limit_mb=2048 -max_len="$max_len" -timeout=20 \
-  -max_total_time="$seconds" -dict="dicts/$target.dict" -print_final_stats=1
+  -max_total_time="$seconds" -fork=1 -ignore_crashes=1 -ignore_ooms=1 -ignore_timeouts=1 \
+  -dict="dicts/$target.dict" -print_final_stats=1

@@ -16,11 +16,3 @@ pub fn file(name: &str, bytes: &[u8]) -> PathBuf {
     std::fs::write(&path, bytes).expect("write the fuzz input");
     path
 }
-
-/// The mesh half of a render: load, then assemble into one surface and build its topology.
-pub fn load_and_assemble(path: &std::path::Path) {
-    if let Ok(items) = impasto::load::load_mesh_file(path) {
-        let surface = impasto::geometry::Surface::assemble(items);
-        let _ = impasto::flow::Topology::new(&surface);
-    }
-}

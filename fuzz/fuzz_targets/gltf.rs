@@ -4,8 +4,13 @@
 #![no_main]
 
 mod common;
+mod mesh;
 
 libfuzzer_sys::fuzz_target!(|data: &[u8]| {
-    let name = if data.starts_with(b"glTF") { "mesh.glb" } else { "mesh.gltf" };
-    common::load_and_assemble(&common::file(name, data));
+    let name = if data.starts_with(b"glTF") {
+        "mesh.glb"
+    } else {
+        "mesh.gltf"
+    };
+    mesh::load_and_assemble(&common::file(name, data));
 });

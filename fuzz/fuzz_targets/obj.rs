@@ -2,7 +2,8 @@
 #![no_main]
 
 mod common;
+mod mesh;
 
 libfuzzer_sys::fuzz_target!(|data: &[u8]| {
-    common::load_and_assemble(&common::file("mesh.obj", data));
+    mesh::load_and_assemble(&common::file("mesh.obj", data));
 });
