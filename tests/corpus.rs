@@ -192,7 +192,9 @@ fn run_case(case: &Case) -> Result<(), String> {
         return Err(format!("panicked: {}", first_line_with(&stderr, "panicked")));
     }
     if let Some(sig) = signal(status) {
-        return Err(format!("killed by signal {sig}: {said}"));
+        // The first line says why (`memory allocation of N bytes failed`); the last is a backtrace note.
+        let why = lines.first().copied().unwrap_or("(nothing on stderr)");
+        return Err(format!("killed by signal {sig}: {why}"));
     }
     let leftovers = temporaries(&out)
         .into_iter()
