@@ -223,7 +223,7 @@ const BORROW_REACH_EDGES: f32 = 12.0;
 /// Returns the data terms with the borrowed directions blended in.
 fn borrow_across_parts(
     topo: &Topology,
-    parts: &[u16],
+    parts: &[u32],
     guides: &Guides,
     field: &[Vec3],
     terms: &DataTerms,
@@ -231,7 +231,7 @@ fn borrow_across_parts(
 ) -> (Vec<Vec3>, Vec<f32>) {
     let (data, weight) = (&terms.direction, &terms.weight);
     let all = guides.list.iter().any(|g| g.parts.is_empty());
-    let guided = |p: u16| all || guides.list.iter().any(|g| g.parts.contains(&p));
+    let guided = |p: u32| all || guides.list.iter().any(|g| g.parts.contains(&p));
     let reach = mean_edge * BORROW_REACH_EDGES;
     let key = |p: Vec3| (p / reach).floor().as_ivec3();
     let mut grid: HashMap<glam::IVec3, Vec<u32>> = HashMap::new();
@@ -369,7 +369,7 @@ impl FeaturePoints {
 #[derive(Debug, Clone, PartialEq)]
 pub struct Guide {
     pub shape: GuideShape,
-    pub parts: Vec<u16>,
+    pub parts: Vec<u32>,
     pub radius: f32,
     pub falloff: f32,
     pub weight: f32,
@@ -380,7 +380,7 @@ pub struct Guide {
 pub struct Guides {
     pub list: Vec<Guide>,
     /// Part of each welded vertex (`None` when there are no guides).
-    pub vertex_parts: Option<Vec<u16>>,
+    pub vertex_parts: Option<Vec<u32>>,
 }
 
 impl Guides {
@@ -388,7 +388,7 @@ impl Guides {
         if list.is_empty() {
             return Guides::default();
         }
-        let mut parts = vec![0u16; topo.positions.len()];
+        let mut parts = vec![0u32; topo.positions.len()];
         for (t, tri) in surface.triangles.iter().enumerate() {
             for &v in tri {
                 parts[topo.welded[v as usize] as usize] = surface.triangle_part[t];
@@ -403,7 +403,7 @@ impl Guides {
 
 impl Guide {
     /// The guide's direction at a surface point of part `part`, and its weight there.
-    fn at(&self, p: Vec3, n: Vec3, part: u16) -> Option<(Vec3, f32)> {
+    fn at(&self, p: Vec3, n: Vec3, part: u32) -> Option<(Vec3, f32)> {
         if !self.parts.is_empty() && !self.parts.contains(&part) {
             return None;
         }

@@ -1,5 +1,6 @@
 //! The surface every later stage works on: triangles in world units with their parts, whatever file they came from.
 
+use std::collections::{HashMap, HashSet};
 use std::sync::Arc;
 
 use glam::{Mat4, Vec2, Vec3, Vec4};
@@ -59,7 +60,7 @@ pub struct MeshData {
     pub colors: Vec<Vec3>,
     pub triangles: Vec<[u32; 3]>,
     /// Index into `parts` per triangle.
-    pub triangle_part: Vec<u16>,
+    pub triangle_part: Vec<u32>,
     pub parts: Vec<Part>,
     /// Degenerate (zero-area) triangles dropped while loading.
     pub dropped_triangles: usize,
@@ -76,12 +77,15 @@ pub struct Surface {
     pub uvs: Vec<Vec2>,
     pub colors: Vec<Vec3>,
     pub triangles: Vec<[u32; 3]>,
-    pub triangle_part: Vec<u16>,
+    pub triangle_part: Vec<u32>,
     pub parts: Vec<Part>,
     /// Name and model matrix (object → world) of each placed mesh, for the render's metadata.
     pub objects: Vec<(String, Mat4)>,
     /// Degenerate triangles the loaders dropped, reported to the user.
     pub dropped_triangles: usize,
+    /// Triangles dropped because another one has the same three corners (in any order), reported
+    /// to the user: each copy would be painted again (100 copies of one face reached 7.6 GB).
+    pub duplicate_triangles: usize,
 }
 
 impl MeshData {
@@ -100,7 +104,7 @@ impl MeshData {
     }
 
     /// Appends triangles of one part, dropping degenerate ones; missing normals are computed.
-    pub fn append(&mut self, part: u16, vertices: Vertices, triangles: impl IntoIterator<Item = [u32; 3]>) {
+    pub fn append(&mut self, part: u32, vertices: Vertices, triangles: impl IntoIterator<Item = [u32; 3]>) {
         let Vertices {
             positions,
             normals,
@@ -137,13 +141,16 @@ impl MeshData {
     /// Turns parts wound inside-out (negative signed volume about their centroid) the right way
     /// round, triangles and normals both, so strokes face the viewer. Returns how many parts flipped.
     pub fn orient_outward(&mut self) -> usize {
+        let mut part_triangles: Vec<Vec<usize>> = vec![Vec::new(); self.parts.len()];
+        for (t, &p) in self.triangle_part.iter().enumerate() {
+            part_triangles[p as usize].push(t);
+        }
         let mut flipped = 0;
-        for part in 0..self.parts.len() as u16 {
-            let tris: Vec<usize> = (0..self.triangles.len())
-                .filter(|&t| self.triangle_part[t] == part)
-                .collect();
+        // The part that last negated each vertex, so a vertex turns once per part that flips.
+        let mut negated_by = vec![u32::MAX; self.positions.len()];
+        for (part, tris) in part_triangles.iter().enumerate() {
             let mut centre = Vec3::ZERO;
-            for &t in &tris {
+            for &t in tris {
                 centre += self.triangles[t]
                     .iter()
                     .map(|&i| self.positions[i as usize])
@@ -151,7 +158,7 @@ impl MeshData {
             }
             centre /= (3 * tris.len()).max(1) as f32;
             let (mut volume, mut area, mut reach) = (0.0f64, 0.0f64, 0.0f32);
-            for &t in &tris {
+            for &t in tris {
                 let [a, b, c] = self.triangles[t].map(|i| self.positions[i as usize] - centre);
                 volume += a.dot(b.cross(c)) as f64;
                 area += 0.5 * (b - a).cross(c - a).length() as f64;
@@ -162,12 +169,11 @@ impl MeshData {
                 continue;
             }
             flipped += 1;
-            let mut seen = vec![false; self.positions.len()];
-            for &t in &tris {
+            for &t in tris {
                 let [a, b, c] = self.triangles[t];
                 self.triangles[t] = [a, c, b];
                 for v in [a, b, c] {
-                    if !std::mem::replace(&mut seen[v as usize], true) {
+                    if std::mem::replace(&mut negated_by[v as usize], part as u32) != part as u32 {
                         self.normals[v as usize] = -self.normals[v as usize];
                     }
                 }
@@ -245,20 +251,21 @@ impl Surface {
             parts: Vec::new(),
             objects: Vec::new(),
             dropped_triangles: 0,
+            duplicate_triangles: 0,
         };
+        let mut part_by_name: HashMap<String, u32> = HashMap::new();
         for (name, model, mesh) in meshes {
             let normal_matrix = model.inverse().transpose();
             let flips = model.determinant() < 0.0;
             let base = s.positions.len() as u32;
-            let part_map: Vec<u16> = mesh
+            let part_map: Vec<u32> = mesh
                 .parts
                 .iter()
-                .map(|p| match s.parts.iter().position(|q| q.name == p.name) {
-                    Some(i) => i as u16,
-                    None => {
+                .map(|p| {
+                    *part_by_name.entry(p.name.clone()).or_insert_with(|| {
                         s.parts.push(p.clone());
-                        (s.parts.len() - 1) as u16
-                    }
+                        (s.parts.len() - 1) as u32
+                    })
                 })
                 .collect();
             s.positions
@@ -293,7 +300,34 @@ impl Surface {
             s.objects.push((name, model));
             s.dropped_triangles += mesh.dropped_triangles;
         }
+        s.duplicate_triangles = s.drop_duplicate_triangles();
         s
+    }
+
+    /// Drops every triangle whose three corners are exactly (bit for bit, in any order or
+    /// winding) those of an earlier one; returns how many. Hashing the sorted corners keeps this
+    /// linear: 0.1 s on 1.13M triangles.
+    fn drop_duplicate_triangles(&mut self) -> usize {
+        // `+ 0.0` turns -0.0 into 0.0, which are the same point.
+        let corner = |i: u32| (self.positions[i as usize] + Vec3::ZERO).to_array().map(f32::to_bits);
+        let mut seen: HashSet<[[u32; 3]; 3]> = HashSet::with_capacity(self.triangles.len());
+        let keep: Vec<bool> = self
+            .triangles
+            .iter()
+            .map(|t| {
+                let mut key = t.map(corner);
+                key.sort_unstable();
+                seen.insert(key)
+            })
+            .collect();
+        let duplicates = keep.iter().filter(|&&k| !k).count();
+        if duplicates > 0 {
+            let mut k = keep.iter();
+            self.triangles.retain(|_| *k.next().unwrap());
+            let mut k = keep.iter();
+            self.triangle_part.retain(|_| *k.next().unwrap());
+        }
+        duplicates
     }
 
     pub fn bounds(&self) -> (Vec3, Vec3) {
@@ -360,7 +394,6 @@ impl Surface {
     /// Each triangle split into four at its edge midpoints (flat: the surface does not change).
     /// Midpoints are shared between neighbours, so a watertight mesh stays watertight.
     pub fn subdivided(&self) -> Surface {
-        use std::collections::HashMap;
         let mut s = self.clone();
         let mut midpoint: HashMap<(u32, u32), u32> = HashMap::new();
         let mut mid = |a: u32, b: u32, s: &mut Surface| -> u32 {

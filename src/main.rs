@@ -405,9 +405,18 @@ fn render(
             .chain(&frame.timings)
             .map(|(name, d)| format!("{name} {:.2}s", d.as_secs_f32()))
             .collect();
-        let dropped = match model.surface.dropped_triangles {
-            0 => String::new(),
-            n => format!(" ({n} degenerate dropped)"),
+        let surface = &model.surface;
+        let dropped: Vec<String> = [
+            (surface.dropped_triangles, "degenerate"),
+            (surface.duplicate_triangles, "duplicate"),
+        ]
+        .iter()
+        .filter(|(n, _)| *n > 0)
+        .map(|(n, what)| format!("{n} {what}"))
+        .collect();
+        let dropped = match dropped.is_empty() {
+            true => String::new(),
+            false => format!(" ({} dropped)", dropped.join(", ")),
         };
         eprintln!(
             "{}: {}x{}, {} strokes drawn, {} visible, {} triangles{dropped}, {:.1}s ({})",

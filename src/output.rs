@@ -88,7 +88,7 @@ pub fn encode_ply(particles: &[crate::seed::Particle]) -> Vec<u8> {
         for v in p.position.to_array().into_iter().chain(p.normal.to_array()) {
             out.extend_from_slice(&v.to_le_bytes());
         }
-        for v in [p.id, p.layer as u32, p.part as u32] {
+        for v in [p.id, p.layer as u32, p.part] {
             out.extend_from_slice(&v.to_le_bytes());
         }
         out.extend_from_slice(&p.size.to_le_bytes());

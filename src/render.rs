@@ -299,7 +299,7 @@ pub fn painted_field(scene: &Scene, surface: &Surface, flows: &[(FlowMode, FlowF
             &[Seg::Key("layer"), Seg::Index(i), Seg::Key("parts")],
         )?;
         for (p, slot) in part_flow.iter_mut().enumerate() {
-            if parts.is_empty() || parts.contains(&(p as u16)) {
+            if parts.is_empty() || parts.contains(&(p as u32)) {
                 *slot = k;
             }
         }
@@ -374,11 +374,11 @@ fn guides(scene: &Scene, surface: &Surface) -> Result<Vec<Guide>> {
 }
 
 /// Part names → indices; an unknown name is an error at `at` listing the model's parts.
-fn part_indices(scene: &Scene, surface: &Surface, names: &[String], at: &[Seg]) -> Result<Vec<u16>> {
+fn part_indices(scene: &Scene, surface: &Surface, names: &[String], at: &[Seg]) -> Result<Vec<u32>> {
     let mut parts = Vec::new();
     for (k, name) in names.iter().enumerate() {
         match surface.part_index(name) {
-            Some(p) => parts.push(p as u16),
+            Some(p) => parts.push(p as u32),
             None => {
                 let known: Vec<&str> = surface.parts.iter().map(|p| p.name.as_str()).collect();
                 let mut at = at.to_vec();
@@ -531,10 +531,10 @@ fn framed_points(surface: &Surface, parts: &[String]) -> Vec<Vec3> {
     if parts.is_empty() {
         return surface.positions.clone();
     }
-    let wanted: Vec<u16> = parts
+    let wanted: Vec<u32> = parts
         .iter()
         .filter_map(|n| surface.part_index(n))
-        .map(|i| i as u16)
+        .map(|i| i as u32)
         .collect();
     let mut used = vec![false; surface.positions.len()];
     for (t, tri) in surface.triangles.iter().enumerate() {

@@ -19,7 +19,7 @@ use crate::poisson;
 use crate::rng::{Stream, hash};
 use crate::walk::{self, Adjacency};
 
-/// One stroke particle. 48 bytes.
+/// One stroke particle. 52 bytes: the part index is 32 bits, as models may have more than 65,536 parts.
 ///
 /// `id` is unique across layers: the layer index in the top 8 bits, the particle's rank within its
 /// layer below, so changing one layer never renumbers another.
@@ -34,7 +34,7 @@ pub struct Particle {
     pub bary: Vec2,
     pub id: u32,
     pub layer: u16,
-    pub part: u16,
+    pub part: u32,
     /// Stroke size factor (1 = the layer's nominal size): the local density scale times the
     /// particle's own size variation.
     pub size: f32,
@@ -154,7 +154,7 @@ pub enum Mask {
 pub struct Placement {
     pub layer: u16,
     /// Part indices the layer covers (empty = all).
-    pub parts: Vec<u16>,
+    pub parts: Vec<u32>,
     pub count: Count,
     pub density: Vec<Density>,
     pub masks: Vec<Mask>,
@@ -163,7 +163,7 @@ pub struct Placement {
 
 impl Placement {
     /// A placement over whole parts with uniform density.
-    pub fn uniform(layer: u16, parts: Vec<u16>, count: Count) -> Placement {
+    pub fn uniform(layer: u16, parts: Vec<u32>, count: Count) -> Placement {
         Placement {
             layer,
             parts,
@@ -657,7 +657,7 @@ pub struct SeedStats {
 }
 
 /// Measures `particles` seeded over the triangles of `parts` (empty = all).
-pub fn stats(surface: &Surface, parts: &[u16], particles: &[Particle]) -> SeedStats {
+pub fn stats(surface: &Surface, parts: &[u32], particles: &[Particle]) -> SeedStats {
     let mut tris: Vec<(f64, u32)> = (0..surface.triangles.len() as u32)
         .filter(|&t| parts.is_empty() || parts.contains(&surface.triangle_part[t as usize]))
         .map(|t| (surface.triangle_area(t as usize) as f64, t))
@@ -774,7 +774,7 @@ mod tests {
         assert_eq!(pa, seed_layer(&s, &Adjacency::new(&s), None, 3, &a));
         let pb = seed_layer(&s, &Adjacency::new(&s), None, 3, &b);
         assert!(pa.iter().all(|p| pb.iter().all(|q| q.id != p.id)));
-        assert_eq!(std::mem::size_of::<Particle>(), 48);
+        assert_eq!(std::mem::size_of::<Particle>(), 52);
         // Spacing is the densest-packing distance: count = area / (d² √3 / 2).
         let expected = 1.0 / (0.05f64 * 0.05 * 3f64.sqrt() / 2.0);
         assert!((pa.len() as f64 - expected).abs() < 2.0, "{} vs {expected}", pa.len());

@@ -27,7 +27,7 @@ pub struct Walk<'a> {
 impl Walk<'_> {
     /// At an open edge, the nearest surface of another part within `reach` below or above the
     /// point (hair resting on skin, a beard over the chin): its triangle and barycentrics.
-    fn hop(&self, pos: Vec3, n: Vec3, part: u16, reach: f32) -> Option<(usize, Vec2)> {
+    fn hop(&self, pos: Vec3, n: Vec3, part: u32, reach: f32) -> Option<(usize, Vec2)> {
         let mut best: Option<(f32, usize, Vec2)> = None;
         for side in [1.0f32, -1.0] {
             let origin = pos + n * (side * reach);

@@ -20,7 +20,7 @@ pub struct SurfaceView {
     /// Unit world shading normal (zero where no surface).
     pub normal: Vec<Vec3>,
     /// Part index + 1 (0 = background).
-    pub part: Vec<u16>,
+    pub part: Vec<u32>,
     /// Unlit surface colour, linear RGB: part colour × vertex colour × texture (zero where no surface).
     pub albedo: Vec<Vec3>,
 }
@@ -30,7 +30,7 @@ impl SurfaceView {
     pub fn trace(surface: &Surface, tracer: &Tracer, camera: &Camera) -> SurfaceView {
         let (w, h) = (camera.width as usize, camera.height as usize);
         let (_, _, back) = camera.basis();
-        let rows: Vec<Vec<(f32, Vec3, u16, Vec3)>> = (0..h)
+        let rows: Vec<Vec<(f32, Vec3, u32, Vec3)>> = (0..h)
             .into_par_iter()
             .map(|y| {
                 (0..w)

@@ -386,13 +386,13 @@ fn flow_of_a_scene_is_the_field_its_layers_paint_with() {
         field(impasto::flow::FlowMode::CurvatureMin),
         field(impasto::flow::FlowMode::CurvatureMax),
     );
-    let mut part = vec![0u16; model.surface.positions.len()];
+    let mut part = vec![0u32; model.surface.positions.len()];
     for (t, &p) in model.surface.triangles.iter().zip(&model.surface.triangle_part) {
         for &v in t {
             part[v as usize] = p;
         }
     }
-    let hair = model.surface.part_index("hair").unwrap() as u16;
+    let hair = model.surface.part_index("hair").unwrap() as u32;
     let run = |extra: &[&str], name: &str| {
         let ply = dir.join(name);
         let out = impasto()

@@ -32,7 +32,10 @@ fn obj_snowden_bust_without_normals() {
 #[test]
 fn obj_quads_are_triangulated_and_uvs_kept() {
     let Some(s) = surface("suzanne.obj") else { return };
-    assert_eq!(s.triangles.len(), 968);
+    // 500 faces give 968 triangles; the two at lines 1170 and 1171 share their corners (a fin
+    // wound both ways), so one is dropped as a duplicate.
+    assert_eq!(s.triangles.len(), 967);
+    assert_eq!(s.duplicate_triangles, 1);
     let Some(spot) = surface("spot.obj") else { return };
     assert_eq!(spot.triangles.len(), 5856);
     assert_eq!(spot.uvs.len(), spot.positions.len());

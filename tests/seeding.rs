@@ -414,7 +414,7 @@ fn relaxation_keeps_to_the_layer_parts_and_masks() {
             Vec3::new(x0 + 0.5, 1.0, 0.0),
             Vec3::new(x0, 1.0, 0.0),
         ];
-        m.append(k as u16, Vertices::new(&p), [[0, 1, 2], [0, 2, 3]]);
+        m.append(k as u32, Vertices::new(&p), [[0, 1, 2], [0, 2, 3]]);
     }
     let s = Surface::assemble(vec![("m".into(), Mat4::IDENTITY, m)]);
     let adjacency = Adjacency::new(&s);
