@@ -84,21 +84,14 @@ pub fn load_obj(path: &Path) -> Result<MeshData> {
     let dir = path.parent().unwrap_or(Path::new("."));
     let mtl_error: RefCell<Option<Error>> = RefCell::new(None);
     let load_mtl = |lib: &Path| {
-        let file = dir.join(lib);
-        let Ok(bytes) = std::fs::read(&file) else {
-            return Err(tobj::LoadError::OpenFileFailed);
-        };
-        let text = String::from_utf8_lossy(&bytes);
-        let result = tobj::load_mtl_buf(&mut text.as_bytes());
-        if let Err(e) = &result {
-            let fails = |prefix: &str| tobj::load_mtl_buf(&mut prefix.as_bytes()).is_err();
-            let at = first_failing_line(&text, fails).map_or(String::new(), |l| format!("line {l}: "));
-            mtl_error
-                .borrow_mut()
-                .get_or_insert(Error::mesh(&file, format!("{at}material library: {e}")));
-        }
-        result
+        load_mtl(&dir.join(lib)).unwrap_or_else(|e| {
+            mtl_error.borrow_mut().get_or_insert(e);
+            Err(tobj::LoadError::MaterialParseError)
+        })
     };
+    if let Some((line, what)) = find_bad_obj_line(&text) {
+        return Err(Error::mesh(path, format!("line {line}: {what}")));
+    }
     let parsed = tobj::load_obj_buf(&mut text.as_bytes(), &OBJ_OPTIONS, load_mtl);
     if let Some(e) = mtl_error.into_inner() {
         return Err(e);
@@ -170,6 +163,25 @@ pub fn load_obj(path: &Path) -> Result<MeshData> {
     Ok(data)
 }
 
+/// Reads a material library as bytes, like the OBJ. One that cannot be read gives no materials;
+/// one that does not parse is an error naming its line.
+fn load_mtl(file: &Path) -> Result<tobj::MTLLoadResult> {
+    let Ok(bytes) = std::fs::read(file) else {
+        return Ok(Err(tobj::LoadError::OpenFileFailed));
+    };
+    let text = String::from_utf8_lossy(&bytes);
+    if let Some((line, what)) = find_bad_mtl_line(&text) {
+        return Err(Error::mesh(file, format!("line {line}: {what}")));
+    }
+    let result = tobj::load_mtl_buf(&mut text.as_bytes());
+    if let Err(e) = &result {
+        let fails = |prefix: &str| tobj::load_mtl_buf(&mut prefix.as_bytes()).is_err();
+        let at = first_failing_line(&text, fails).map_or(String::new(), |l| format!("line {l}: "));
+        return Err(Error::mesh(file, format!("{at}material library: {e}")));
+    }
+    Ok(result)
+}
+
 /// Points (`f 1`) and lines (`l 1 2`, `f 1 2`) are dropped: triangulated they would put one or two
 /// indices into the triangle list and shift every triangle after them.
 const OBJ_OPTIONS: tobj::LoadOptions = tobj::LoadOptions {
@@ -179,13 +191,11 @@ const OBJ_OPTIONS: tobj::LoadOptions = tobj::LoadOptions {
     ignore_lines: true,
 };
 
-/// tobj says what went wrong but not where. The scan below names the line and the problem for
-/// everything tobj rejects; should it miss a case, bisecting over prefixes of the file still finds
-/// the first line tobj fails on (about 20 re-parses for a million lines).
+/// tobj says what went wrong but not where, and accepts some nonsense (a face reference before
+/// the first vertex wraps around to a huge index): the scan of `find_bad_obj_line` runs first and
+/// names the line. Should tobj still refuse the file, bisecting over prefixes finds the first line
+/// it fails on (about 20 re-parses for a million lines).
 fn obj_error(path: &Path, text: &str, e: tobj::LoadError) -> Error {
-    if let Some((line, what)) = find_bad_obj_line(text) {
-        return Error::mesh(path, format!("line {line}: {what}"));
-    }
     let fails = |prefix: &str| {
         tobj::load_obj_buf(&mut prefix.as_bytes(), &OBJ_OPTIONS, |_| {
             Err(tobj::LoadError::OpenFileFailed)
@@ -226,7 +236,8 @@ fn first_failing_line(text: &str, fails: impl Fn(&str) -> bool) -> Option<usize>
 
 /// Scans OBJ text for the first line tobj rejects (with its rules: `vt` needs two numbers, a `v`
 /// may carry a `w` or an RGB colour; faces of one or two vertices are ignored) and for face
-/// references to vertices not defined above: returns (1-based line, problem).
+/// references to vertices not defined above, which tobj may wrap around: returns (1-based line,
+/// problem). It costs about a fifth of tobj's own parse.
 fn find_bad_obj_line(text: &str) -> Option<(usize, String)> {
     let (mut nv, mut nt, mut nn) = (0i64, 0i64, 0i64);
     let number = |w: &&str| w.parse::<f32>().is_ok();
@@ -283,6 +294,16 @@ fn find_bad_obj_line(text: &str) -> Option<(usize, String)> {
         }
     }
     None
+}
+
+/// The first colour line (`Ka`, `Kd`, `Ks`, `Ke`) of a material library with fewer than three
+/// words: tobj panics on those instead of refusing them.
+fn find_bad_mtl_line(text: &str) -> Option<(usize, String)> {
+    text.lines().enumerate().find_map(|(i, line)| {
+        let mut words = line.split_whitespace();
+        let tag = words.next().filter(|t| matches!(*t, "Ka" | "Kd" | "Ks" | "Ke"))?;
+        (words.count() < 3).then(|| (i + 1, format!("expected `{tag} r g b` with three numbers")))
+    })
 }
 
 /// The first `v`, `vt` or `vn` line whose values, as tobj reads them, are not all finite f32s
@@ -612,12 +633,17 @@ fn scene_tree<'a>(
             let chain: Vec<usize> = ancestors.collect();
             let message = match chain.iter().position(|&a| a == node.index()) {
                 Some(k) => {
-                    let cycle: Vec<String> = chain[..=k]
+                    let mut cycle: Vec<String> = chain[..=k]
                         .iter()
                         .rev()
                         .chain([&node.index()])
                         .map(usize::to_string)
                         .collect();
+                    // A long cycle keeps its ends, so the message stays one readable line.
+                    if cycle.len() > 8 {
+                        let hidden = cycle.len() - 6;
+                        cycle.splice(3..cycle.len() - 3, [format!("({hidden} more)")]);
+                    }
                     format!(
                         "{} is its own ancestor (nodes {}): node children must form trees",
                         node_label(&node),
