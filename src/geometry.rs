@@ -1,9 +1,10 @@
 //! The surface every later stage works on: triangles in world units with their parts, whatever file they came from.
 
-use std::collections::{HashMap, HashSet};
+use std::collections::HashMap;
 use std::sync::Arc;
 
 use glam::{Mat4, Vec2, Vec3, Vec4};
+use rayon::prelude::*;
 
 /// A colour texture a mesh brings (glTF base colour), kept as loaded (sRGB bytes).
 #[derive(Debug)]
@@ -305,21 +306,30 @@ impl Surface {
     }
 
     /// Drops every triangle whose three corners are exactly (bit for bit, in any order or
-    /// winding) those of an earlier one; returns how many. Hashing the sorted corners keeps this
-    /// linear: 0.1 s on 1.13M triangles.
+    /// winding) those of an earlier one; returns how many. Sorting the triangles by their sorted
+    /// corners brings copies together: 0.13 s of one core on 1.13M
+    /// triangles (LeePerrySmith subdivided three times), 2 ms on its 17.7k.
     fn drop_duplicate_triangles(&mut self) -> usize {
         // `+ 0.0` turns -0.0 into 0.0, which are the same point.
         let corner = |i: u32| (self.positions[i as usize] + Vec3::ZERO).to_array().map(f32::to_bits);
-        let mut seen: HashSet<[[u32; 3]; 3]> = HashSet::with_capacity(self.triangles.len());
-        let keep: Vec<bool> = self
+        let mut keyed: Vec<([[u32; 3]; 3], u32)> = self
             .triangles
-            .iter()
-            .map(|t| {
-                let mut key = t.map(corner);
+            .par_iter()
+            .enumerate()
+            .map(|(t, tri)| {
+                let mut key = tri.map(corner);
                 key.sort_unstable();
-                seen.insert(key)
+                (key, t as u32)
             })
             .collect();
+        // The index breaks ties, so the first copy leads its run and the order is deterministic.
+        keyed.par_sort_unstable();
+        let mut keep = vec![true; self.triangles.len()];
+        for pair in keyed.windows(2) {
+            if pair[0].0 == pair[1].0 {
+                keep[pair[1].1 as usize] = false;
+            }
+        }
         let duplicates = keep.iter().filter(|&&k| !k).count();
         if duplicates > 0 {
             let mut k = keep.iter();

@@ -241,10 +241,16 @@ fn first_failing_line(text: &str, fails: impl Fn(&str) -> bool) -> Option<usize>
 fn find_bad_obj_line(text: &str) -> Option<(usize, String)> {
     let (mut nv, mut nt, mut nn) = (0i64, 0i64, 0i64);
     let number = |w: &&str| w.parse::<f32>().is_ok();
+    // One buffer for every line's words: a fresh Vec per line made this scan cost as much as tobj.
+    let mut args: Vec<&str> = Vec::new();
     for (i, line) in text.lines().enumerate() {
         let mut words = line.split_whitespace();
         let Some(tag) = words.next() else { continue };
-        let args: Vec<&str> = words.collect();
+        if !matches!(tag, "v" | "vt" | "vn" | "f" | "l" | "usemtl") {
+            continue;
+        }
+        args.clear();
+        args.extend(words);
         let numbers = |n: usize| args.len() >= n && args[..n].iter().all(number);
         let problem = match tag {
             "v" if !numbers(3) => Some("expected `v x y z` with three numbers".to_string()),
@@ -263,14 +269,17 @@ fn find_bad_obj_line(text: &str) -> Option<(usize, String)> {
             "usemtl" if args.is_empty() => Some("`usemtl` needs a material name".to_string()),
             "f" if args.is_empty() => Some("a face needs at least 3 vertices, found none".to_string()),
             "f" | "l" => args.iter().find_map(|a| {
-                let refs: Vec<&str> = a.split('/').collect();
-                if refs.iter().skip(3).any(|r| !r.is_empty()) {
+                let mut refs = a.split('/');
+                let first = [refs.next(), refs.next(), refs.next()];
+                if refs.any(|r| !r.is_empty()) {
                     return Some(format!(
                         "`{a}` is not a face vertex reference (`v`, `v/vt`, `v/vt/vn` or `v//vn`)"
                     ));
                 }
                 let counts = [(nv, "vertex"), (nt, "texture coordinate"), (nn, "normal")];
-                refs.iter()
+                first
+                    .iter()
+                    .flatten()
                     .zip(counts)
                     .find_map(|(r, (count, what))| match r.parse::<i64>() {
                         _ if r.is_empty() => None,
