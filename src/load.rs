@@ -79,12 +79,14 @@ pub fn builtin_head(cell: f32) -> MeshData {
 /// library that is missing leaves the parts clay-coloured (exports often leave it behind); one
 /// that is there must parse.
 pub fn load_obj(path: &Path) -> Result<MeshData> {
-    let bytes = std::fs::read(path).map_err(|e| Error::io(path, e))?;
+    let bytes = read_regular(path, u64::MAX).map_err(|e| Error::io(path, e))?;
     let text = String::from_utf8_lossy(&bytes);
     let dir = path.parent().unwrap_or(Path::new("."));
     let mtl_error: RefCell<Option<Error>> = RefCell::new(None);
     let load_mtl = |lib: &Path| {
-        load_mtl(&dir.join(lib)).unwrap_or_else(|e| {
+        let file = dir.join(lib);
+        load_mtl(&file).unwrap_or_else(|e| {
+            let e = Error::mesh(path, format!("material library {}: {e}", file.display()));
             mtl_error.borrow_mut().get_or_insert(e);
             Err(tobj::LoadError::MaterialParseError)
         })
@@ -163,21 +165,25 @@ pub fn load_obj(path: &Path) -> Result<MeshData> {
     Ok(data)
 }
 
-/// Reads a material library as bytes, like the OBJ. One that cannot be read gives no materials;
-/// one that does not parse is an error naming its line.
-fn load_mtl(file: &Path) -> Result<tobj::MTLLoadResult> {
-    let Ok(bytes) = std::fs::read(file) else {
-        return Ok(Err(tobj::LoadError::OpenFileFailed));
+/// Reads a material library as bytes, like the OBJ. One that is missing gives no materials; one
+/// that cannot be read or does not parse is an error (said with its line), for the OBJ to name.
+fn load_mtl(file: &Path) -> std::result::Result<tobj::MTLLoadResult, String> {
+    let bytes = match read_regular(file, u64::MAX) {
+        Ok(bytes) => bytes,
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(Err(tobj::LoadError::OpenFileFailed)),
+        Err(e) => return Err(e.to_string()),
     };
     let text = String::from_utf8_lossy(&bytes);
     if let Some((line, what)) = find_bad_mtl_line(&text) {
-        return Err(Error::mesh(file, format!("line {line}: {what}")));
+        return Err(format!("line {line}: {what}"));
     }
     let result = tobj::load_mtl_buf(&mut text.as_bytes());
     if let Err(e) = &result {
         let fails = |prefix: &str| tobj::load_mtl_buf(&mut prefix.as_bytes()).is_err();
-        let at = first_failing_line(&text, fails).map_or(String::new(), |l| format!("line {l}: "));
-        return Err(Error::mesh(file, format!("{at}material library: {e}")));
+        return Err(match first_failing_line(&text, fails) {
+            Some(line) => format!("line {line}: {e}"),
+            None => e.to_string(),
+        });
     }
     Ok(result)
 }
@@ -342,9 +348,9 @@ fn find_non_finite_line(text: &str) -> Option<usize> {
 /// view inside its buffer, each accessor read (type, component, count inside its view), the node
 /// tree (a cycle would recurse forever) and each node's transform.
 pub fn load_gltf(path: &Path) -> Result<Vec<(String, Mat4, MeshData)>> {
-    let bytes = std::fs::read(path).map_err(|e| Error::io(path, e))?;
+    let bytes = read_regular(path, u64::MAX).map_err(|e| Error::io(path, e))?;
     let (json, blob) = split_glb(path, &bytes)?;
-    check_version(path, json)?;
+    check_json(path, json)?;
     let doc = gltf::Gltf::from_slice(json)
         .map_err(|e| Error::mesh(path, format!("glTF: {e}")))?
         .document;
@@ -469,27 +475,46 @@ fn split_glb<'a>(path: &Path, bytes: &'a [u8]) -> Result<(&'a [u8], Option<Vec<u
 const GLB_JSON: usize = 0x4E4F_534A;
 const GLB_BIN: usize = 0x004E_4942;
 
-/// Refuses glTF 1.0 and assets that need a newer glTF, before the 2.0 schema can fail on them
-/// with a less useful message.
-fn check_version(path: &Path, json: &[u8]) -> Result<()> {
+/// What the gltf crate needs before it parses and validates the JSON: glTF 2.0 (1.0 and assets
+/// that need a newer glTF would fail the 2.0 schema with a less useful message) and POSITION
+/// accessor indices in range (its validation indexes the accessors with them and panics).
+fn check_json(path: &Path, json: &[u8]) -> Result<()> {
     let root: gltf::json::Value =
         gltf::json::deserialize::from_slice(json).map_err(|e| Error::mesh(path, format!("glTF JSON: {e}")))?;
     let asset = &root["asset"];
     let version = asset["version"].as_str();
     if version.is_none_or(|v| v.split('.').next() != Some("2")) {
-        let found = version.map_or("missing".to_string(), |v| format!("`{v}`"));
+        let found = match (version, &asset["version"]) {
+            (Some(v), _) => format!("`{v}`"),
+            (None, gltf::json::Value::Null) => "missing".to_string(),
+            (None, other) => format!("{other}, not a string"),
+        };
         return Err(Error::mesh(
             path,
             format!("asset.version is {found}: expected glTF 2.0"),
         ));
     }
-    match asset["minVersion"].as_str() {
-        Some(min) if min != "2.0" => Err(Error::mesh(
+    if let Some(min) = asset["minVersion"].as_str().filter(|&m| m != "2.0") {
+        return Err(Error::mesh(
             path,
             format!("asset.minVersion is `{min}`: expected glTF 2.0"),
-        )),
-        _ => Ok(()),
+        ));
     }
+    let accessors = root["accessors"].as_array().map_or(0, Vec::len);
+    let meshes = root["meshes"].as_array().into_iter().flatten().enumerate();
+    for (m, mesh) in meshes {
+        let primitives = mesh["primitives"].as_array().into_iter().flatten().enumerate();
+        for (k, prim) in primitives {
+            let position = prim["attributes"]["POSITION"].as_u64();
+            if let Some(a) = position.filter(|&a| a >= accessors as u64) {
+                return Err(Error::mesh(
+                    path,
+                    format!("mesh {m} primitive {k}: POSITION is accessor {a}, but there are {accessors} accessors"),
+                ));
+            }
+        }
+    }
+    Ok(())
 }
 
 /// Each buffer's bytes: the GLB binary chunk, a base64 `data:` URI or a file beside the glTF
@@ -609,15 +634,16 @@ fn percent_decode(s: &str) -> String {
     String::from_utf8_lossy(&out).into_owned()
 }
 
-/// At most `limit` bytes of a regular file.
+/// At most `limit` bytes of a regular file. A path may name a device or a FIFO (`mtllib
+/// /dev/zero`, a buffer URI): those are refused before opening, as reading them never ends.
 fn read_regular(file: &Path, limit: u64) -> std::io::Result<Vec<u8>> {
-    let f = std::fs::File::open(file)?;
-    if !f.metadata()?.is_file() {
+    if !std::fs::metadata(file)?.is_file() {
         return Err(std::io::Error::new(
             std::io::ErrorKind::InvalidInput,
             "not a regular file",
         ));
     }
+    let f = std::fs::File::open(file)?;
     let mut data = Vec::new();
     f.take(limit).read_to_end(&mut data)?;
     Ok(data)
@@ -680,6 +706,10 @@ fn scene_tree<'a>(
     Ok(out)
 }
 
+/// How far from 1 a node rotation's length may be. Exporters write unit quaternions to about 1e-7;
+/// a zero or scaled quaternion would make the crate's rotation matrix a shear or identity.
+const MAX_QUATERNION_ERROR: f32 = 1e-3;
+
 /// A node's own transform, finite and affine (1e39 in the file is infinite as an f32).
 fn node_matrix(path: &Path, node: &gltf::Node) -> Result<Mat4> {
     let transform = node.transform();
@@ -699,6 +729,18 @@ fn node_matrix(path: &Path, node: &gltf::Node) -> Result<Mat4> {
                 node_label(node)
             ),
         ));
+    }
+    if let gltf::scene::Transform::Decomposed { rotation, .. } = &transform {
+        let length = Vec4::from(*rotation).length();
+        if (length - 1.0).abs() > MAX_QUATERNION_ERROR {
+            return Err(Error::mesh(
+                path,
+                format!(
+                    "{}: its rotation {rotation:?} has length {length}: expected a unit quaternion",
+                    node_label(node)
+                ),
+            ));
+        }
     }
     let m = Mat4::from_cols_array_2d(&transform.matrix());
     if m.row(3) != Vec4::W {

@@ -355,6 +355,11 @@ fn gltf_transforms_that_overflow_or_flatten_are_refused() {
             "singular",
         ),
         (
+            "zero_rotation.gltf",
+            json!({"mesh": 0, "rotation": [0, 0, 0, 0]}),
+            "unit quaternion",
+        ),
+        (
             "projective.gltf",
             json!({"mesh": 0, "matrix": [1, 0, 0, 1, 0, 1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1]}),
             "last row",
@@ -427,7 +432,14 @@ fn obj_parse_errors_name_their_line() {
     let path = dir.join("broken_mtl.obj");
     std::fs::write(&path, format!("mtllib broken.mtl\n{head}usemtl a\nf 1 2 3\n")).unwrap();
     let e = load_mesh_file(&path).unwrap_err().to_string();
-    assert!(e.contains("broken.mtl: line 3"), "{e}");
+    assert!(
+        e.contains("broken_mtl.obj: material library") && e.contains("broken.mtl: line 3"),
+        "{e}"
+    );
+    // A library that is a device would be read forever.
+    let device = dir.join("device_mtl.obj");
+    std::fs::write(&device, format!("mtllib /dev/zero\n{head}f 1 2 3\n")).unwrap();
+    refused(&device, &["material library /dev/zero", "not a regular file"]);
     // `Kd` with two numbers makes tobj panic unless it is caught first.
     std::fs::write(dir.join("broken.mtl"), "newmtl a\nKd 1 0\n").unwrap();
     let e = load_mesh_file(&path).unwrap_err().to_string();
