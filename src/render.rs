@@ -691,9 +691,16 @@ pub fn camera_for(scene: &Scene, model: &Model) -> Camera {
     }
 }
 
-/// Refuses a view in which the painting would not show: a camera without a direction, a model
-/// wholly outside the frame, or strokes under half a pixel wide in every layer (a model spread
-/// so far that the framing shrinks its parts to dots). Checked before a frame, which cannot fail.
+/// Pixels the strokes of a frame may paint in all, estimated as each stroke in the frame's width ×
+/// length (at most the image): the default portrait's estimate is 3e7; on two cores its base
+/// layer at size 0.3 at 512 × 640 (9e9) took 9.6 s to composite, at size 1 (1e10, every stroke
+/// the whole image) 27 s, so this bounds compositing to about 15 s.
+const MAX_PAINTED_PIXELS: f64 = 5e9;
+
+/// Refuses a view in which the painting would not show, or would take too long to paint: a
+/// camera without a direction, a model wholly outside the frame, strokes under half a pixel wide
+/// in every layer (a model spread so far that the framing shrinks its parts to dots), or strokes
+/// so large that painting them would run for minutes. Checked before a frame, which cannot fail.
 pub fn check_view(scene: &Scene, model: &Model, camera: &Camera) -> Result<()> {
     let at = [Seg::Key("camera")];
     if let Some(problem) = crate::scene::view_problem(camera.eye, camera.target, camera.up) {
@@ -713,8 +720,13 @@ pub fn check_view(scene: &Scene, model: &Model, camera: &Camera) -> Result<()> {
     };
     let mut widest: Option<(f32, &str)> = None;
     let mut any_in_frame = false;
-    for layer in &model.layers {
-        let mut depths: Vec<f32> = samples(layer)
+    let pixels = camera.width as f64 * camera.height as f64;
+    // Pixels the strokes will paint, and the layer that paints the most.
+    let mut painted = 0.0;
+    let mut heaviest: Option<(f64, f32, usize)> = None;
+    for (i, layer) in model.layers.iter().enumerate() {
+        let sampled = samples(layer);
+        let mut depths: Vec<f32> = sampled
             .iter()
             .filter(|p| in_frame(p))
             .map(|p| camera.project(*p).1)
@@ -723,12 +735,30 @@ pub fn check_view(scene: &Scene, model: &Model, camera: &Camera) -> Result<()> {
             continue;
         }
         any_in_frame = true;
+        let seen = layer.particles.len() as f64 * depths.len() as f64 / sampled.len() as f64;
         let mid = depths.len() / 2;
         let depth = *depths.select_nth_unstable_by(mid, f32::total_cmp).1;
         let width = layer.spec.size * camera.focal() / depth;
         if widest.is_none_or(|(w, _)| width > w) {
             widest = Some((width, layer.spec.name.as_str()));
         }
+        let footprint = (width as f64 * width as f64 * layer.spec.length as f64).min(pixels);
+        painted += seen * footprint;
+        if heaviest.is_none_or(|(p, _, _)| seen * footprint > p) {
+            heaviest = Some((seen * footprint, width, i));
+        }
+    }
+    if let Some((_, width, i)) = heaviest
+        && painted > MAX_PAINTED_PIXELS
+    {
+        return Err(scene.error(
+            &[Seg::Key("layer"), Seg::Index(i), Seg::Key("size")],
+            format!(
+                "the strokes would paint about {painted:.1e} pixels, {:.0} times the image over, beyond the {MAX_PAINTED_PIXELS:.0e} a render may paint (layer `{}` has strokes {width:.0} px wide); use a smaller `size` or fewer strokes",
+                painted / pixels,
+                model.layers[i].spec.name
+            ),
+        ));
     }
     if !any_in_frame && model.layers.iter().any(|l| !l.particles.is_empty()) {
         return Err(scene.error(
@@ -851,7 +881,8 @@ fn frame(scene: &Scene, model: &Model, camera: &Camera, show: Show, progress: Pr
         _ => f.canvas.background.iter().filter_map(|c| parse_hex(c)).collect(),
     };
     let ground = parse_hex(&f.canvas.ground).unwrap_or(Vec3::splat(0.7));
-    let size_px = f.canvas.background_size * camera.height as f32 / 1024.0;
+    // At least 2 px: at 16384 × 16 a 10-unit background would otherwise be 9 million dots.
+    let size_px = (f.canvas.background_size * camera.height as f32 / 1024.0).max(2.0);
     let background = if show == Show::Flow { Vec::new() } else { background };
     let mut strokes = paint::background_strokes(
         &view,

@@ -171,3 +171,25 @@ fn views_that_show_nothing_are_refused() {
         &["two.obj", "sub-pixel"],
     );
 }
+
+#[test]
+fn strokes_too_large_to_paint_in_time_are_refused() {
+    let dir = common::scratch("budget-paint");
+    // 1 m strokes on a head: every one covers the image, 30k times over.
+    let big = scene(&dir, "big.toml", "spacing = 0.005", "");
+    assert_refused(
+        &dir,
+        &[
+            "render",
+            "-q",
+            &big,
+            "--width",
+            "1024",
+            "--height",
+            "1280",
+            "--set",
+            "layer.skin.size=1",
+        ],
+        &["--set layer.skin.size=1", "pixels", "5e9", "layer `skin`"],
+    );
+}

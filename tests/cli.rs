@@ -534,16 +534,16 @@ fn inputs_are_told_apart_by_extension() {
     std::fs::write(&stl, "solid x\nendsolid x\n").unwrap();
     let bare = dir.join("head");
     std::fs::write(&bare, "[[mesh]]\nbuiltin = \"head\"\n").unwrap();
-    for command in ["render", "particles", "flow"] {
+    for (command, out) in [("render", "out.png"), ("particles", "out.ply"), ("flow", "out.ply")] {
         assert_refused(
             &[command, stl.to_str().unwrap()],
-            &dir.join("out.png"),
+            &dir.join(out),
             &["mesh.stl", "unsupported format `.stl`", ".toml", ".obj, .gltf, .glb"],
             &[":1:"],
         );
         assert_refused(
             &[command, bare.to_str().unwrap()],
-            &dir.join("out.png"),
+            &dir.join(out),
             &["head: no extension", ".obj, .gltf, .glb"],
             &[],
         );
