@@ -593,15 +593,9 @@ pub fn placement(scene: &Scene, surface: &Surface, i: usize, spec: &LayerSpec) -
         } else if let Some(t) = &m.texture {
             let path = scene.resolve(t);
             let at = [Seg::Key("layer"), Seg::Index(i), Seg::Key("mask"), Seg::Index(k)];
-            let img = crate::brush::read_image(&path, MAX_TEXTURE_SIDE)
-                .map_err(|e| scene.error(&at, format!("mask texture {}: {e}", path.display())))?
-                .to_rgba8();
-            let (width, height) = img.dimensions();
-            Mask::Texture(std::sync::Arc::new(crate::geometry::Texture {
-                width,
-                height,
-                rgba: img.into_raw(),
-            }))
+            let texture = read_mask_texture(&path)
+                .map_err(|e| scene.error(&at, format!("mask texture {}: {e}", path.display())))?;
+            Mask::Texture(std::sync::Arc::new(texture))
         } else if let Some(d) = m.facing {
             Mask::Facing {
                 direction: Vec3::from(d).normalize_or(Vec3::Y),
@@ -623,6 +617,17 @@ pub fn placement(scene: &Scene, surface: &Surface, i: usize, spec: &LayerSpec) -
         density,
         masks,
         size_variation: spec.size_variation,
+    })
+}
+
+/// Reads a mask texture (any format `image` reads, at most `MAX_TEXTURE_SIDE` a side) as RGBA.
+pub fn read_mask_texture(path: &std::path::Path) -> std::result::Result<crate::geometry::Texture, String> {
+    let img = crate::brush::read_image(path, MAX_TEXTURE_SIDE)?.to_rgba8();
+    let (width, height) = img.dimensions();
+    Ok(crate::geometry::Texture {
+        width,
+        height,
+        rgba: img.into_raw(),
     })
 }
 

@@ -1,7 +1,6 @@
 //! Bytes as a brush PNG through `Brush::from_png_file`. Bytes after the first PNG's `IEND` chunk
 //! become its height profile (`NAME.height.png`), so both images and their size check are reached.
-//! The same bytes also go through the decode the mask-texture loader does (`image::open`, then
-//! RGBA8), which the library does not expose on its own.
+//! The same bytes also go through the mask-texture loader (`render::read_mask_texture`).
 #![no_main]
 
 mod common;
@@ -22,7 +21,5 @@ libfuzzer_sys::fuzz_target!(|data: &[u8]| {
         std::fs::write(&height_path, height).expect("write the height profile");
     }
     let _ = impasto::brush::Brush::from_png_file(&path);
-    if let Ok(img) = image::open(&path) {
-        let _ = img.to_rgba8();
-    }
+    let _ = impasto::render::read_mask_texture(&path);
 });
