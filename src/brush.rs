@@ -744,9 +744,15 @@ impl Brush {
 /// drawn more than a few hundred pixels long.
 const MAX_BRUSH_SIDE: u32 = 4096;
 
-/// Decodes an image file of any format `image` reads, guessing the format from its bytes, and
-/// refuses one with a side over `max_side` pixels before decoding it.
+/// Decodes a regular image file of any format `image` reads, guessing the format from its bytes,
+/// and refuses one with a side over `max_side` pixels before decoding it.
 pub(crate) fn read_image(path: &Path, max_side: u32) -> Result<DynamicImage, String> {
+    // A FIFO or device would block or never end: only regular files are images.
+    match std::fs::metadata(path) {
+        Ok(m) if !m.is_file() => return Err("not a regular file".into()),
+        Err(e) => return Err(e.to_string()),
+        Ok(_) => {}
+    }
     let open = || {
         image::ImageReader::open(path)
             .map_err(|e| e.to_string())?

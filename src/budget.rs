@@ -24,8 +24,9 @@ const BYTES_PER_PIXEL: f64 = 120.0;
 pub struct Budget {
     /// Particles in all layers together.
     pub max_particles: u64,
-    /// Bytes the machine can still give (`MemAvailable`); `None` where it cannot be read.
-    pub memory: Option<u64>,
+    /// Bytes the process can still use, and what bounds them as a phrase with `{}` for the
+    /// figure (`MemAvailable`, `ulimit -v`, the cgroup); `None` where none can be read.
+    pub memory: Option<(u64, &'static str)>,
 }
 
 impl Default for Budget {
@@ -52,8 +53,9 @@ impl Budget {
     }
 
     /// Refuses layers whose particles exceed the budget, a layer over the ids' capacity, or a
-    /// render (`pixels` of image) that needs more memory than the machine has.
-    pub fn check(&self, layers: &[LayerDemand], pixels: u64) -> Result<()> {
+    /// render (`pixels` of image, whose size `image_source` sets) that needs more memory than the
+    /// process can have.
+    pub fn check(&self, layers: &[LayerDemand], pixels: u64, image_source: &str) -> Result<()> {
         let per_layer = ((1u64 << crate::seed::ID_RANK_BITS) - 1) as f64;
         for l in layers {
             if l.particles.is_nan() || l.particles > per_layer {
@@ -80,7 +82,7 @@ impl Budget {
                 count(self.max_particles as f64)
             )));
         }
-        let Some(available) = self.memory else {
+        let Some((available, bound)) = self.memory else {
             return Ok(());
         };
         let seeding = layers
@@ -92,24 +94,66 @@ impl Budget {
         let need = seeding.max(image) + kept;
         if need > available as f64 {
             return Err(Error::Budget(format!(
-                "the render needs about {} of memory (image {}, particles {}, seeding {}) and the machine has {} available; use a smaller image or fewer particles",
+                "{image_source}: needs about {} of memory (image {}, particles {}, seeding {}) and {}; use a smaller image or fewer particles",
                 bytes(need),
                 bytes(image),
                 bytes(kept),
                 bytes(seeding),
-                bytes(available as f64)
+                bound.replace("{}", &bytes(available as f64))
             )));
         }
         Ok(())
     }
 }
 
-/// `MemAvailable` from `/proc/meminfo`, in bytes.
-fn available_memory() -> Option<u64> {
-    let info = std::fs::read_to_string("/proc/meminfo").ok()?;
-    let line = info.lines().find(|l| l.starts_with("MemAvailable:"))?;
-    let kb: u64 = line.split_whitespace().nth(1)?.parse().ok()?;
-    Some(kb * 1024)
+/// The memory this process can use, in bytes, and what bounds it: the least of the machine's
+/// `MemAvailable`, the process's address-space limit (`ulimit -v`, less 512 MB for the thread
+/// stacks and allocator arenas it reserves without using) and its cgroup's `memory.max`.
+fn available_memory() -> Option<(u64, &'static str)> {
+    let meminfo = std::fs::read_to_string("/proc/meminfo").ok();
+    let available = meminfo.as_deref().and_then(|info| {
+        let line = info.lines().find(|l| l.starts_with("MemAvailable:"))?;
+        let kb: u64 = line.split_whitespace().nth(1)?.parse().ok()?;
+        Some((kb * 1024, "the machine has {} available"))
+    });
+    let address_space = std::fs::read_to_string("/proc/self/limits").ok().and_then(|limits| {
+        let line = limits.lines().find(|l| l.starts_with("Max address space"))?;
+        let soft: u64 = line["Max address space".len()..]
+            .split_whitespace()
+            .next()?
+            .parse()
+            .ok()?;
+        Some((
+            soft.saturating_sub(512 << 20),
+            "the process may use {} (its address-space limit)",
+        ))
+    });
+    // cgroup v2 (`0::/path`, `memory.max`) or v1 (`N:memory:/path`, `memory.limit_in_bytes`), at the
+    // process's own path and at the root (inside a container the root is the container's).
+    let cgroups = std::fs::read_to_string("/proc/self/cgroup").unwrap_or_default();
+    let mut files = vec![
+        "/sys/fs/cgroup/memory.max".to_string(),
+        "/sys/fs/cgroup/memory/memory.limit_in_bytes".to_string(),
+    ];
+    for line in cgroups.lines() {
+        if let Some(path) = line.strip_prefix("0::") {
+            files.push(format!("/sys/fs/cgroup{}/memory.max", path.trim_end_matches('/')));
+        } else if let Some((_, path)) = line.split_once(":memory:") {
+            files.push(format!(
+                "/sys/fs/cgroup/memory{}/memory.limit_in_bytes",
+                path.trim_end_matches('/')
+            ));
+        }
+    }
+    let cgroup = files
+        .iter()
+        .filter_map(|f| std::fs::read_to_string(f).ok()?.trim().parse::<u64>().ok())
+        .min()
+        .map(|bytes| (bytes, "the process may use {} (its cgroup's memory limit)"));
+    [available, address_space, cgroup]
+        .into_iter()
+        .flatten()
+        .min_by_key(|(bytes, _)| *bytes)
 }
 
 /// A count for people: `12,345,678`, or `3.4e21` beyond what digits help with.
@@ -154,13 +198,19 @@ mod tests {
             max_particles: 1000,
             memory: None,
         };
-        assert!(budget.check(&[layer(600.0), layer(400.0)], 0).is_ok());
-        let e = budget.check(&[layer(600.0), layer(401.0)], 0).unwrap_err().to_string();
+        assert!(budget.check(&[layer(600.0), layer(400.0)], 0, "s.toml:1:1").is_ok());
+        let e = budget
+            .check(&[layer(600.0), layer(401.0)], 0, "s.toml:1:1")
+            .unwrap_err()
+            .to_string();
         assert!(
             e.contains("s.toml:3:1: layer `skin`") && e.contains("1,001 in all") && e.contains("1,000"),
             "{e}"
         );
-        let e = budget.check(&[layer(f64::INFINITY)], 0).unwrap_err().to_string();
+        let e = budget
+            .check(&[layer(f64::INFINITY)], 0, "s.toml:1:1")
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("one layer can hold"), "{e}");
     }
 
@@ -168,15 +218,18 @@ mod tests {
     fn refuses_what_memory_cannot_hold() {
         let budget = Budget {
             max_particles: u64::MAX,
-            memory: Some(1 << 30),
+            memory: Some((1 << 30, "the machine has {} available")),
         };
-        assert!(budget.check(&[layer(100_000.0)], 1024 * 1280).is_ok());
+        assert!(budget.check(&[layer(100_000.0)], 1024 * 1280, "s.toml:1:1").is_ok());
         let e = budget
-            .check(&[layer(100_000.0)], 16384 * 16384)
+            .check(&[layer(100_000.0)], 16384 * 16384, "s.toml:1:1")
             .unwrap_err()
             .to_string();
         assert!(e.contains("memory") && e.contains("image 32.2 GB"), "{e}");
-        let e = budget.check(&[layer(10_000_000.0)], 0).unwrap_err().to_string();
+        let e = budget
+            .check(&[layer(10_000_000.0)], 0, "s.toml:1:1")
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("seeding 3.8 GB"), "{e}");
     }
 

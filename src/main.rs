@@ -363,7 +363,6 @@ fn particles(
             seed.unwrap_or(0),
             &[(source, place)],
             budget,
-            0,
         )?;
         let ps = seeded.remove(0);
         report.push(("mesh".to_string(), seed::stats(&surface, &[], &ps)));
@@ -407,7 +406,6 @@ fn particles(
             scene.file.seed,
             &places,
             budget,
-            0,
         )?;
         for ((_, place), ps) in places.iter().zip(&seeded) {
             let name = &scene.file.layers[place.layer as usize].name;

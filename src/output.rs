@@ -3,7 +3,7 @@
 //! (a device, a FIFO, a read-only file, a symlink).
 
 use std::io::{ErrorKind, Write};
-use std::os::unix::fs::PermissionsExt;
+use std::os::unix::fs::{FileTypeExt, PermissionsExt};
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicU32, Ordering};
 
@@ -312,6 +312,11 @@ fn existing(path: &Path) -> Result<Existing> {
             format!("{named}is read-only (no write permission): not replacing it"),
         ),
         Ok(m) if m.is_file() => Ok(Existing::File(target, m.permissions())),
+        // A socket cannot be opened for writing: refuse it now rather than after the render.
+        Ok(m) if m.file_type().is_socket() => fail(
+            ErrorKind::InvalidInput,
+            format!("{named}is a socket: expected a file, a device or a FIFO"),
+        ),
         Ok(_) => Ok(Existing::Special),
         Err(e) if e.kind() == ErrorKind::NotFound => {
             let folder = match target.parent() {
@@ -383,16 +388,16 @@ fn replace(path: &Path, target: &Path, bytes: &[u8], permissions: Option<std::fs
     })
 }
 
-/// A new file `NAME.<pid>.<n>.tmp` beside `target`, never one that exists already.
+/// A new file `.impasto.<pid>.<n>.tmp` beside `target`, never one that exists already. The name
+/// does not repeat the target's, so any name the folder allows (up to 255 bytes) can be written.
 fn create_temporary(target: &Path) -> std::io::Result<(PathBuf, std::fs::File)> {
     static COUNTER: AtomicU32 = AtomicU32::new(0);
     loop {
-        let mut name = target.file_name().map(|n| n.to_os_string()).unwrap_or_default();
-        name.push(format!(
-            ".{}.{}.tmp",
+        let name = format!(
+            ".impasto.{}.{}.tmp",
             std::process::id(),
             COUNTER.fetch_add(1, Ordering::Relaxed)
-        ));
+        );
         let tmp = target.with_file_name(name);
         match std::fs::OpenOptions::new().write(true).create_new(true).open(&tmp) {
             Err(e) if e.kind() == ErrorKind::AlreadyExists => continue,

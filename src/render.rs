@@ -132,7 +132,8 @@ pub fn prepare_within(scene: &Scene, budget: &Budget, progress: Progress) -> Res
     let mut stages = Stages::start();
     let f = &scene.file;
     let pixels = f.width as u64 * f.height as u64;
-    budget.check(&[], pixels)?;
+    let image_source = scene.locate(&[Seg::Key("width")]);
+    budget.check(&[], pixels, &image_source)?;
     progress("loading meshes");
     let (surface, up) = load_surface(scene)?;
     let front = if up == Vec3::Z { -Vec3::Y } else { Vec3::Z };
@@ -153,7 +154,14 @@ pub fn prepare_within(scene: &Scene, budget: &Budget, progress: Progress) -> Res
         .enumerate()
         .map(|(i, spec)| Ok((layer_source(scene, i), placement(scene, &surface, i, spec)?)))
         .collect::<Result<Vec<_>>>()?;
-    let plans = plan_within(&surface, curvature.as_deref(), f.seed, &places, budget, pixels)?;
+    let plans = plan_within(
+        &surface,
+        curvature.as_deref(),
+        f.seed,
+        &places,
+        budget,
+        (pixels, &image_source),
+    )?;
     stages.lap("load");
 
     progress("building BVH");
@@ -223,7 +231,7 @@ pub fn prepare_within(scene: &Scene, budget: &Budget, progress: Progress) -> Res
 }
 
 /// Seeds layers (each with the source of its count, for errors) after checking their planned
-/// particles and memory against `budget`; `pixels` is the image the particles will be painted on.
+/// particles and memory against `budget`, for `impasto particles` (which paints nothing).
 pub fn seed_within(
     surface: &Surface,
     adjacency: &Adjacency,
@@ -231,9 +239,9 @@ pub fn seed_within(
     seed_value: u64,
     places: &[(String, Placement)],
     budget: &Budget,
-    pixels: u64,
 ) -> Result<Vec<Vec<Particle>>> {
-    let plans = plan_within(surface, curvature, seed_value, places, budget, pixels)?;
+    let source = places.first().map_or("", |(s, _)| s.as_str());
+    let plans = plan_within(surface, curvature, seed_value, places, budget, (0, source))?;
     Ok(seed_plans(surface, adjacency, curvature, seed_value, places, plans))
 }
 
@@ -245,7 +253,7 @@ fn plan_within(
     seed_value: u64,
     places: &[(String, Placement)],
     budget: &Budget,
-    pixels: u64,
+    (pixels, image_source): (u64, &str),
 ) -> Result<Vec<seed::LayerPlan>> {
     let plans: Vec<seed::LayerPlan> = places
         .iter()
@@ -260,7 +268,7 @@ fn plan_within(
             candidates: plan.candidates(),
         })
         .collect();
-    budget.check(&demands, pixels)?;
+    budget.check(&demands, pixels, image_source)?;
     Ok(plans)
 }
 
@@ -593,6 +601,12 @@ pub fn placement(scene: &Scene, surface: &Surface, i: usize, spec: &LayerSpec) -
         } else if let Some(t) = &m.texture {
             let path = scene.resolve(t);
             let at = [Seg::Key("layer"), Seg::Index(i), Seg::Key("mask"), Seg::Index(k)];
+            if surface.uvs.is_empty() {
+                return Err(scene.error(
+                    &at,
+                    "a texture mask is looked up with the mesh's UVs, and the model has none (the built-in head has none); use a region, `facing` or `curvature` mask",
+                ));
+            }
             let texture = read_mask_texture(&path)
                 .map_err(|e| scene.error(&at, format!("mask texture {}: {e}", path.display())))?;
             Mask::Texture(std::sync::Arc::new(texture))

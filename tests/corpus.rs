@@ -327,6 +327,14 @@ fn generate(rule: &str, dir: &Path) -> Result<(), String> {
         return Err("expected RULE:N:FILE".into());
     };
     let n: usize = n.parse().map_err(|e| format!("N: {e}"))?;
+    if *kind == "fifo" {
+        // A FIFO no one writes: a reader that opens it blocks, so it must be refused unopened.
+        let made = Command::new("mkfifo")
+            .arg(dir.join(file))
+            .status()
+            .map_err(|e| e.to_string())?;
+        return made.success().then_some(()).ok_or_else(|| "mkfifo failed".to_string());
+    }
     let text = match *kind {
         "obj-groups" => obj_groups(n),
         "obj-repeated-triangle" => obj_repeated_triangle(n),
