@@ -16,6 +16,26 @@ use crate::head;
 /// Neutral clay for meshes that bring no colour of their own.
 const CLAY: Vec3 = Vec3::new(0.55, 0.42, 0.33);
 
+/// The most triangles one mesh file may place, counted before any is read: the largest real head
+/// we test has 1.75M, and a 200x repeated primitive on 100 nodes (79M) aborted allocating.
+pub const MAX_TRIANGLES: u64 = 20_000_000;
+
+/// Refuses `count` triangles when they are over `MAX_TRIANGLES`.
+fn check_triangle_budget(path: &Path, count: u64) -> Result<()> {
+    if count > MAX_TRIANGLES {
+        return Err(Error::mesh(
+            path,
+            format!("the file places {count} triangles: the limit is {MAX_TRIANGLES}"),
+        ));
+    }
+    Ok(())
+}
+
+/// A text file's content without the UTF-8 byte order mark that Windows exporters write.
+fn strip_bom(text: &str) -> &str {
+    text.strip_prefix('\u{FEFF}').unwrap_or(text)
+}
+
 /// Loads a mesh file by its extension. Each returned item is one placed object: its name,
 /// its model matrix within the file (glTF node transforms; identity for OBJ) and its data.
 pub fn load_mesh_file(path: &Path) -> Result<Vec<(String, Mat4, MeshData)>> {
@@ -75,12 +95,14 @@ pub fn builtin_head(cell: f32) -> MeshData {
 
 /// OBJ: every object/group becomes a part; `Kd` from the material library gives its colour.
 ///
-/// The file is read as bytes and decoded lossily, so Latin-1 names and comments load. A material
-/// library that is missing leaves the parts clay-coloured (exports often leave it behind); one
-/// that is there must parse.
+/// The file is read as bytes and decoded lossily, so Latin-1 names and comments load; a leading
+/// byte order mark is dropped. A material library that is missing leaves the parts clay-coloured
+/// (exports often leave it behind); one that is there must parse. `Kd` above 1 (some exporters
+/// write it) is clamped to 1.
 pub fn load_obj(path: &Path) -> Result<MeshData> {
     let bytes = read_regular(path, u64::MAX).map_err(|e| Error::io(path, e))?;
     let text = String::from_utf8_lossy(&bytes);
+    let text = strip_bom(&text);
     let dir = path.parent().unwrap_or(Path::new("."));
     let mtl_error: RefCell<Option<Error>> = RefCell::new(None);
     let load_mtl = |lib: &Path| {
@@ -91,21 +113,20 @@ pub fn load_obj(path: &Path) -> Result<MeshData> {
             Err(tobj::LoadError::MaterialParseError)
         })
     };
-    if let Some((line, what)) = find_bad_obj_line(&text) {
-        return Err(Error::mesh(path, format!("line {line}: {what}")));
-    }
+    let triangles = scan_obj(text).map_err(|(line, what)| Error::mesh(path, format!("line {line}: {what}")))?;
+    check_triangle_budget(path, triangles)?;
     let parsed = tobj::load_obj_buf(&mut text.as_bytes(), &OBJ_OPTIONS, load_mtl);
     if let Some(e) = mtl_error.into_inner() {
         return Err(e);
     }
-    let (models, materials) = parsed.map_err(|e| obj_error(path, &text, e))?;
+    let (models, materials) = parsed.map_err(|e| obj_error(path, text, e))?;
     let materials = materials.unwrap_or_default();
     let finite = |v: &[f32]| v.iter().all(|x| x.is_finite());
     if !models.iter().all(|m| {
         let m = &m.mesh;
         finite(&m.positions) && finite(&m.normals) && finite(&m.texcoords) && finite(&m.vertex_color)
     }) {
-        let at = find_non_finite_line(&text).map_or(String::new(), |l| format!("line {l}: "));
+        let at = find_non_finite_line(text).map_or(String::new(), |l| format!("line {l}: "));
         return Err(Error::mesh(
             path,
             format!("{at}vertex data must be finite numbers (f32 reaches about 3.4e38)"),
@@ -120,7 +141,7 @@ pub fn load_obj(path: &Path) -> Result<MeshData> {
             .material_id
             .and_then(|i| materials.get(i))
             .and_then(|mat| mat.diffuse)
-            .map(Vec3::from)
+            .map(|kd| Vec3::from(kd).min(Vec3::ONE))
             .unwrap_or(CLAY);
         let name = if model.name.is_empty() || model.name == "unnamed_object" {
             stem(path)
@@ -174,13 +195,14 @@ fn load_mtl(file: &Path) -> std::result::Result<tobj::MTLLoadResult, String> {
         Err(e) => return Err(e.to_string()),
     };
     let text = String::from_utf8_lossy(&bytes);
-    if let Some((line, what)) = find_bad_mtl_line(&text) {
+    let text = strip_bom(&text);
+    if let Some((line, what)) = find_bad_mtl_line(text) {
         return Err(format!("line {line}: {what}"));
     }
     let result = tobj::load_mtl_buf(&mut text.as_bytes());
     if let Err(e) = &result {
         let fails = |prefix: &str| tobj::load_mtl_buf(&mut prefix.as_bytes()).is_err();
-        return Err(match first_failing_line(&text, fails) {
+        return Err(match first_failing_line(text, fails) {
             Some(line) => format!("line {line}: {e}"),
             None => e.to_string(),
         });
@@ -188,8 +210,8 @@ fn load_mtl(file: &Path) -> std::result::Result<tobj::MTLLoadResult, String> {
     Ok(result)
 }
 
-/// Points (`f 1`) and lines (`l 1 2`, `f 1 2`) are dropped: triangulated they would put one or two
-/// indices into the triangle list and shift every triangle after them.
+/// Lines (`l 1 2`) are dropped: triangulated they would put two indices into the triangle list
+/// and shift every triangle after them. Faces of one or two vertices are refused by `scan_obj`.
 const OBJ_OPTIONS: tobj::LoadOptions = tobj::LoadOptions {
     triangulate: true,
     single_index: true,
@@ -241,11 +263,13 @@ fn first_failing_line(text: &str, fails: impl Fn(&str) -> bool) -> Option<usize>
 }
 
 /// Scans OBJ text for the first line tobj rejects (with its rules: `vt` needs two numbers, a `v`
-/// may carry a `w` or an RGB colour; faces of one or two vertices are ignored) and for face
-/// references to vertices not defined above, which tobj may wrap around: returns (1-based line,
-/// problem). It costs about a fifth of tobj's own parse.
-fn find_bad_obj_line(text: &str) -> Option<(usize, String)> {
+/// may carry a `w` or an RGB colour), for faces of fewer than three vertices (tobj drops them
+/// silently) and for face references to vertices not defined above, which tobj may wrap around:
+/// the (1-based line, problem) of the first, or else the number of triangles the faces make (a
+/// face of k vertices makes k - 2). It costs about a fifth of tobj's own parse.
+fn scan_obj(text: &str) -> std::result::Result<u64, (usize, String)> {
     let (mut nv, mut nt, mut nn) = (0i64, 0i64, 0i64);
+    let mut triangles = 0u64;
     let number = |w: &&str| w.parse::<f32>().is_ok();
     // One buffer for every line's words: a fresh Vec per line made this scan cost as much as tobj.
     let mut args: Vec<&str> = Vec::new();
@@ -273,7 +297,10 @@ fn find_bad_obj_line(text: &str) -> Option<(usize, String)> {
             "vt" if !numbers(2) => Some("expected `vt u v` with two numbers".to_string()),
             "vn" if !numbers(3) => Some("expected `vn x y z` with three numbers".to_string()),
             "usemtl" if args.is_empty() => Some("`usemtl` needs a material name".to_string()),
-            "f" if args.is_empty() => Some("a face needs at least 3 vertices, found none".to_string()),
+            "f" if args.len() < 3 => Some(format!(
+                "a face needs at least 3 vertices, found {}",
+                ["none", "1", "2"][args.len()]
+            )),
             "f" | "l" => args.iter().find_map(|a| {
                 let mut refs = a.split('/');
                 let first = [refs.next(), refs.next(), refs.next()];
@@ -290,8 +317,8 @@ fn find_bad_obj_line(text: &str) -> Option<(usize, String)> {
                     .find_map(|(r, (count, what))| match r.parse::<i64>() {
                         _ if r.is_empty() => None,
                         Err(_) => Some(format!("`{a}` is not a face vertex reference")),
-                        // Lines and points are skipped unchecked, as tobj skips them.
-                        Ok(_) if tag == "l" || args.len() < 3 => None,
+                        // Lines are skipped unchecked, as tobj skips them.
+                        Ok(_) if tag == "l" => None,
                         Ok(k) if (k > 0 && k <= count) || (k < 0 && -k <= count) => None,
                         Ok(k) => Some(format!("face refers to {what} {k}, but only {count} are defined above")),
                     })
@@ -299,25 +326,49 @@ fn find_bad_obj_line(text: &str) -> Option<(usize, String)> {
             _ => None,
         };
         if let Some(p) = problem {
-            return Some((i + 1, p));
+            return Err((i + 1, p));
         }
         match tag {
             "v" => nv += 1,
             "vt" => nt += 1,
             "vn" => nn += 1,
+            "f" => triangles += args.len() as u64 - 2,
             _ => {}
         }
     }
-    None
+    Ok(triangles)
 }
 
 /// The first colour line (`Ka`, `Kd`, `Ks`, `Ke`) of a material library with fewer than three
-/// words: tobj panics on those instead of refusing them.
+/// words (tobj panics on those instead of refusing them), or a `Kd` that is not finite or is
+/// negative (`nan` and `1e39` read as NaN and infinity and would paint NaN).
 fn find_bad_mtl_line(text: &str) -> Option<(usize, String)> {
+    let mut material = None;
     text.lines().enumerate().find_map(|(i, line)| {
         let mut words = line.split_whitespace();
-        let tag = words.next().filter(|t| matches!(*t, "Ka" | "Kd" | "Ks" | "Ke"))?;
-        (words.count() < 3).then(|| (i + 1, format!("expected `{tag} r g b` with three numbers")))
+        let tag = words.next()?;
+        if tag == "newmtl" {
+            material = words.next();
+            return None;
+        }
+        if !matches!(tag, "Ka" | "Kd" | "Ks" | "Ke") {
+            return None;
+        }
+        let args: Vec<&str> = words.collect();
+        if args.len() < 3 {
+            return Some((i + 1, format!("expected `{tag} r g b` with three numbers")));
+        }
+        let bad = |w: &&&str| w.parse::<f32>().is_ok_and(|x| !x.is_finite() || x < 0.0);
+        let found = args[..3].iter().find(bad).filter(|_| tag == "Kd")?;
+        let whose = material.map_or(String::new(), |m| format!(" (material `{m}`)"));
+        let beyond = match found.parse::<f32>() {
+            Ok(x) if x.is_infinite() => ", beyond f32 (about 3.4e38)",
+            _ => "",
+        };
+        Some((
+            i + 1,
+            format!("Kd{whose} must be 0..1 per channel, found `{found}`{beyond}"),
+        ))
     })
 }
 
@@ -378,8 +429,10 @@ pub fn load_gltf(path: &Path) -> Result<Vec<(String, Mat4, MeshData)>> {
     let Some(scene) = scene else {
         return Err(Error::mesh(path, "glTF file has no scene"));
     };
+    check_materials(path, &doc)?;
     let mut out = Vec::new();
     let nodes = scene_tree(path, &doc, &scene)?;
+    count_scene_triangles(path, &nodes)?;
     let mut worlds: Vec<Mat4> = Vec::with_capacity(nodes.len());
     for (node, parent) in &nodes {
         let local = node_matrix(path, node)?;
@@ -403,6 +456,89 @@ pub fn load_gltf(path: &Path) -> Result<Vec<(String, Mat4, MeshData)>> {
         }
     }
     Ok(out)
+}
+
+/// The triangles a primitive makes from its index (or vertex) count, by its mode; `None` for
+/// points and lines, which are skipped.
+fn primitive_triangles(prim: &gltf::Primitive) -> Option<u64> {
+    use gltf::mesh::Mode;
+    let count = prim
+        .indices()
+        .or_else(|| prim.get(&gltf::Semantic::Positions))
+        .map_or(0, |a| a.count() as u64);
+    match prim.mode() {
+        Mode::Triangles => Some(count / 3),
+        Mode::TriangleStrip | Mode::TriangleFan => Some(count.saturating_sub(2)),
+        _ => None,
+    }
+}
+
+fn mode_name(mode: gltf::mesh::Mode) -> &'static str {
+    use gltf::mesh::Mode;
+    match mode {
+        Mode::Points => "POINTS",
+        Mode::Lines => "LINES",
+        Mode::LineLoop => "LINE_LOOP",
+        Mode::LineStrip => "LINE_STRIP",
+        Mode::Triangles => "TRIANGLES",
+        Mode::TriangleStrip => "TRIANGLE_STRIP",
+        Mode::TriangleFan => "TRIANGLE_FAN",
+    }
+}
+
+/// Counts the triangles the scene's mesh nodes place, from the accessor counts alone, and refuses
+/// over `MAX_TRIANGLES` before any primitive is read; a scene of points and lines only is refused
+/// naming the modes it has.
+fn count_scene_triangles(path: &Path, nodes: &[(gltf::Node, Option<usize>)]) -> Result<()> {
+    let mut triangles = 0u64;
+    let mut has_triangle_primitive = false;
+    let mut skipped: Vec<&str> = Vec::new();
+    for prim in nodes.iter().filter_map(|(n, _)| n.mesh()).flat_map(|m| m.primitives()) {
+        match primitive_triangles(&prim) {
+            Some(n) => {
+                has_triangle_primitive = true;
+                triangles = triangles.saturating_add(n);
+            }
+            None => {
+                let name = mode_name(prim.mode());
+                if !skipped.contains(&name) {
+                    skipped.push(name);
+                }
+            }
+        }
+    }
+    if !has_triangle_primitive && !skipped.is_empty() {
+        return Err(Error::mesh(
+            path,
+            format!(
+                "the scene has only {} primitives: expected TRIANGLES, TRIANGLE_STRIP or TRIANGLE_FAN",
+                skipped.join(", ")
+            ),
+        ));
+    }
+    check_triangle_budget(path, triangles)
+}
+
+/// Every material's base colour factor is finite and not negative; above 1 is clamped where it
+/// is used, as exporters write such factors.
+fn check_materials(path: &Path, doc: &gltf::Document) -> Result<()> {
+    for material in doc.materials() {
+        let f = material.pbr_metallic_roughness().base_color_factor();
+        if f.iter().any(|x| !x.is_finite() || *x < 0.0) {
+            let label = format!(
+                "material {}{}",
+                material.index().map_or("(default)".to_string(), |i| i.to_string()),
+                quoted_name(material.name())
+            );
+            return Err(Error::mesh(
+                path,
+                format!(
+                    "{label}: baseColorFactor is {f:?}: expected finite values, 0..1 per channel (f32 reaches about 3.4e38)"
+                ),
+            ));
+        }
+    }
+    Ok(())
 }
 
 /// Splits a GLB into its JSON and binary chunk after checking the container; any other file is
@@ -476,8 +612,10 @@ const GLB_JSON: usize = 0x4E4F_534A;
 const GLB_BIN: usize = 0x004E_4942;
 
 /// What the gltf crate needs before it parses and validates the JSON: glTF 2.0 (1.0 and assets
-/// that need a newer glTF would fail the 2.0 schema with a less useful message) and POSITION
-/// accessor indices in range (its validation indexes the accessors with them and panics).
+/// that need a newer glTF would fail the 2.0 schema with a less useful message), POSITION
+/// accessor indices in range (its validation indexes the accessors with them and panics), an
+/// image source for every image (the crate unwraps it) and nodes with a matrix or TRS, not both
+/// (the crate silently uses the matrix).
 fn check_json(path: &Path, json: &[u8]) -> Result<()> {
     let root: gltf::json::Value =
         gltf::json::deserialize::from_slice(json).map_err(|e| Error::mesh(path, format!("glTF JSON: {e}")))?;
@@ -512,6 +650,33 @@ fn check_json(path: &Path, json: &[u8]) -> Result<()> {
                     format!("mesh {m} primitive {k}: POSITION is accessor {a}, but there are {accessors} accessors"),
                 ));
             }
+        }
+    }
+    let images = root["images"].as_array().into_iter().flatten().enumerate();
+    for (i, image) in images {
+        if image.get("uri").is_none() && image.get("bufferView").is_none() {
+            return Err(Error::mesh(
+                path,
+                format!(
+                    "image {i}{} has neither `uri` nor `bufferView`: expected one of them",
+                    quoted_name(image["name"].as_str())
+                ),
+            ));
+        }
+    }
+    let nodes = root["nodes"].as_array().into_iter().flatten().enumerate();
+    for (i, node) in nodes {
+        let trs = ["translation", "rotation", "scale"]
+            .into_iter()
+            .find(|k| node.get(k).is_some());
+        if let Some(trs) = trs.filter(|_| node.get("matrix").is_some()) {
+            return Err(Error::mesh(
+                path,
+                format!(
+                    "node {i}{} has both `matrix` and `{trs}`: glTF allows one or the other",
+                    quoted_name(node["name"].as_str())
+                ),
+            ));
         }
     }
     Ok(())
@@ -808,7 +973,7 @@ fn load_gltf_mesh(
     let several = mesh.primitives().len() > 1;
     let mut data = MeshData::new(Vec::new());
     for (k, prim) in mesh.primitives().enumerate() {
-        if prim.mode() != gltf::mesh::Mode::Triangles {
+        if primitive_triangles(&prim).is_none() {
             continue;
         }
         let at = format!("{} primitive {k}", mesh_label(mesh));
@@ -844,10 +1009,20 @@ fn load_gltf_mesh(
             }
             None => vertices,
         };
-        if index_count % 3 != 0 {
+        let mode = prim.mode();
+        if mode == gltf::mesh::Mode::Triangles && index_count % 3 != 0 {
             return Err(Error::mesh(
                 path,
                 format!("{at} has {index_count} vertex indices: triangles need a multiple of 3"),
+            ));
+        }
+        if index_count < 3 {
+            return Err(Error::mesh(
+                path,
+                format!(
+                    "{at} has {index_count} vertex indices: a {} needs at least 3",
+                    mode_name(mode)
+                ),
             ));
         }
         // The accessors are checked, so the reader finds every one the primitive has.
@@ -902,11 +1077,26 @@ fn load_gltf_mesh(
         };
         data.parts.push(Part {
             name,
-            base_color: Vec3::new(f[0], f[1], f[2]),
+            base_color: Vec3::new(f[0], f[1], f[2]).min(Vec3::ONE),
             texture,
         });
         let part = (data.parts.len() - 1) as u32;
-        let tris = indices.chunks_exact(3).map(|c| [c[0], c[1], c[2]]);
+        let tris: Vec<[u32; 3]> = match mode {
+            // Strip triangle i is (i, i+1, i+2), odd ones flipped to keep the winding.
+            gltf::mesh::Mode::TriangleStrip => indices
+                .windows(3)
+                .enumerate()
+                .map(|(i, w)| {
+                    if i % 2 == 0 {
+                        [w[0], w[1], w[2]]
+                    } else {
+                        [w[1], w[0], w[2]]
+                    }
+                })
+                .collect(),
+            gltf::mesh::Mode::TriangleFan => indices.windows(2).skip(1).map(|w| [indices[0], w[0], w[1]]).collect(),
+            _ => indices.chunks_exact(3).map(|c| [c[0], c[1], c[2]]).collect(),
+        };
         let vertices = Vertices {
             positions: &positions,
             normals: normals.as_deref(),
@@ -1085,11 +1275,14 @@ mod tests {
     #[test]
     fn bad_obj_lines_are_located() {
         let text = "v 0 0 0\nv 1 0 0\nv 0 1\nf 1 2 3\n";
-        assert_eq!(find_bad_obj_line(text).map(|(l, _)| l), Some(3));
+        assert_eq!(scan_obj(text).map_err(|(l, _)| l), Err(3));
         let text = "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 4\n";
-        let (line, what) = find_bad_obj_line(text).unwrap();
+        let (line, what) = scan_obj(text).unwrap_err();
         assert_eq!(line, 4);
         assert!(what.contains("vertex 4"), "{what}");
-        assert_eq!(find_bad_obj_line("v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n"), None);
+        assert_eq!(
+            scan_obj("v 0 0 0\nv 1 0 0\nv 0 1 0\nv 1 1 0\nf 1 2 3\nf 1 2 4 3\n"),
+            Ok(3)
+        );
     }
 }

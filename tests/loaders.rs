@@ -13,12 +13,14 @@ use impasto::geometry::Surface;
 use impasto::load::load_mesh_file;
 use serde_json::{Value, json};
 
+/// VEC3 float positions as little-endian bytes.
+fn positions_bin(points: &[[f32; 3]]) -> Vec<u8> {
+    points.iter().flatten().flat_map(|x| x.to_le_bytes()).collect()
+}
+
 /// A triangle's buffer: three VEC3 float positions (36 bytes), three u16 indices (6), 2 bytes pad.
 fn triangle_bin() -> Vec<u8> {
-    let mut bin = Vec::new();
-    for p in [[0.0f32, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]] {
-        bin.extend(p.iter().flat_map(|x| x.to_le_bytes()));
-    }
+    let mut bin = positions_bin(&[[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]]);
     bin.extend([0u16, 1, 2].iter().flat_map(|i| i.to_le_bytes()));
     bin.extend([0, 0]);
     bin
@@ -412,6 +414,13 @@ fn obj_parse_errors_name_their_line() {
         ("w_zero.obj", "v 1 1 1 0\n", "line 5", "w = 0"),
         ("five_numbers.obj", "v 1 1 1 1 1\n", "line 5", "found 5 numbers"),
         ("empty_face.obj", "f\n", "line 5", "at least 3 vertices"),
+        ("one_vertex_face.obj", "f 1\n", "line 5", "at least 3 vertices, found 1"),
+        (
+            "two_vertex_face.obj",
+            "f 1 2\n",
+            "line 5",
+            "at least 3 vertices, found 2",
+        ),
         ("face_zero.obj", "f 0 1 2\n", "line 5", "vertex 0"),
         ("face_far.obj", "f 1 2 4\n", "line 5", "vertex 4"),
         ("face_text.obj", "f 1 2 x\n", "line 5", "`x`"),
@@ -446,15 +455,15 @@ fn obj_parse_errors_name_their_line() {
     assert!(e.contains("broken.mtl: line 2: expected `Kd r g b`"), "{e}");
 }
 
-/// `l` lines and two-vertex faces are lines, not triangles: they once put two indices into the
-/// triangle list and shifted every triangle after them.
+/// `l` lines and `p` points are not triangles: lines once put two indices into the triangle list
+/// and shifted every triangle after them.
 #[test]
 fn obj_lines_and_points_are_skipped() {
     let dir = common::scratch("loaders-obj-lines-points");
     let path = dir.join("lines.obj");
     std::fs::write(
         &path,
-        "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 1 1 0\nf 1 2 3\nl 1 4\nf 2 4\nf 4\nf 2 4 3\n",
+        "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 1 1 0\nf 1 2 3\nl 1 4\nl 2 4 3\np 4\nf 2 4 3\n",
     )
     .unwrap();
     let s = Surface::assemble(load_mesh_file(&path).unwrap());
@@ -562,4 +571,134 @@ fn every_shared_mesh_loads() {
         );
         assert!(!s.triangles.is_empty(), "{name}");
     }
+}
+
+#[test]
+fn gltf_image_without_source_and_node_with_matrix_and_trs_are_refused() {
+    let dir = common::scratch("loaders-image-no-source");
+    let mut gltf = triangle_gltf();
+    gltf["images"] = json!([{}]);
+    gltf["textures"] = json!([{"source": 0}]);
+    gltf["materials"] = json!([{"pbrMetallicRoughness": {"baseColorTexture": {"index": 0}}}]);
+    gltf["meshes"][0]["primitives"][0]["material"] = json!(0);
+    refused(
+        &write_gltf(&dir, "no_source.gltf", &gltf),
+        &["image 0", "neither `uri` nor `bufferView`"],
+    );
+    // The spec forbids a matrix beside TRS; the crate would silently use the matrix.
+    let mut gltf = triangle_gltf();
+    gltf["nodes"][0]["matrix"] = json!([1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1]);
+    gltf["nodes"][0]["scale"] = json!([2, 2, 2]);
+    refused(
+        &write_gltf(&dir, "both.gltf", &gltf),
+        &["node 0", "`matrix` and `scale`"],
+    );
+}
+
+/// 201 nodes of a mesh of 100 primitives of 1000 triangles: 20.1M triangles, refused from the
+/// accessor counts before any is read.
+#[test]
+fn gltf_triangle_budget_is_counted_before_reading() {
+    let dir = common::scratch("loaders-gltf-budget");
+    let mut bin = positions_bin(&[[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]]);
+    bin.extend((0..3000u16).flat_map(|i| (i % 3).to_le_bytes()));
+    let mut gltf = triangle_gltf();
+    gltf["buffers"][0] = json!({"uri": "big.bin", "byteLength": bin.len()});
+    gltf["bufferViews"][1]["byteLength"] = json!(6000);
+    gltf["accessors"][1]["count"] = json!(3000);
+    let primitive = gltf["meshes"][0]["primitives"][0].clone();
+    gltf["meshes"][0]["primitives"] = json!(vec![primitive; 100]);
+    gltf["nodes"] = json!(vec![json!({"mesh": 0}); 201]);
+    gltf["scenes"][0]["nodes"] = json!((0..201).collect::<Vec<_>>());
+    std::fs::write(dir.join("big.bin"), &bin).unwrap();
+    let path = dir.join("budget.gltf");
+    std::fs::write(&path, serde_json::to_vec(&gltf).unwrap()).unwrap();
+    refused(&path, &["20100000 triangles", "limit is 20000000"]);
+}
+
+/// One polygon of 20,000,004 vertices makes 20,000,002 triangles (k - 2), just over the limit.
+#[test]
+fn obj_triangle_budget_is_counted_before_parsing() {
+    let dir = common::scratch("loaders-obj-budget");
+    let path = dir.join("budget.obj");
+    let mut text = String::from("v 0 0 0\nv 1 0 0\nv 0 1 0\nf");
+    text.push_str(&" 1 2 3".repeat(6_666_668));
+    text.push('\n');
+    std::fs::write(&path, text).unwrap();
+    refused(&path, &["20000002 triangles", "limit is 20000000"]);
+}
+
+#[test]
+fn non_finite_or_negative_colours_are_refused_and_bright_ones_clamped() {
+    let dir = common::scratch("loaders-colours");
+    let obj = "mtllib c.mtl\nusemtl a\nv 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n";
+    let path = dir.join("colour.obj");
+    std::fs::write(&path, obj).unwrap();
+    for (kd, found) in [("nan 0 0", "`nan`"), ("1e39 0.5 0", "beyond f32"), ("0.5 -4 2", "`-4`")] {
+        std::fs::write(dir.join("c.mtl"), format!("newmtl a\nKd {kd}\n")).unwrap();
+        refused(&path, &["c.mtl: line 2", "material `a`", "0..1 per channel", found]);
+    }
+    std::fs::write(dir.join("c.mtl"), "newmtl a\nKd 2 0.5 0\n").unwrap();
+    let s = Surface::assemble(load_mesh_file(&path).unwrap());
+    assert_eq!(s.parts[0].base_color, Vec3::new(1.0, 0.5, 0.0));
+
+    let mut gltf = triangle_gltf();
+    gltf["materials"] = json!([{"name": "hot", "pbrMetallicRoughness": {"baseColorFactor": [1e39, 2, -1, 1]}}]);
+    gltf["meshes"][0]["primitives"][0]["material"] = json!(0);
+    refused(
+        &write_gltf(&dir, "inf.gltf", &gltf),
+        &["material 0 (`hot`)", "baseColorFactor"],
+    );
+    gltf["materials"][0]["pbrMetallicRoughness"]["baseColorFactor"] = json!([2, 0.5, 0, 1]);
+    let s = Surface::assemble(load_mesh_file(&write_gltf(&dir, "bright.gltf", &gltf)).unwrap());
+    assert_eq!(s.parts[0].base_color, Vec3::new(1.0, 0.5, 0.0));
+}
+
+#[test]
+fn obj_with_a_byte_order_mark_keeps_its_first_line() {
+    let dir = common::scratch("loaders-bom");
+    let path = dir.join("bom.obj");
+    std::fs::write(&path, "\u{FEFF}v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n").unwrap();
+    let s = Surface::assemble(load_mesh_file(&path).unwrap());
+    assert_eq!(s.triangles.len(), 1);
+}
+
+/// Four vertices in a square: as a strip (0 1 2, 2 1 3) and as a fan (0 1 2, 0 2 3) both make
+/// two triangles covering it; points alone are refused naming their mode.
+#[test]
+fn gltf_strips_and_fans_become_triangles() {
+    let dir = common::scratch("loaders-strip-fan");
+    let bin = positions_bin(&[[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [1.0, 1.0, 0.0]]);
+    let mut gltf = triangle_gltf();
+    gltf["buffers"][0] =
+        json!({"uri": format!("data:application/octet-stream;base64,{}", base64(&bin)), "byteLength": 48});
+    gltf["bufferViews"] = json!([{"buffer": 0, "byteOffset": 0, "byteLength": 48}]);
+    gltf["accessors"] = json!([{"bufferView": 0, "componentType": 5126, "count": 4, "type": "VEC3",
+        "min": [0.0, 0.0, 0.0], "max": [1.0, 1.0, 0.0]}]);
+    gltf["meshes"][0]["primitives"] = json!([{"attributes": {"POSITION": 0}, "mode": 5}]);
+    let path = dir.join("strip.gltf");
+    std::fs::write(&path, serde_json::to_vec(&gltf).unwrap()).unwrap();
+    let s = Surface::assemble(load_mesh_file(&path).unwrap());
+    assert_eq!(s.triangles.len(), 2);
+    let area: f32 = (0..2)
+        .map(|t| s.corners(t))
+        .map(|[a, b, c]| (b - a).cross(c - a).length() / 2.0)
+        .sum();
+    assert!((area - 1.0).abs() < 1e-6, "the strip covers the square: {area}");
+    // A fan of the square's corners in order round it.
+    let fan = positions_bin(&[[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [1.0, 1.0, 0.0], [0.0, 1.0, 0.0]]);
+    gltf["buffers"][0]["uri"] = json!(format!("data:application/octet-stream;base64,{}", base64(&fan)));
+    gltf["meshes"][0]["primitives"][0]["mode"] = json!(6);
+    std::fs::write(&path, serde_json::to_vec(&gltf).unwrap()).unwrap();
+    let s = Surface::assemble(load_mesh_file(&path).unwrap());
+    let area: f32 = (0..s.triangles.len())
+        .map(|t| s.corners(t))
+        .map(|[a, b, c]| (b - a).cross(c - a).length() / 2.0)
+        .sum();
+    assert_eq!(s.triangles.len(), 2);
+    assert!((area - 1.0).abs() < 1e-6, "the fan covers the square: {area}");
+    gltf["meshes"][0]["primitives"][0]["mode"] = json!(0);
+    let points = dir.join("points.gltf");
+    std::fs::write(&points, serde_json::to_vec(&gltf).unwrap()).unwrap();
+    refused(&points, &["only POINTS primitives"]);
 }
