@@ -34,13 +34,13 @@ enum Command {
         #[arg(short, long)]
         output: PathBuf,
         /// Image width in pixels, 16..16384 (default: the scene's, 1024).
-        #[arg(long)]
+        #[arg(long, allow_negative_numbers = true)]
         width: Option<u32>,
         /// Image height in pixels, 16..16384 (default: the scene's, 1280).
-        #[arg(long)]
+        #[arg(long, allow_negative_numbers = true)]
         height: Option<u32>,
         /// Random seed: the same seed gives the same image.
-        #[arg(long)]
+        #[arg(long, allow_negative_numbers = true)]
         seed: Option<u64>,
         /// Override a scene key: KEY=VALUE (repeatable).
         #[arg(long = "set", value_name = "KEY=VALUE")]
@@ -59,10 +59,10 @@ enum Command {
         #[arg(long, default_value = "paint", value_parser = ["paint", "flow"])]
         show: String,
         /// Worker threads, up to 256 or the core count (default or 0: all cores). The image does not depend on it.
-        #[arg(long)]
+        #[arg(long, allow_negative_numbers = true)]
         threads: Option<usize>,
         /// Refuse scenes that would seed more particles than this, in all layers together.
-        #[arg(long, value_name = "N", default_value_t = impasto::budget::DEFAULT_MAX_PARTICLES)]
+        #[arg(long, value_name = "N", allow_negative_numbers = true, default_value_t = impasto::budget::DEFAULT_MAX_PARTICLES)]
         max_particles: u64,
         /// No progress display and no summary.
         #[arg(short, long)]
@@ -82,12 +82,12 @@ enum Command {
         #[arg(long)]
         layer: Option<String>,
         /// Number of particles (default for a mesh: 100000).
-        #[arg(long, conflicts_with = "spacing")]
+        #[arg(long, conflicts_with = "spacing", allow_negative_numbers = true)]
         amount: Option<u32>,
         /// Distance between particles, world units.
         #[arg(long, allow_negative_numbers = true)]
         spacing: Option<f32>,
-        #[arg(long)]
+        #[arg(long, allow_negative_numbers = true)]
         seed: Option<u64>,
         /// Override a scene key: KEY=VALUE (repeatable).
         #[arg(long = "set", value_name = "KEY=VALUE")]
@@ -96,7 +96,7 @@ enum Command {
         #[arg(long)]
         stats: bool,
         /// Refuse to seed more particles than this, in all layers together.
-        #[arg(long, value_name = "N", default_value_t = impasto::budget::DEFAULT_MAX_PARTICLES)]
+        #[arg(long, value_name = "N", allow_negative_numbers = true, default_value_t = impasto::budget::DEFAULT_MAX_PARTICLES)]
         max_particles: u64,
     },
     /// Compute the tangent flow field of a mesh or scene and write it as a PLY mesh (x y z tx ty tz confidence per vertex).
@@ -125,13 +125,37 @@ enum Command {
 }
 
 fn main() -> ExitCode {
-    match run(Cli::parse()) {
+    let cli = match Cli::try_parse() {
+        Ok(cli) => cli,
+        Err(e) => return parse_error(e),
+    };
+    match run(cli) {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
             eprintln!("error: {e}");
             ExitCode::FAILURE
         }
     }
+}
+
+/// Prints `--help` and `--version` as clap does (exit 0); any other parse error becomes the same
+/// one `error: ...` line with exit 1 as every other bad input, without clap's usage block.
+fn parse_error(e: clap::Error) -> ExitCode {
+    use clap::error::ErrorKind;
+    if matches!(e.kind(), ErrorKind::DisplayHelp | ErrorKind::DisplayVersion) {
+        let _ = e.print();
+        return ExitCode::SUCCESS;
+    }
+    let text = e.render().to_string();
+    let message: Vec<&str> = text
+        .lines()
+        .map(str::trim)
+        .take_while(|l| !l.starts_with("Usage:") && !l.starts_with("For more information"))
+        .filter(|l| !l.is_empty())
+        .collect();
+    let message = message.join(" ");
+    eprintln!("error: {}", message.strip_prefix("error: ").unwrap_or(&message));
+    ExitCode::FAILURE
 }
 
 fn run(cli: Cli) -> Result<(), Error> {
@@ -351,6 +375,12 @@ fn particles(
     let mut report = Vec::new();
     let all: Vec<seed::Particle> = if Input::of(input)? == Input::Mesh {
         no_sets_on_mesh(input, sets)?;
+        if let Some(name) = layer {
+            return Err(Error::Usage(format!(
+                "--layer {name}: {} is a bare mesh, which has one layer over everything and no names; --layer takes a scene file (.toml)",
+                input.display()
+            )));
+        }
         let surface = Surface::assemble(impasto::load::load_mesh_file(input)?);
         let (count, source) = count.unwrap_or((Count::Amount(100_000), "the default amount"));
         let place = Placement::uniform(0, Vec::new(), count);

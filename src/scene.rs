@@ -49,12 +49,16 @@ impl SceneFile {
 #[serde(deny_unknown_fields)]
 pub struct GuideSpec {
     /// A world direction projected on the surface (applies over the whole of its parts).
+    #[serde(default, deserialize_with = "vec3::option")]
     pub direction: Option<[f32; 3]>,
     /// A 3D polyline the strokes follow nearby.
+    #[serde(default, deserialize_with = "vec3::option_list")]
     pub curve: Option<Vec<[f32; 3]>>,
     /// Strokes run in circles around this point (round the eyes).
+    #[serde(default, deserialize_with = "vec3::option")]
     pub around: Option<[f32; 3]>,
     /// Strokes radiate from this point (a hair whorl, hair swept back).
+    #[serde(default, deserialize_with = "vec3::option")]
     pub from: Option<[f32; 3]>,
     /// Strokes run along the isolines of the distance to this part's surface (e.g. "eye_left").
     pub isolines: Option<String>,
@@ -105,8 +109,10 @@ fn default_height() -> u32 {
 #[serde(deny_unknown_fields)]
 pub struct CameraSpec {
     /// World position of the eye; when absent the camera frames the model automatically.
+    #[serde(default, deserialize_with = "vec3::option")]
     pub position: Option<[f32; 3]>,
     /// World point looked at (default: the model's centre).
+    #[serde(default, deserialize_with = "vec3::option")]
     pub target: Option<[f32; 3]>,
     /// Vertical field of view in degrees.
     #[serde(default = "default_fov")]
@@ -170,9 +176,9 @@ pub struct MeshSpec {
     /// Object name (default: the file stem or the built-in's name).
     pub name: Option<String>,
     /// Translation, rotation (degrees about x, then y, then z) and uniform scale, applied scale first.
-    #[serde(default)]
+    #[serde(default, deserialize_with = "vec3::exact")]
     pub translate: [f32; 3],
-    #[serde(default)]
+    #[serde(default, deserialize_with = "vec3::exact")]
     pub rotate: [f32; 3],
     #[serde(default = "one")]
     pub scale: f32,
@@ -225,9 +231,10 @@ impl Default for LightingSpec {
 #[serde(deny_unknown_fields)]
 pub struct LightSpec {
     /// Direction from the subject toward the light, camera frame.
+    #[serde(deserialize_with = "vec3::exact")]
     pub direction: [f32; 3],
     /// Linear RGB colour.
-    #[serde(default = "white")]
+    #[serde(default = "white", deserialize_with = "vec3::exact")]
     pub color: [f32; 3],
     #[serde(default = "one")]
     pub intensity: f32,
@@ -370,6 +377,7 @@ pub struct SelectSpec {
     /// Mask: a greyscale image looked up with the mesh's UVs, relative to the scene file.
     pub texture: Option<String>,
     /// Mask: surfaces facing this world direction.
+    #[serde(default, deserialize_with = "vec3::option")]
     pub facing: Option<[f32; 3]>,
     /// Mask: "convex" or "concave" surfaces, full where the radius of curvature is below `radius`.
     pub curvature: Option<String>,
@@ -379,6 +387,7 @@ pub struct SelectSpec {
 #[derive(Debug, Clone, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct SphereSpec {
+    #[serde(deserialize_with = "vec3::exact")]
     pub centre: [f32; 3],
     pub radius: f32,
 }
@@ -386,16 +395,20 @@ pub struct SphereSpec {
 #[derive(Debug, Clone, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct BoxSpec {
+    #[serde(deserialize_with = "vec3::exact")]
     pub centre: [f32; 3],
     /// Full edge lengths.
+    #[serde(deserialize_with = "vec3::exact")]
     pub size: [f32; 3],
 }
 
 #[derive(Debug, Clone, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct PlaneSpec {
+    #[serde(deserialize_with = "vec3::exact")]
     pub point: [f32; 3],
     /// Points into the selected half-space.
+    #[serde(deserialize_with = "vec3::exact")]
     pub normal: [f32; 3],
 }
 
@@ -656,7 +669,12 @@ impl Scene {
             let table = table_header_at(source, at);
             Error::Scene {
                 location: location(path, source, at),
-                message: explain(e.message(), table.as_deref()),
+                message: match key_before(source, at) {
+                    Some(key) if e.message().starts_with(vec3::EXPECTED) => {
+                        explain(&format!("`{key}`: {}", e.message()), table.as_deref())
+                    }
+                    _ => explain(e.message(), table.as_deref()),
+                },
             }
         })?;
         Ok(Scene {
@@ -833,6 +851,22 @@ impl Scene {
     /// known, the camera able to see. Each error names the key where the value came from.
     fn check(&self) -> Result<()> {
         let f = &self.file;
+        self.at_most(&[Seg::Key("layer")], f.layers.len(), MAX_LAYERS)?;
+        self.at_most(
+            &[Seg::Key("lighting"), Seg::Key("light")],
+            f.lighting.lights.len(),
+            MAX_LIGHTS,
+        )?;
+        self.at_most(&[Seg::Key("guide")], f.guides.len(), MAX_GUIDES)?;
+        for (i, g) in f.guides.iter().enumerate() {
+            let curve = [Seg::Key("guide"), Seg::Index(i), Seg::Key("curve")];
+            self.at_most(&curve, g.curve.as_ref().map_or(0, Vec::len), MAX_CURVE_POINTS)?;
+        }
+        for (i, l) in f.layers.iter().enumerate() {
+            for (kind, n) in [("density", l.density.len()), ("mask", l.masks.len())] {
+                self.at_most(&[Seg::Key("layer"), Seg::Index(i), Seg::Key(kind)], n, MAX_SELECTORS)?;
+            }
+        }
         for (key, v) in [("width", f.width), ("height", f.height)] {
             if !(16..=16384).contains(&v) {
                 return Err(self.error(&[Seg::Key(key)], format!("{key} must be 16..16384 pixels, not {v}")));
@@ -846,6 +880,11 @@ impl Scene {
         }
         for (i, m) in f.meshes.iter().enumerate() {
             let at = |k: &'static str| [Seg::Key("mesh"), Seg::Index(i), Seg::Key(k)];
+            for (key, value) in [("path", &m.path), ("name", &m.name)] {
+                if value.as_deref().is_some_and(|v| v.trim().is_empty()) {
+                    return Err(self.error(&at(key), format!("mesh {key} is empty: expected a {key}")));
+                }
+            }
             match (&m.path, &m.builtin) {
                 (Some(_), None) => {}
                 (None, Some(b)) if b == "head" => {}
@@ -910,7 +949,7 @@ impl Scene {
             ));
         }
         if f.layers.is_empty() {
-            return Err(self.error(&[], "the scene has no [[layer]] of paint"));
+            return Err(self.error(&[Seg::Key("layer")], "the scene has no [[layer]] of paint"));
         }
         for i in 0..f.layers.len() {
             self.check_layer(i)?;
@@ -1027,6 +1066,13 @@ impl Scene {
         let layers = &self.file.layers;
         let l = &layers[i];
         let at = |k: &'static str| [Seg::Key("layer"), Seg::Index(i), Seg::Key(k)];
+        // `--set layer.NAME.KEY` and `--layer NAME` could not reach a blank name.
+        if l.name.trim().is_empty() {
+            return Err(self.error(
+                &at("name"),
+                "layer name is empty: expected a name (--set and --layer use it)",
+            ));
+        }
         match (l.amount, l.spacing) {
             (Some(0), _) => return Err(self.error(&at("amount"), "amount must be at least 1")),
             (Some(_), None) => {}
@@ -1170,6 +1216,18 @@ impl Scene {
         ))
     }
 
+    /// A list of at most `limit` entries, reported at the first one too many.
+    fn at_most(&self, at: &[Seg], len: usize, limit: usize) -> Result<()> {
+        if len <= limit {
+            return Ok(());
+        }
+        let first_extra = [at, &[Seg::Index(limit)]].concat();
+        Err(self.error(
+            &first_extra,
+            format!("`{}` has {len} entries: at most {limit}", key_path(at)),
+        ))
+    }
+
     /// Of the keys a problem involves, the one the command line set last (the likely culprit),
     /// else the first.
     fn blame<'k>(&self, keys: &[&'k [Seg]]) -> &'k [Seg] {
@@ -1206,6 +1264,21 @@ const SCALE_LIMIT: f32 = 1e6;
 const RELIEF_LIMIT: f32 = 10.0;
 /// Light colours, intensities and the exposure: 100 is 70 times the brightest preset key (1.5).
 const LIGHT_LIMIT: f32 = 100.0;
+
+/// `[[layer]]`s: particle ids keep the layer in the 8 bits above their 24-bit rank (256 at
+/// most); the portrait paints with 7.
+const MAX_LAYERS: usize = 64;
+/// `[[lighting.light]]`s: every pixel shades every light (with a shadow ray each), and a
+/// studio rig has 3 to 5; 10,000 took over 60 s.
+const MAX_LIGHTS: usize = 32;
+/// `[[guide]]`s: each one is blended at every vertex; the portrait steers with 7.
+const MAX_GUIDES: usize = 256;
+/// Points of one guide `curve`: every vertex near it searches its segments; a hand-written
+/// curve has tens, and 100,000 took over 60 s.
+const MAX_CURVE_POINTS: usize = 4096;
+/// `[[layer.density]]` and `[[layer.mask]]` entries of one layer, each: every particle and
+/// vertex evaluates all of them; the portrait's busiest layer has 4.
+const MAX_SELECTORS: usize = 64;
 
 /// The range a scene number must lie in, ends included.
 #[derive(Debug, Clone, Copy)]
@@ -1339,6 +1412,58 @@ pub fn parse_hex(s: &str) -> Option<glam::Vec3> {
             .map(crate::geometry::srgb_to_linear)
     };
     Some(glam::Vec3::new(c(0)?, c(2)?, c(4)?))
+}
+
+/// Three-number keys (`translate`, `direction`, `centre`, curve points, ...). toml 1.2 forwards
+/// `deserialize_tuple` to `visit_seq` and never checks that the visitor took every element;
+/// serde's `[f32; 3]` takes three, so `[0, 0, 0, 0]` silently lost its fourth number. These read
+/// the whole array and refuse any length but 3.
+mod vec3 {
+    use serde::de::{Deserialize, Deserializer, Error};
+
+    /// Message prefix `Scene::parse` recognises to add the key, which serde does not pass down.
+    pub const EXPECTED: &str = "expected 3 numbers";
+
+    fn three<E: Error>(v: Vec<f32>) -> Result<[f32; 3], E> {
+        <[f32; 3]>::try_from(v.as_slice()).map_err(|_| E::custom(format!("{EXPECTED}, found {}", v.len())))
+    }
+
+    pub fn exact<'de, D: Deserializer<'de>>(d: D) -> Result<[f32; 3], D::Error> {
+        three(Vec::deserialize(d)?)
+    }
+
+    pub fn option<'de, D: Deserializer<'de>>(d: D) -> Result<Option<[f32; 3]>, D::Error> {
+        Option::<Vec<f32>>::deserialize(d)?.map(three).transpose()
+    }
+
+    pub fn option_list<'de, D: Deserializer<'de>>(d: D) -> Result<Option<Vec<[f32; 3]>>, D::Error> {
+        let Some(points) = Option::<Vec<Vec<f32>>>::deserialize(d)? else {
+            return Ok(None);
+        };
+        points.into_iter().map(three).collect::<Result<_, _>>().map(Some)
+    }
+}
+
+/// The key whose value holds `offset`: the nearest `KEY =` before it with only array or table
+/// openings between (a curve point's key is the `curve` that opens its array, lines above).
+fn key_before(source: &str, offset: usize) -> Option<&str> {
+    let before = &source[..offset.min(source.len())];
+    let mut depth = 0i32;
+    for (i, c) in before.char_indices().rev() {
+        match c {
+            ']' | '}' => depth += 1,
+            '[' | '{' => depth -= 1,
+            '=' if depth <= 0 => {
+                let key = before[..i].trim_end();
+                let start = key
+                    .rfind(|c: char| !(c.is_alphanumeric() || "_-.\"".contains(c)))
+                    .map_or(0, |n| n + 1);
+                return Some(&key[start..]).filter(|k| !k.is_empty());
+            }
+            _ => {}
+        }
+    }
+    None
 }
 
 fn location(path: Option<&Path>, source: &str, offset: usize) -> String {

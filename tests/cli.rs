@@ -574,3 +574,63 @@ fn particles_flags_are_checked() {
         assert_refused(&args, &dir.join("p.ply"), &[expect], &[]);
     }
 }
+
+/// Runs impasto with `args` and returns its exit code and stderr.
+fn exit_and_stderr(args: &[&str]) -> (Option<i32>, String) {
+    let out = impasto().args(args).output().unwrap();
+    (out.status.code(), String::from_utf8_lossy(&out.stderr).into_owned())
+}
+
+#[test]
+fn argument_errors_are_one_line_naming_the_flag_with_exit_1() {
+    let dir = common::scratch("cli-parse-errors");
+    let out = dir.join("a.png");
+    let out = out.to_str().unwrap();
+    for (flag, value) in [
+        ("--seed", "abc"),
+        ("--width", "1e3"),
+        ("--depth", "12"),
+        ("--aov", "nope"),
+        ("--threads", "-1"),
+        ("--height", "-5"),
+        ("--max-particles", "-3"),
+    ] {
+        let (code, err) = exit_and_stderr(&["render", "scene.toml", "-o", out, flag, value]);
+        assert_eq!(code, Some(1), "{flag} {value}: {err}");
+        assert_eq!(err.trim_end().lines().count(), 1, "{flag} {value}: one line: {err}");
+        assert!(
+            err.starts_with("error: ") && err.contains(flag) && err.contains(value),
+            "{err}"
+        );
+        assert!(
+            !err.contains("Usage:") && !err.contains("For more information"),
+            "{err}"
+        );
+    }
+    let (code, err) = exit_and_stderr(&["particles", "m.obj", "-o", "p.ply", "--amount", "-2"]);
+    assert!(code == Some(1) && err.contains("'--amount <AMOUNT>'"), "{err}");
+    let (code, err) = exit_and_stderr(&["render", "scene.toml"]);
+    assert!(
+        code == Some(1) && err.trim_end().lines().count() == 1 && err.contains("--output"),
+        "{err}"
+    );
+    assert!(!out.is_empty() && !Path::new(out).exists());
+    for help in [&["--help"][..], &["render", "--help"], &["-V"]] {
+        let got = impasto().args(help).output().unwrap();
+        assert!(got.status.success() && !got.stdout.is_empty(), "{help:?}");
+    }
+    let got = impasto().args(["render", "--help"]).output().unwrap();
+    assert!(String::from_utf8_lossy(&got.stdout).contains("Usage:"));
+}
+
+#[test]
+fn layer_flag_on_a_bare_mesh_is_refused() {
+    let dir = common::scratch("cli-layer-on-mesh");
+    let obj = dir.join("tri.obj");
+    std::fs::write(&obj, "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n").unwrap();
+    assert_fails_cleanly(
+        &["particles", obj.to_str().unwrap(), "--layer", "nope"],
+        &dir.join("p.ply"),
+        &["--layer nope", "tri.obj", "bare mesh", "scene file"],
+    );
+}

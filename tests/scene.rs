@@ -658,3 +658,176 @@ fn set_values_are_whole_values_or_bare_words() {
     .unwrap();
     assert_eq!(s.file.seed, u64::MAX);
 }
+
+#[test]
+fn three_number_keys_refuse_any_other_length_naming_the_key() {
+    let cases = [
+        (
+            "[[mesh]]\nbuiltin = \"head\"",
+            "[[mesh]]\nbuiltin = \"head\"\ntranslate = [0, 0, 0, 0]",
+            "translate",
+        ),
+        (
+            "builtin = \"head\"",
+            "builtin = \"head\"\nrotate = [0, 0, 0, 0]",
+            "rotate",
+        ),
+        ("", "[camera]\nposition = [0, 0, 1, 0]\n", "position"),
+        ("", "[camera]\ntarget = [0, 0, 0, 1]\n", "target"),
+        ("", "[[lighting.light]]\ndirection = [0, 0, 1, 0]\n", "direction"),
+        (
+            "",
+            "[[lighting.light]]\ndirection = [0, 0, 1]\ncolor = [1, 1, 1, 1]\n",
+            "color",
+        ),
+        ("", "[[guide]]\ncurve = [\n  [0, 0, 0],\n  [0, 1, 0, 5],\n]\n", "curve"),
+        ("", "[[guide]]\ndirection = [0, 1, 0, 0]\n", "direction"),
+        ("", "[[guide]]\nfrom = [0, 1, 0, 0]\n", "from"),
+        ("", "[[guide]]\naround = [0, 1, 0, 0]\n", "around"),
+        ("", "[[layer.mask]]\nfacing = [0, 1, 0, 0]\n", "facing"),
+        (
+            "",
+            "[[layer.mask]]\nsphere = { centre = [0, 0, 0, 0], radius = 1 }\n",
+            "centre",
+        ),
+        (
+            "",
+            "[[layer.density]]\nscale = 0.5\nbox = { centre = [0, 0, 0], size = [1, 1, 1, 1] }\n",
+            "size",
+        ),
+        (
+            "",
+            "[[layer.mask]]\nplane = { point = [0, 0, 0, 0], normal = [0, 1, 0] }\n",
+            "point",
+        ),
+        (
+            "",
+            "[[layer.mask]]\nplane = { point = [0, 0, 0], normal = [0, 1, 0, 0] }\n",
+            "normal",
+        ),
+    ];
+    for (from, to, key) in cases {
+        let table = to.lines().find(|l| l.starts_with('[')).unwrap_or("[[mesh]]");
+        let text = if from.is_empty() {
+            format!("{MINIMAL}{to}")
+        } else {
+            MINIMAL.replacen(from, to, 1)
+        };
+        let e = parse_err(&text);
+        assert!(
+            e.contains(&format!("`{key}`: expected 3 numbers, found 4 in {table}")),
+            "{key}: {e}"
+        );
+        let line = text
+            .lines()
+            .collect::<Vec<_>>()
+            .iter()
+            .rposition(|l| l.contains(&format!("{key} =")))
+            .unwrap()
+            + 1;
+        assert!(e.starts_with(&format!("portrait.toml:{line}:")), "{key}: {e}");
+    }
+    let e = parse_err(&MINIMAL.replace("builtin = \"head\"", "builtin = \"head\"\ntranslate = [0, 0]"));
+    assert!(e.contains("`translate`: expected 3 numbers, found 2"), "{e}");
+    let dir = std::env::temp_dir().join(format!("impasto-vec3-set-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join("s.toml");
+    std::fs::write(&path, MINIMAL).unwrap();
+    let e = Scene::load(&path, &["camera.target=[0,0,0,0]".into()])
+        .err()
+        .unwrap()
+        .to_string();
+    std::fs::remove_dir_all(&dir).unwrap();
+    assert!(
+        e.contains("--set camera.target=[0,0,0,0]") && e.contains("expected 3 numbers, found 4"),
+        "{e}"
+    );
+}
+
+#[test]
+fn lists_are_bounded_naming_the_key_and_the_limit() {
+    let layer = |i: usize| format!("[[layer]]\nname = \"l{i}\"\nspacing = 0.01\nsize = 0.01\n");
+    let many = |n: usize, f: &dyn Fn(usize) -> String| (0..n).map(f).collect::<String>();
+    let head = "[[mesh]]\nbuiltin = \"head\"\n";
+    let cases = [
+        (
+            format!("{head}{}", many(65, &layer)),
+            "`layer` has 65 entries: at most 64",
+        ),
+        (
+            format!(
+                "{MINIMAL}{}",
+                many(33, &|_| "[[lighting.light]]\ndirection = [0, 0, 1]\n".into())
+            ),
+            "`lighting.light` has 33 entries: at most 32",
+        ),
+        (
+            format!(
+                "{MINIMAL}{}",
+                many(257, &|_| "[[guide]]\ndirection = [0, 1, 0]\n".into())
+            ),
+            "`guide` has 257 entries: at most 256",
+        ),
+        (
+            format!(
+                "{MINIMAL}[[guide]]\ncurve = [{}]\n",
+                many(4097, &|k| format!("[{k}, 0, 0],"))
+            ),
+            "`guide.0.curve` has 4097 entries: at most 4096",
+        ),
+        (
+            format!(
+                "{MINIMAL}{}",
+                many(65, &|_| "[[layer.mask]]\nfacing = [0, 1, 0]\n".into())
+            ),
+            "`layer.0.mask` has 65 entries: at most 64",
+        ),
+        (
+            format!(
+                "{MINIMAL}{}",
+                many(65, &|_| {
+                    "[[layer.density]]\nscale = 0.5\nsphere = { centre = [0, 0, 0], radius = 1 }\n".into()
+                })
+            ),
+            "`layer.0.density` has 65 entries: at most 64",
+        ),
+    ];
+    for (text, words) in cases {
+        let e = load_text("bounded-lists", &text, &Overrides::default()).err().unwrap();
+        assert!(e.contains("bad.toml:") && e.contains(words), "{words}: {e}");
+    }
+    let at_limit = format!("{head}{}", many(64, &layer));
+    load_text("bounded-lists-ok", &at_limit, &Overrides::default()).unwrap();
+}
+
+#[test]
+fn empty_names_and_paths_are_refused_at_their_line() {
+    let rows = [
+        (
+            "builtin = \"head\"",
+            "builtin = \"head\"\nname = \"\"",
+            4,
+            "mesh name is empty",
+        ),
+        ("builtin = \"head\"", "path = \"\"", 3, "mesh path is empty"),
+        ("name = \"skin\"", "name = \"\"", 6, "layer name is empty"),
+        ("name = \"skin\"", "name = \"  \"", 6, "layer name is empty"),
+    ];
+    for (from, to, line, words) in rows {
+        let e = load_text("empty-names", &MINIMAL.replace(from, to), &Overrides::default())
+            .err()
+            .unwrap();
+        assert!(
+            e.contains(&format!("bad.toml:{line}:")) && e.contains(words),
+            "{words}: {e}"
+        );
+    }
+}
+
+#[test]
+fn an_emptied_layer_list_blames_the_set() {
+    let e = load_text("layer-set-empty", MINIMAL, &Overrides::sets(&["layer=[]".into()]))
+        .err()
+        .unwrap();
+    assert!(e.starts_with("--set layer=[]:") && e.contains("no [[layer]]"), "{e}");
+}
