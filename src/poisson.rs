@@ -45,8 +45,8 @@
 //! * sweeping each stripe until it settles before the next round: no gain
 //!   within the noise, not kept.
 //!
-//! Session 4, on the 1.75M-triangle head (2.5M candidates, 1M kept): the
-//! initial weights pass keeps each candidate's interacting pairs with their
+//! Interaction lists (figures on the 1.75M-triangle head, 2.5M candidates, 1M
+//! kept): the initial weights pass keeps each candidate's interacting pairs with their
 //! weights (`Interactions`, ~9 per candidate, 8 bytes each), so a removal
 //! and a local-maximum test read one short list instead of querying the grid:
 //! sweep 0.68-0.71 s -> 0.25-0.29 s, weights pass 0.28 s -> 0.37-0.41 s. The
@@ -62,8 +62,8 @@
 //! level step 2^-1/8 or 2^-1/2 (no gain); packing pairs through a small
 //! buffer instead of writing whole blocks (10-20% slower).
 //!
-//! Session 5, the 1.13M-triangle head (2.5M candidates, 1M kept), medians of
-//! interleaved runs: each pair is computed once, from its first slot, which
+//! Pairs once (figures on the 1.13M-triangle head, 2.5M candidates, 1M kept,
+//! medians of interleaved runs): each pair is computed once, from its first slot, which
 //! queries only the 5 columns after its own (`Columns::forward_runs`); the
 //! later slot's copy is read off two windows of source slots branch-free
 //! (`Interactions::before`): weights pass 0.29-0.32 -> 0.22-0.23 s. Reading
@@ -1112,7 +1112,7 @@ const RELAX_SCHEDULE: [(f32, usize); 3] = [(0.85, 2), (0.80, 4), (0.76, 8)];
 const REPAIR_ITERATIONS: usize = 80;
 /// Farthest a point may drift from its eliminated position, in units of its own `d_max`: bounds
 /// the neighbour lists, and keeps the density field where elimination put it. 0.15 stalls points
-/// in the clumps that elimination from few candidates leaves; 0.35 (until session 5) left pairs
+/// in the clumps that elimination from few candidates leaves; 0.35 leaves pairs
 /// facing across thin plates stuck (the snowden bust at 30k particles: relative radius 0.63-0.75
 /// over 8 seeds, against 0.74-0.76 with 0.5, which costs about 0.05 s per 1M points: wider lists).
 const MAX_DRIFT: f32 = 0.5;
