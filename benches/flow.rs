@@ -22,7 +22,7 @@ use faer::c64;
 use faer::prelude::Solve;
 use faer::sparse::{SparseColMat, Triplet};
 use glam::{DVec2, Quat, Vec3};
-use impasto::flow::{self, DataTerms, FlowMode, Guides, LineSystem, Topology};
+use impasto::field::flow::{self, DataTerms, FlowMode, Guides, LineSystem, Topology};
 use rayon::prelude::*;
 
 /// The angle between two lines (t ≡ −t), in degrees.

@@ -29,10 +29,10 @@ use std::time::{Duration, Instant};
 
 use criterion::{Criterion, SamplingMode, criterion_group, criterion_main};
 use glam::{Vec2, Vec3};
-use impasto::brush::{Brush, BrushKind};
-use impasto::paint::{self, Canvas};
+use impasto::paint::brush::{Brush, BrushKind};
+use impasto::paint::compositor::{self, Canvas};
+use impasto::paint::view::ScreenStroke;
 use impasto::rng::{Stream, hash};
-use impasto::view::ScreenStroke;
 use tiny_skia::{BlendMode, FilterQuality, Pixmap, PixmapPaint, Transform};
 
 const W: u32 = 1920;
@@ -225,7 +225,7 @@ fn tiny_skia_paint(strokes: &[ScreenStroke], pixmaps: &[Pixmap], scratch: &mut [
 fn agreement(n: usize, strokes: &[ScreenStroke], brushes: &[Brush], pixmaps: &[Pixmap]) -> (f32, usize, usize) {
     let mut canvas = fresh_canvas();
     canvas.color.fill(Vec3::ZERO);
-    paint::paint(&strokes[..n], brushes, &mut canvas);
+    compositor::paint(&strokes[..n], brushes, &mut canvas);
     let skia = tiny_skia_paint(&strokes[..n], pixmaps, &mut pixmaps.to_vec());
     let (mut diff, mut by_impasto, mut by_skia) = (0.0, 0, 0);
     for (c, p) in canvas.color.iter().zip(skia.pixels()) {
@@ -312,7 +312,7 @@ fn compositor(c: &mut Criterion) {
         b.iter_custom(|n| {
             impasto.run(n, || {
                 let mut canvas = fresh_canvas();
-                paint::paint(&strokes, &brushes, &mut canvas);
+                compositor::paint(&strokes, &brushes, &mut canvas);
                 canvas
             })
         })
@@ -321,7 +321,7 @@ fn compositor(c: &mut Criterion) {
         b.iter_custom(|n| {
             impasto_1t.run(n, || {
                 let mut canvas = fresh_canvas();
-                one_thread.install(|| paint::paint(&strokes, &brushes, &mut canvas));
+                one_thread.install(|| compositor::paint(&strokes, &brushes, &mut canvas));
                 canvas
             })
         })

@@ -9,8 +9,8 @@ mod common;
 use std::hint::black_box;
 
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
-use impasto::seed::{self, Count, Placement};
-use impasto::walk::Adjacency;
+use impasto::particles::seed::{self, Count, Placement};
+use impasto::surface::walk::Adjacency;
 
 fn seeding(c: &mut Criterion) {
     let (Some(scan), Some(head)) = (common::snowden(), common::shared_mesh("LeePerrySmith.glb")) else {

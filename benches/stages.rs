@@ -8,8 +8,8 @@ use std::hint::black_box;
 use std::path::Path;
 
 use criterion::{Criterion, criterion_group, criterion_main};
-use impasto::flow::{self, FlowMode, Topology};
-use impasto::trace::Tracer;
+use impasto::field::flow::{self, FlowMode, Topology};
+use impasto::surface::trace::Tracer;
 use impasto::{Scene, camera_for, prepare, render_frame};
 
 fn real_mesh(c: &mut Criterion) {

@@ -56,7 +56,7 @@ impl Budget {
     /// render (`pixels` of image, whose size `image_source` sets) that needs more memory than the
     /// process can have.
     pub fn check(&self, layers: &[LayerDemand], pixels: u64, image_source: &str) -> Result<()> {
-        let per_layer = ((1u64 << crate::seed::ID_RANK_BITS) - 1) as f64;
+        let per_layer = ((1u64 << crate::particles::seed::ID_RANK_BITS) - 1) as f64;
         for l in layers {
             if l.particles.is_nan() || l.particles > per_layer {
                 return Err(Error::Budget(format!(

@@ -161,7 +161,7 @@ fn parse_error(e: clap::Error) -> ExitCode {
 fn run(cli: Cli) -> Result<(), Error> {
     match cli.command {
         Command::Brushes { out } => {
-            let written = impasto::brush::write_catalogue(&out)?;
+            let written = impasto::paint::brush::write_catalogue(&out)?;
             for p in written {
                 println!("{}", p.display());
             }
@@ -261,7 +261,7 @@ const AOVS: [Aov; 6] = {
             )
         }),
         ("normal", "normal.exr", |f, _| {
-            let normals = impasto::impasto::normals(&f.canvas, &f.paint_light);
+            let normals = impasto::shade::impasto::normals(&f.canvas, &f.paint_light);
             encode_exr(
                 f.camera.width,
                 f.camera.height,
@@ -358,8 +358,8 @@ fn particles(
     stats: bool,
     budget: &impasto::budget::Budget,
 ) -> Result<(), Error> {
-    use impasto::geometry::Surface;
-    use impasto::seed::{self, Count, Placement};
+    use impasto::particles::seed::{self, Count, Placement};
+    use impasto::surface::geometry::Surface;
     output::destination(out, &[output::Format::Ply])?;
     let count = match (amount, spacing) {
         (_, Some(d)) if !d.is_finite() || d <= 0.0 => {
@@ -381,10 +381,10 @@ fn particles(
                 input.display()
             )));
         }
-        let surface = Surface::assemble(impasto::load::load_mesh_file(input)?);
+        let surface = Surface::assemble(impasto::surface::load::load_mesh_file(input)?);
         let (count, source) = count.unwrap_or((Count::Amount(100_000), "the default amount"));
         let place = Placement::uniform(0, Vec::new(), count);
-        let adjacency = impasto::walk::Adjacency::new(&surface);
+        let adjacency = impasto::surface::walk::Adjacency::new(&surface);
         let source = format!("{}: {source}", input.display());
         let mut seeded = impasto::render::seed_within(
             &surface,
@@ -413,9 +413,9 @@ fn particles(
             )));
         }
         let (model_surface, _) = impasto::render::load_surface(&scene)?;
-        let topo = impasto::flow::Topology::new(&model_surface);
+        let topo = impasto::field::flow::Topology::new(&model_surface);
         let curvature = impasto::render::curvature_for_masks(&scene, &topo);
-        let adjacency = impasto::walk::Adjacency::from_welded(&model_surface, &topo.welded);
+        let adjacency = impasto::surface::walk::Adjacency::from_welded(&model_surface, &topo.welded);
         let mut places = Vec::new();
         for (i, spec) in scene.file.layers.iter().enumerate() {
             if layer.is_some_and(|n| n != spec.name) {
@@ -469,8 +469,8 @@ fn no_sets_on_mesh(input: &Path, sets: &[String]) -> Result<(), Error> {
 }
 
 fn flow(input: &Path, out: &Path, mode: Option<&str>, sets: &[String]) -> Result<(), Error> {
-    use impasto::flow::{self, FlowMode, Topology};
-    use impasto::geometry::Surface;
+    use impasto::field::flow::{self, FlowMode, Topology};
+    use impasto::surface::geometry::Surface;
     output::destination(out, &[output::Format::Ply])?;
     let curvature = mode.and_then(FlowMode::parse);
     let (surface, field) = if Input::of(input)? == Input::Mesh {
@@ -481,7 +481,7 @@ fn flow(input: &Path, out: &Path, mode: Option<&str>, sets: &[String]) -> Result
             )));
         }
         no_sets_on_mesh(input, sets)?;
-        let surface = Surface::assemble(impasto::load::load_mesh_file(input)?);
+        let surface = Surface::assemble(impasto::surface::load::load_mesh_file(input)?);
         let field = flow::compute(&Topology::new(&surface), curvature.unwrap_or(FlowMode::CurvatureMin));
         (surface, field)
     } else {

@@ -16,6 +16,41 @@ pub fn hash(words: &[u64]) -> u64 {
     words.iter().fold(0x51_7CC1_B727_220A, |h, &w| mix64(h ^ mix64(w)))
 }
 
+/// What a random stream is for. Each purpose has its own key, so draws added for one purpose never
+/// shift the numbers of another; the keys are hashed with the seed and the owner's ids.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Purpose {
+    /// A particle's size variation.
+    ParticleSize,
+    /// A particle's light samples (soft shadows).
+    LightSamples,
+    /// A stroke's landing end, brush, dryness and paint load.
+    Stroke,
+    /// A stroke's colour jitter and accents.
+    StrokeColor,
+    /// The fractional carry that rounds a layer's candidate counts per triangle.
+    CandidateCarry,
+    /// The jittered elimination threshold of a masked candidate.
+    MaskThreshold,
+    /// The backdrop's stroke grid and its swirl centres.
+    Background,
+}
+
+impl Purpose {
+    /// The word this purpose adds to a hash.
+    pub const fn key(self) -> u64 {
+        match self {
+            Purpose::ParticleSize => 1,
+            Purpose::LightSamples => 2,
+            Purpose::Stroke => 3,
+            Purpose::StrokeColor => 4,
+            Purpose::CandidateCarry => 0x5EED,
+            Purpose::MaskThreshold => 0x7A1,
+            Purpose::Background => 0xBAC6,
+        }
+    }
+}
+
 /// A small random stream; `Stream::new(hash(&[seed, layer, id]))` gives a particle its own.
 #[derive(Clone, Debug)]
 pub struct Stream {

@@ -7,11 +7,11 @@ use std::path::Path;
 #[test]
 fn committed_catalogue_matches_the_generator() {
     let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("brushes");
-    let catalogue = impasto::brush::catalogue();
+    let catalogue = impasto::paint::brush::catalogue();
     assert_eq!(catalogue.len(), 9);
     for (name, images) in catalogue {
         let path = dir.join(format!("{name}.png"));
-        let height = impasto::brush::height_path(&path);
+        let height = impasto::paint::brush::height_path(&path);
         assert_eq!(height, dir.join(format!("{name}.height.png")));
         for (path, generated) in [(&path, &images.opacity), (&height, &images.height)] {
             let committed = image::open(path)

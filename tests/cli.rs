@@ -304,7 +304,7 @@ fn flow_command_writes_the_field_as_a_ply_mesh() {
         .output()
         .unwrap();
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
-    let loaded = impasto::geometry::Surface::assemble(impasto::load::load_mesh_file(&obj).unwrap());
+    let loaded = impasto::surface::geometry::Surface::assemble(impasto::surface::load::load_mesh_file(&obj).unwrap());
     assert_eq!(loaded.positions.len(), 6);
     for t in read_flow_ply(&std::fs::read(&ply).unwrap(), &loaded.positions, 8) {
         assert!((t.length() - 1.0).abs() < 1e-4);
@@ -382,10 +382,10 @@ fn flow_of_a_scene_is_the_field_its_layers_paint_with() {
     .unwrap();
     let scene = impasto::Scene::load(&scene_path, &[]).unwrap();
     let model = impasto::prepare(&scene, &|_| {}).unwrap();
-    let field = |mode: impasto::flow::FlowMode| &model.flows.iter().find(|(m, _)| *m == mode).unwrap().1.tangent;
+    let field = |mode: impasto::field::flow::FlowMode| &model.flows.iter().find(|(m, _)| *m == mode).unwrap().1.tangent;
     let (min, max) = (
-        field(impasto::flow::FlowMode::CurvatureMin),
-        field(impasto::flow::FlowMode::CurvatureMax),
+        field(impasto::field::flow::FlowMode::CurvatureMin),
+        field(impasto::field::flow::FlowMode::CurvatureMax),
     );
     let mut part = vec![0u32; model.surface.positions.len()];
     for (t, &p) in model.surface.triangles.iter().zip(&model.surface.triangle_part) {

@@ -5,8 +5,8 @@
 use std::collections::HashMap;
 
 use glam::{Mat4, Quat, Vec3};
-use impasto::flow::{self, FlowField, FlowMode, Topology};
-use impasto::geometry::{MeshData, Part, Surface, Vertices};
+use impasto::field::flow::{self, FlowField, FlowMode, Topology};
+use impasto::surface::geometry::{MeshData, Part, Surface, Vertices};
 
 /// The true differential geometry at a point: unit normal and the two principal directions
 /// with their curvatures (any order, any sign convention).

@@ -9,8 +9,8 @@ use std::process::Command;
 use std::time::Instant;
 
 use glam::Vec3;
-use impasto::geometry::Surface;
-use impasto::load::load_mesh_file;
+use impasto::surface::geometry::Surface;
+use impasto::surface::load::load_mesh_file;
 use serde_json::{Value, json};
 
 /// VEC3 float positions as little-endian bytes.

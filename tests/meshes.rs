@@ -3,8 +3,8 @@
 mod common;
 
 use glam::Vec3;
-use impasto::geometry::Surface;
-use impasto::load::load_mesh_file;
+use impasto::surface::geometry::Surface;
+use impasto::surface::load::load_mesh_file;
 
 fn surface(name: &str) -> Option<Surface> {
     let path = common::mesh(name)?;
@@ -77,6 +77,6 @@ fn gltf_unwelded_suzanne() {
     assert_eq!(s.triangles.len(), 3936);
     assert_eq!(s.positions.len(), 11_808);
     // Flow welds by position: 2,012 distinct positions.
-    let topo = impasto::flow::Topology::new(&s);
+    let topo = impasto::field::flow::Topology::new(&s);
     assert_eq!(topo.positions.len(), 2012);
 }

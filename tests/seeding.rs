@@ -4,9 +4,9 @@
 mod common;
 
 use glam::{Mat4, Vec2, Vec3};
-use impasto::geometry::{MeshData, Part, Surface, Vertices};
-use impasto::seed::{self, Count, Density, Mask, Placement, Region, Shape};
-use impasto::walk::Adjacency;
+use impasto::particles::seed::{self, Count, Density, Mask, Placement, Region, Shape};
+use impasto::surface::geometry::{MeshData, Part, Surface, Vertices};
+use impasto::surface::walk::Adjacency;
 
 fn part() -> Part {
     Part {
@@ -297,7 +297,7 @@ fn density_regions_and_soft_masks() {
             .filter(|p| p.position.x >= lo && p.position.x < hi)
             .map(|p| p.position)
             .collect();
-        impasto::poisson::mean_nearest_neighbour(&pts)
+        impasto::particles::poisson::mean_nearest_neighbour(&pts)
     };
     let expected = nn(0.0, 0.25) * (full / mid).sqrt();
     assert!(
@@ -328,7 +328,7 @@ fn real_head_scan_is_seeded_evenly() {
     let Some(path) = common::mesh("snowden.obj") else {
         return;
     };
-    let s = Surface::assemble(impasto::load::load_mesh_file(&path).unwrap());
+    let s = Surface::assemble(impasto::surface::load::load_mesh_file(&path).unwrap());
     let adjacency = Adjacency::new(&s);
     let seeded = |amount: u32, seed: u64| {
         let ps = seed::seed_layer(
@@ -385,8 +385,8 @@ fn vertex_colour_and_curvature_masks() {
 
     // On a unit sphere (mean curvature 1) a convex mask with radius 2 keeps everything, a concave none.
     let sphere = icosphere(3);
-    let topo = impasto::flow::Topology::new(&sphere);
-    let h = impasto::flow::mean_curvature(&topo);
+    let topo = impasto::field::flow::Topology::new(&sphere);
+    let h = impasto::field::flow::mean_curvature(&topo);
     let with = |convex| Placement {
         masks: vec![Mask::Curvature { convex, scale: 0.5 }],
         ..Placement::uniform(0, vec![], Count::Amount(2000))

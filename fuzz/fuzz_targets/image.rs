@@ -14,12 +14,12 @@ libfuzzer_sys::fuzz_target!(|data: &[u8]| {
         None => (data, &[][..]),
     };
     let path = common::file("brush.png", opacity);
-    let height_path = impasto::brush::height_path(&path);
+    let height_path = impasto::paint::brush::height_path(&path);
     if height.is_empty() {
         let _ = std::fs::remove_file(&height_path);
     } else {
         std::fs::write(&height_path, height).expect("write the height profile");
     }
-    let _ = impasto::brush::Brush::from_png_file(&path);
+    let _ = impasto::paint::brush::Brush::from_png_file(&path);
     let _ = impasto::render::read_mask_texture(&path);
 });

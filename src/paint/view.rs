@@ -4,12 +4,13 @@
 use glam::{Vec2, Vec3};
 use rayon::prelude::*;
 
-use crate::camera::Camera;
-use crate::flow::FlowField;
-use crate::geometry::Surface;
-use crate::seed::Particle;
-use crate::stroke::{self, MAX_POINTS, Walk};
-use crate::trace::Tracer;
+use crate::field::flow::FlowField;
+use crate::paint::camera::Camera;
+use crate::paint::stroke::{self, MAX_POINTS, Walk};
+use crate::particles::seed::Particle;
+use crate::rng::Purpose;
+use crate::surface::geometry::Surface;
+use crate::surface::trace::Tracer;
 
 /// What the camera sees of the smooth surface, one entry per pixel (row-major, top row first).
 pub struct SurfaceView {
@@ -178,7 +179,7 @@ pub fn project(
                 return None;
             }
             let t = look.flow.at(walk.surface, p.triangle as usize, p.bary, p.normal);
-            let mut s = p.stream(seed, 3);
+            let mut s = p.stream(seed, Purpose::Stroke);
             // The direction along the line field is free (θ ≡ θ + π): let the stream choose the landing end.
             let t = if s.f32() < 0.5 { t } else { -t };
             let traced = stroke::trace(walk, look.flow, p, t, width * look.length);

@@ -7,11 +7,11 @@
 
 use glam::{Vec2, Vec3};
 
-use crate::flow::FlowField;
-use crate::geometry::Surface;
-use crate::seed::Particle;
-use crate::trace::Tracer;
-use crate::walk::{self, Adjacency, SlideEnd};
+use crate::field::flow::FlowField;
+use crate::particles::seed::Particle;
+use crate::surface::geometry::Surface;
+use crate::surface::trace::Tracer;
+use crate::surface::walk::{self, Adjacency, SlideEnd};
 
 /// Most points a path holds (both halves and the centre).
 pub const MAX_POINTS: usize = 9;
@@ -133,8 +133,8 @@ fn walk_from(walk: &Walk, flow: &FlowField, p: &Particle, dir: Vec3, step: f32, 
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::flow::{self, FlowMode};
-    use crate::geometry::{MeshData, Part, Vertices};
+    use crate::field::flow::{self, FlowMode};
+    use crate::surface::geometry::{MeshData, Part, Vertices};
     use glam::Mat4;
 
     /// A tube of radius 1 along y, finely triangulated, with a UV-style seam (duplicated column).

@@ -2,7 +2,7 @@
 //! separate watertight parts (skin, eyes, hair, beard, eyebrows, and the coat and shirt of
 //! the bust) built from SDFs.
 
-use crate::sdf::{
+use crate::surface::sdf::{
     TriMesh, capsule, ellipsoid, fbm, polygonise, round_box, smooth_intersection, smooth_subtraction, smooth_union,
     sphere,
 };
@@ -495,7 +495,7 @@ pub fn build_head(cell: f32) -> Vec<HeadPart> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::sdf::tests::{assert_no_degenerate, assert_watertight, volume};
+    use crate::surface::sdf::tests::{assert_no_degenerate, assert_watertight, volume};
 
     fn bounds(mesh: &TriMesh) -> (Vec3, Vec3) {
         mesh.positions

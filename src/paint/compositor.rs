@@ -16,11 +16,11 @@
 use glam::{Vec2, Vec3};
 use rayon::prelude::*;
 
-use crate::brush::{Brush, HEIGHT_RANGE, PackedBrush};
-use crate::lanes::{LANES, Lanes, Order, Portable};
-use crate::rng::{Stream, hash};
-use crate::stroke::MAX_POINTS;
-use crate::view::{ScreenStroke, SurfaceView};
+use crate::paint::brush::{Brush, HEIGHT_RANGE, PackedBrush};
+use crate::paint::lanes::{LANES, Lanes, Order, Portable};
+use crate::paint::stroke::MAX_POINTS;
+use crate::paint::view::{ScreenStroke, SurfaceView};
+use crate::rng::{Purpose, Stream, hash};
 
 /// Tile edge in pixels; also the row stride of a tile's planes.
 const TILE: usize = 64;
@@ -87,7 +87,7 @@ pub fn background_strokes(
     let (w, h) = (view.width as f32, view.height as f32);
     let spacing = size_px * 1.1;
     let (nx, ny) = ((w / spacing).ceil() as u32 + 1, (h / spacing).ceil() as u32 + 1);
-    let mut centres_stream = Stream::new(hash(&[seed, 0xBAC6]));
+    let mut centres_stream = Stream::new(hash(&[seed, Purpose::Background.key()]));
     let centres: Vec<(Vec2, f32)> = (0..4)
         .map(|_| {
             (
@@ -100,7 +100,7 @@ pub fn background_strokes(
     for j in 0..ny {
         for i in 0..nx {
             let k = j * nx + i;
-            let mut s = Stream::new(hash(&[seed, 0xBAC6, k as u64]));
+            let mut s = Stream::new(hash(&[seed, Purpose::Background.key(), k as u64]));
             let p = Vec2::new((i as f32 + s.f32()) * spacing, (j as f32 + s.f32()) * spacing);
             let px = p.min(Vec2::new(w - 1.0, h - 1.0));
             if view.part[px.y as usize * view.width as usize + px.x as usize] != 0 {
@@ -148,7 +148,7 @@ pub fn background_strokes(
                 thickness: 0.8,
                 dry: 0.0,
                 brush: brushes[s.below(brushes.len() as u32) as usize],
-                id: (layer as u32) << crate::seed::ID_RANK_BITS | k,
+                id: (layer as u32) << crate::particles::seed::ID_RANK_BITS | k,
                 layer,
                 depth: f32::INFINITY,
             });
@@ -444,7 +444,7 @@ impl TileBuf {
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx2")]
     fn paint_strokes_avx2(&mut self, order: &[u32], strokes: &[ScreenStroke], brushes: &[PackedBrush]) {
-        self.paint_strokes::<crate::lanes::Avx2>(order, strokes, brushes);
+        self.paint_strokes::<crate::paint::lanes::Avx2>(order, strokes, brushes);
     }
 
     #[inline(always)]
@@ -641,7 +641,7 @@ mod tests {
     #[test]
     fn a_catalogue_stroke_has_bristle_grooves_and_a_landing_ridge() {
         // General-1 at its own scale: 64 px wide, 160 long, landing at the bottom.
-        let brush = Brush::generated(crate::brush::BrushKind::General, 1);
+        let brush = Brush::generated(crate::paint::brush::BrushKind::General, 1);
         let derived = Brush::from_opacity("derived", brush.width, brush.height, brush.opacity.clone());
         let s = stroke(
             &[Vec2::new(40.0, 190.0), Vec2::new(40.0, 30.0)],
@@ -685,7 +685,7 @@ mod tests {
         if !matches!(Isa::detect(), Isa::Avx2) {
             return;
         }
-        let brushes = [Brush::generated(crate::brush::BrushKind::General, 1)];
+        let brushes = [Brush::generated(crate::paint::brush::BrushKind::General, 1)];
         let mut s = Stream::new(5);
         let strokes: Vec<ScreenStroke> = (0..400)
             .map(|i| {

@@ -10,8 +10,8 @@ use glam::{Mat4, Vec2, Vec3, Vec4};
 use gltf::accessor::{DataType, Dimensions};
 
 use crate::error::{Error, Result};
-use crate::geometry::{MeshData, Part, Texture, Vertices};
-use crate::head;
+use crate::surface::geometry::{MeshData, Part, Texture, Vertices};
+use crate::surface::head;
 
 /// Neutral clay for meshes that bring no colour of their own.
 const CLAY: Vec3 = Vec3::new(0.55, 0.42, 0.33);

@@ -25,7 +25,7 @@ use std::collections::HashMap;
 use glam::{DVec2, Mat3, Vec2, Vec3};
 use rayon::prelude::*;
 
-use crate::geometry::Surface;
+use crate::surface::geometry::Surface;
 
 /// Which principal direction the strokes follow.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -732,7 +732,7 @@ impl FlowField {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::geometry::{MeshData, Part};
+    use crate::surface::geometry::{MeshData, Part};
     use glam::Mat4;
 
     /// A closed cylinder-like tube along y (radius 1), finely triangulated.
@@ -759,7 +759,7 @@ mod tests {
             base_color: Vec3::ONE,
             texture: None,
         }]);
-        m.append(0, crate::geometry::Vertices::new(&p), tris);
+        m.append(0, crate::surface::geometry::Vertices::new(&p), tris);
         Surface::assemble(vec![("tube".into(), Mat4::IDENTITY, m)])
     }
 
@@ -825,7 +825,11 @@ mod tests {
             .iter()
             .map(|q| Vec3::new(q.x * 1.002, q.y, q.z * 1.002))
             .collect();
-        outer_mesh.append(0, crate::geometry::Vertices::new(&p), inner.triangles.iter().copied());
+        outer_mesh.append(
+            0,
+            crate::surface::geometry::Vertices::new(&p),
+            inner.triangles.iter().copied(),
+        );
         let mut inner_mesh = MeshData::new(vec![Part {
             name: "inner".into(),
             base_color: Vec3::ONE,
@@ -833,7 +837,7 @@ mod tests {
         }]);
         inner_mesh.append(
             0,
-            crate::geometry::Vertices::new(&inner.positions),
+            crate::surface::geometry::Vertices::new(&inner.positions),
             inner.triangles.iter().copied(),
         );
         let s = Surface::assemble(vec![

@@ -8,7 +8,7 @@
 use glam::{Vec2, Vec3};
 use rayon::prelude::*;
 
-use crate::geometry::Surface;
+use crate::surface::geometry::Surface;
 
 /// Triangle neighbours across each edge (edge k runs from corner k to corner k + 1).
 pub struct Adjacency {
@@ -359,7 +359,7 @@ fn across_edge(surface: &Surface, from: usize, bary: Vec2, edge: usize, to: usiz
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::geometry::{MeshData, Part, Vertices};
+    use crate::surface::geometry::{MeshData, Part, Vertices};
     use glam::Mat4;
 
     /// The unit square z = 0 as an n×n grid, its right half a separate vertex block whose left
@@ -516,7 +516,7 @@ mod tests {
         // Only the square's outline is open: 4 sides of 8 edges each.
         assert_eq!(open, 32);
         // The flow's welding links the same triangles.
-        let topo = crate::flow::Topology::new(&s);
+        let topo = crate::field::flow::Topology::new(&s);
         let shared = Adjacency::from_welded(&s, &topo.welded);
         for t in 0..s.triangles.len() {
             for e in 0..3 {

@@ -5,29 +5,30 @@ use std::time::{Duration, Instant};
 
 use glam::{EulerRot, Mat4, Quat, Vec3};
 
-use crate::brush::{Brush, BrushKind};
 use crate::budget::{Budget, LayerDemand};
-use crate::camera::Camera;
-use crate::color;
 use crate::error::Result;
-use crate::flow::{self, FeaturePoints, FlowField, FlowMode, Guide, GuideShape, Guides, Topology};
-use crate::geometry::{MeshData, Surface};
-use crate::impasto::{self, PaintLight};
-use crate::light::{self, Lighting};
-use crate::load;
-use crate::paint::{self, Canvas};
+use crate::field::flow::{self, FeaturePoints, FlowField, FlowMode, Guide, GuideShape, Guides, Topology};
+use crate::paint::brush::{Brush, BrushKind};
+use crate::paint::camera::Camera;
+use crate::paint::compositor::{self, Canvas};
+use crate::paint::stroke::Walk;
+use crate::paint::view::{self, LayerLook, SurfaceView};
+use crate::particles::seed::{self, Count, Density, Mask, Particle, Placement};
+use crate::rng::Purpose;
 use crate::scene::{CanvasSpec, LayerSpec, Scene, Seg, parse_hex};
-use crate::seed::{self, Count, Density, Mask, Particle, Placement};
-use crate::stroke::Walk;
-use crate::trace::Tracer;
-use crate::view::{self, LayerLook, SurfaceView};
-use crate::walk::Adjacency;
+use crate::shade::color;
+use crate::shade::impasto::{self, PaintLight};
+use crate::shade::light::{self, Lighting};
+use crate::surface::geometry::{MeshData, Surface};
+use crate::surface::load;
+use crate::surface::trace::Tracer;
+use crate::surface::walk::Adjacency;
 
 /// Colour of the flow streaks of `Show::Flow`.
 const STREAK_COLOR: Vec3 = Vec3::new(0.02, 0.015, 0.03);
 
 /// Grid cell of the built-in head in metres (~1.6 mm: 100k+ triangles).
-pub const HEAD_CELL: f32 = crate::head::DEFAULT_CELL;
+pub const HEAD_CELL: f32 = crate::surface::head::DEFAULT_CELL;
 
 /// Where a layer's colour comes from.
 #[derive(Debug, Clone, Copy)]
@@ -397,14 +398,14 @@ const MAX_PARTS: usize = 1 << 20;
 /// affine, so the images of the bounding box's corners bound those of all vertices.
 fn check_placement(scene: &Scene, i: usize, name: &str, model: &Mat4, data: &MeshData) -> Result<()> {
     let at = [Seg::Key("mesh"), Seg::Index(i)];
-    let (lo, hi) = crate::geometry::bounds(&data.positions);
+    let (lo, hi) = crate::surface::geometry::bounds(&data.positions);
     let corners: Vec<Vec3> = (0..8)
         .map(|k| {
             let pick = |bit: usize, a: f32, b: f32| if k & bit == 0 { a } else { b };
             model.transform_point3(Vec3::new(pick(1, lo.x, hi.x), pick(2, lo.y, hi.y), pick(4, lo.z, hi.z)))
         })
         .collect();
-    let (plo, phi) = crate::geometry::bounds(&corners);
+    let (plo, phi) = crate::surface::geometry::bounds(&corners);
     if !model.is_finite() || !plo.is_finite() || !phi.is_finite() {
         return Err(scene.error(
             &at,
@@ -635,10 +636,10 @@ pub fn placement(scene: &Scene, surface: &Surface, i: usize, spec: &LayerSpec) -
 }
 
 /// Reads a mask texture (any format `image` reads, at most `MAX_TEXTURE_SIDE` a side) as RGBA.
-pub fn read_mask_texture(path: &std::path::Path) -> std::result::Result<crate::geometry::Texture, String> {
-    let img = crate::brush::read_image(path, MAX_TEXTURE_SIDE)?.to_rgba8();
+pub fn read_mask_texture(path: &std::path::Path) -> std::result::Result<crate::surface::geometry::Texture, String> {
+    let img = crate::paint::brush::read_image(path, MAX_TEXTURE_SIDE)?.to_rgba8();
     let (width, height) = img.dimensions();
-    Ok(crate::geometry::Texture {
+    Ok(crate::surface::geometry::Texture {
         width,
         height,
         rgba: img.into_raw(),
@@ -877,7 +878,7 @@ fn frame(scene: &Scene, model: &Model, camera: &Camera, show: Show, progress: Pr
                 .zip(&layer.particles)
                 .zip(&layer.albedo)
                 .map(|((&c, p), &albedo)| {
-                    let mut s = p.stream(f.seed, 4);
+                    let mut s = p.stream(f.seed, Purpose::StrokeColor);
                     let c = grade.apply(color::jitter(c, layer.spec.color_jitter, &mut s));
                     // How far in shadow: lit luminance against the albedo under full light.
                     let lum = |v: Vec3| v.dot(Vec3::new(0.2126, 0.7152, 0.0722));
@@ -903,7 +904,7 @@ fn frame(scene: &Scene, model: &Model, camera: &Camera, show: Show, progress: Pr
     // At least 2 px: at 16384 × 16 a 10-unit background would otherwise be 9 million dots.
     let size_px = (f.canvas.background_size * camera.height as f32 / 1024.0).max(2.0);
     let background = if show == Show::Flow { Vec::new() } else { background };
-    let mut strokes = paint::background_strokes(
+    let mut strokes = compositor::background_strokes(
         &view,
         &background,
         &model.background_brushes,
@@ -986,7 +987,7 @@ fn frame(scene: &Scene, model: &Model, camera: &Camera, show: Show, progress: Pr
 
     progress("painting");
     let mut canvas = Canvas::primed(camera.width, camera.height, ground, f.canvas.weave, &view, &under);
-    paint::paint(&strokes, &model.brushes, &mut canvas);
+    compositor::paint(&strokes, &model.brushes, &mut canvas);
     stages.lap("paint");
 
     progress("impasto");
@@ -1094,7 +1095,7 @@ fn detect_up<'a>(items: impl Iterator<Item = &'a (String, Mat4, MeshData)>) -> V
     let points: Vec<Vec3> = items
         .flat_map(|(_, m, d)| d.positions.iter().map(move |p| m.transform_point3(*p)))
         .collect();
-    let (lo, hi) = crate::geometry::bounds(&points);
+    let (lo, hi) = crate::surface::geometry::bounds(&points);
     let e = hi - lo;
     if e.z > 1.25 * e.y && e.z >= e.x {
         Vec3::Z
@@ -1110,7 +1111,7 @@ fn fit_matrix(items: &[(String, Mat4, MeshData)], up: Vec3, height: f32) -> Opti
         .iter()
         .flat_map(|(_, m, d)| d.positions.iter().map(move |p| m.transform_point3(*p)))
         .collect();
-    let (lo, hi) = crate::geometry::bounds(&points);
+    let (lo, hi) = crate::surface::geometry::bounds(&points);
     let extent = (hi - lo).dot(up).abs();
     (extent > 1e-9 * (hi - lo).max_element() && extent > 0.0)
         .then(|| Mat4::from_scale(Vec3::splat(height / extent)) * Mat4::from_translation(-0.5 * (lo + hi)))

@@ -12,8 +12,8 @@ use image::ImageEncoder;
 use image::codecs::png::PngEncoder;
 
 use crate::error::{Error, Result};
-use crate::flow::FlowField;
-use crate::geometry::Surface;
+use crate::field::flow::FlowField;
+use crate::surface::geometry::Surface;
 
 /// Bits per channel of PNG output.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -83,7 +83,7 @@ fn ply_header(comment: &str, elements: &[(&str, usize, &str)]) -> String {
 
 /// Particles as a binary little-endian PLY point cloud: `x y z nx ny nz` (float), `id layer part`
 /// (uint) and `size` (float) per vertex.
-pub fn encode_ply(particles: &[crate::seed::Particle]) -> Vec<u8> {
+pub fn encode_ply(particles: &[crate::particles::seed::Particle]) -> Vec<u8> {
     let properties =
         "float x, float y, float z, float nx, float ny, float nz, uint id, uint layer, uint part, float size";
     let header = ply_header("impasto stroke particles", &[("vertex", particles.len(), properties)]);

@@ -4,12 +4,12 @@
 use glam::Vec3;
 use rayon::prelude::*;
 
-use crate::camera::Camera;
-use crate::flow::any_tangent;
-use crate::rng::Stream;
+use crate::field::flow::any_tangent;
+use crate::paint::camera::Camera;
+use crate::particles::seed::Particle;
+use crate::rng::{Purpose, Stream};
 use crate::scene::LightingSpec;
-use crate::seed::Particle;
-use crate::trace::Tracer;
+use crate::surface::trace::Tracer;
 
 /// Preset names, as written in scene files.
 pub const PRESETS: [&str; 6] = ["broad", "short", "back", "butterfly", "studio", "none"];
@@ -141,7 +141,7 @@ pub fn shade(
         .par_iter()
         .zip(albedo)
         .map(|(p, &a)| {
-            let mut s = p.stream(seed, 2);
+            let mut s = p.stream(seed, Purpose::LightSamples);
             let n = p.normal;
             let origin = p.position + n * reach * 1e-3;
             let mut light = Vec3::ZERO;

@@ -12,7 +12,7 @@ use obvhs::ray::{Ray, RayHit};
 use obvhs::rt_triangle::RtTriangle;
 use obvhs::triangle::Triangle;
 
-use crate::geometry::Surface;
+use crate::surface::geometry::Surface;
 
 /// The BVH and its triangles, reordered to the BVH's primitive order.
 pub struct Tracer {
@@ -91,7 +91,7 @@ impl Tracer {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::geometry::{MeshData, Part};
+    use crate::surface::geometry::{MeshData, Part};
     use glam::Mat4;
 
     #[test]
@@ -102,7 +102,7 @@ mod tests {
             texture: None,
         }]);
         let p = [Vec3::ZERO, Vec3::X, Vec3::new(1.0, 1.0, 0.0), Vec3::Y];
-        m.append(0, crate::geometry::Vertices::new(&p), [[0, 1, 2], [0, 2, 3]]);
+        m.append(0, crate::surface::geometry::Vertices::new(&p), [[0, 1, 2], [0, 2, 3]]);
         let s = Surface::assemble(vec![("q".into(), Mat4::IDENTITY, m)]);
         let tracer = Tracer::new(&s);
         let hit = tracer.closest(Vec3::new(0.7, 0.2, 2.0), -Vec3::Z, 0.0).unwrap();

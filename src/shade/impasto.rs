@@ -6,7 +6,7 @@
 use glam::Vec3;
 use rayon::prelude::*;
 
-use crate::paint::Canvas;
+use crate::paint::compositor::Canvas;
 
 /// How the paint surface is lit, in camera space (x right, y up, z toward the viewer).
 #[derive(Debug, Clone, Copy)]

@@ -14,10 +14,10 @@ use std::sync::Arc;
 use glam::{Vec2, Vec3};
 use rayon::prelude::*;
 
-use crate::geometry::{Surface, Texture};
-use crate::poisson;
-use crate::rng::{Stream, hash};
-use crate::walk::{self, Adjacency};
+use crate::particles::poisson;
+use crate::rng::{Purpose, Stream, hash};
+use crate::surface::geometry::{Surface, Texture};
+use crate::surface::walk::{self, Adjacency};
 
 /// One stroke particle. 52 bytes: the part index is 32 bits, as models may have more than 65,536 parts.
 ///
@@ -54,8 +54,8 @@ const GENERATE_BLOCK: usize = 1024;
 
 impl Particle {
     /// The particle's own random stream: a function of (scene seed, layer, id) only.
-    pub fn stream(&self, seed: u64, purpose: u64) -> Stream {
-        Stream::new(hash(&[seed, self.layer as u64, self.id as u64, purpose]))
+    pub fn stream(&self, seed: u64, purpose: Purpose) -> Stream {
+        Stream::new(hash(&[seed, self.layer as u64, self.id as u64, purpose.key()]))
     }
 }
 
@@ -563,7 +563,8 @@ pub fn seed_planned(
                 part: surface.triangle_part[triangle as usize],
                 size: 1.0,
             };
-            p.size = candidates.scale(i as usize) * (1.0 + place.size_variation * p.stream(seed, 1).signed());
+            p.size = candidates.scale(i as usize)
+                * (1.0 + place.size_variation * p.stream(seed, Purpose::ParticleSize).signed());
             p
         })
         .collect()
@@ -584,7 +585,7 @@ fn generate(
     curvature: Curvature,
     s_min: f32,
 ) -> Candidates {
-    let carry = Stream::new(hash(&[key[0], key[1], 0x5EED])).f32() as f64;
+    let carry = Stream::new(hash(&[key[0], key[1], Purpose::CandidateCarry.key()])).f32() as f64;
     // Where each triangle's candidates start (one entry more than `selected`).
     let offsets: Vec<usize> = below
         .par_iter()
@@ -700,7 +701,7 @@ fn thin_by_mask(masks: &[f32], points: &[Vec3], scales: &[f32], area: f64, key: 
         for (k, &i) in current.iter().enumerate() {
             if !survive[k] {
                 // Within a band the order is random: jitter the threshold across it.
-                let mut s = Stream::new(hash(&[key[0], key[1], 0x7A1, i as u64]));
+                let mut s = Stream::new(hash(&[key[0], key[1], Purpose::MaskThreshold.key(), i as u64]));
                 threshold[i as usize] = band * (0.5 + 0.5 * s.f32());
             }
         }
@@ -777,7 +778,7 @@ pub fn stats(surface: &Surface, parts: &[u32], particles: &[Particle]) -> SeedSt
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::geometry::{MeshData, Part, Vertices};
+    use crate::surface::geometry::{MeshData, Part, Vertices};
     use glam::Mat4;
 
     /// A unit square whose left half is 2 triangles and right half 2·40² triangles.

@@ -2,7 +2,7 @@
 
 use image::{DynamicImage, GrayImage, ImageEncoder, Luma};
 
-use crate::lanes::{LANES, Lanes};
+use crate::paint::lanes::{LANES, Lanes};
 use std::path::{Path, PathBuf};
 
 // Why procedural bristles: a smooth ellipse reads as airbrush, not as Van Gogh. Each

@@ -88,7 +88,7 @@ impl Camera {
         width: u32,
         height: u32,
     ) -> Camera {
-        let (lo, hi) = crate::geometry::bounds(points);
+        let (lo, hi) = crate::surface::geometry::bounds(points);
         let mut target = 0.5 * (lo + hi);
         let side = up.cross(front).normalize();
         let (az, el) = (azimuth_deg.to_radians(), elevation_deg.to_radians());

@@ -414,8 +414,8 @@ pub struct PlaneSpec {
 
 impl SelectSpec {
     /// The region, if this entry names one.
-    pub fn region(&self) -> Option<crate::seed::Region> {
-        use crate::seed::{Region, Shape};
+    pub fn region(&self) -> Option<crate::particles::seed::Region> {
+        use crate::particles::seed::{Region, Shape};
         let shape = if let Some(s) = &self.sphere {
             Shape::Sphere {
                 centre: s.centre.into(),
@@ -938,13 +938,13 @@ impl Scene {
             self.check_guide(i)?;
         }
         if let Some(p) = &f.palette
-            && crate::color::palette(p).is_none()
+            && crate::shade::color::palette(p).is_none()
         {
             return Err(self.error(
                 &[Seg::Key("palette")],
                 format!(
                     "unknown palette `{p}`: expected one of {}",
-                    crate::color::PALETTES.join(", ")
+                    crate::shade::color::PALETTES.join(", ")
                 ),
             ));
         }
@@ -989,13 +989,13 @@ impl Scene {
 
     fn check_lighting(&self) -> Result<()> {
         let l = &self.file.lighting;
-        if !crate::light::PRESETS.contains(&l.preset.as_str()) {
+        if !crate::shade::light::PRESETS.contains(&l.preset.as_str()) {
             return Err(self.error(
                 &[Seg::Key("lighting"), Seg::Key("preset")],
                 format!(
                     "unknown lighting preset `{}`: expected one of {}",
                     l.preset,
-                    crate::light::PRESETS.join(", ")
+                    crate::shade::light::PRESETS.join(", ")
                 ),
             ));
         }
@@ -1409,7 +1409,7 @@ pub fn parse_hex(s: &str) -> Option<glam::Vec3> {
     let c = |i: usize| {
         u8::from_str_radix(&h[i..i + 2], 16)
             .ok()
-            .map(crate::geometry::srgb_to_linear)
+            .map(crate::surface::geometry::srgb_to_linear)
     };
     Some(glam::Vec3::new(c(0)?, c(2)?, c(4)?))
 }
