@@ -30,7 +30,7 @@ use std::time::{Duration, Instant};
 use criterion::{Criterion, SamplingMode, criterion_group, criterion_main};
 use glam::{Vec2, Vec3};
 use impasto::paint::brush::{Brush, BrushKind};
-use impasto::paint::compositor::{self, Canvas};
+use impasto::paint::compositor::{Canvas, PaintScratch, Painter};
 use impasto::paint::view::ScreenStroke;
 use impasto::rng::{Stream, hash};
 use tiny_skia::{BlendMode, FilterQuality, Pixmap, PixmapPaint, Transform};
@@ -225,7 +225,7 @@ fn tiny_skia_paint(strokes: &[ScreenStroke], pixmaps: &[Pixmap], scratch: &mut [
 fn agreement(n: usize, strokes: &[ScreenStroke], brushes: &[Brush], pixmaps: &[Pixmap]) -> (f32, usize, usize) {
     let mut canvas = fresh_canvas();
     canvas.color.fill(Vec3::ZERO);
-    compositor::paint(&strokes[..n], brushes, &mut canvas);
+    Painter::new(brushes).paint(&strokes[..n], &mut canvas, &mut PaintScratch::default());
     let skia = tiny_skia_paint(&strokes[..n], pixmaps, &mut pixmaps.to_vec());
     let (mut diff, mut by_impasto, mut by_skia) = (0.0, 0, 0);
     for (c, p) in canvas.color.iter().zip(skia.pixels()) {
@@ -301,6 +301,8 @@ fn compositor(c: &mut Criterion) {
         );
     }
     let one_thread = rayon::ThreadPoolBuilder::new().num_threads(1).build().unwrap();
+    let painter = Painter::new(&brushes);
+    let mut paint_scratch = PaintScratch::default();
 
     let [impasto, impasto_1t, skia, skia_small, plain] = <[Times; 5]>::default();
     let mut g = c.benchmark_group("paint-300k");
@@ -312,7 +314,7 @@ fn compositor(c: &mut Criterion) {
         b.iter_custom(|n| {
             impasto.run(n, || {
                 let mut canvas = fresh_canvas();
-                compositor::paint(&strokes, &brushes, &mut canvas);
+                painter.paint(&strokes, &mut canvas, &mut paint_scratch);
                 canvas
             })
         })
@@ -321,7 +323,7 @@ fn compositor(c: &mut Criterion) {
         b.iter_custom(|n| {
             impasto_1t.run(n, || {
                 let mut canvas = fresh_canvas();
-                one_thread.install(|| compositor::paint(&strokes, &brushes, &mut canvas));
+                one_thread.install(|| painter.paint(&strokes, &mut canvas, &mut paint_scratch));
                 canvas
             })
         })

@@ -1,6 +1,8 @@
-//! Stage benchmarks: the flow field and the BVH on a real head scan (`../shared/meshes/snowden.obj`,
-//! skipped when absent), and a whole frame of the default portrait at 512 × 640, the model
-//! prepared outside the timed loop.
+//! Stage benchmarks of the default portrait, one-time and per-frame apart: the one-time stages
+//! (`once/…`: resolve, which loads and builds the head; BVH; flow; seeding; stroke paths; and the
+//! whole `prepare`) run once per sequence, the per-frame ones (`frame/…`, at 1280 × 720) once per
+//! frame, with the buffers reused as a sequence does and, for comparison, fresh. Also the BVH
+//! and the flow field on a real head scan (`../shared/meshes/snowden.obj`, skipped when absent).
 
 mod common;
 
@@ -8,9 +10,13 @@ use std::hint::black_box;
 use std::path::Path;
 
 use criterion::{Criterion, criterion_group, criterion_main};
-use impasto::field::flow::{self, FlowMode, Topology};
+use impasto::budget::Budget;
+use impasto::field::flow::{self, Topology};
+use impasto::paint::stroke::Walk;
+use impasto::paint::view::{self, PathStyle};
 use impasto::surface::trace::Tracer;
-use impasto::{Scene, camera_for, prepare, render_frame};
+use impasto::vocab::FlowMode;
+use impasto::{FrameBuffers, Scene, prepare, render_frame};
 
 fn real_mesh(c: &mut Criterion) {
     let Some(surface) = common::snowden() else {
@@ -26,18 +32,66 @@ fn real_mesh(c: &mut Criterion) {
     g.finish();
 }
 
-fn portrait_frame(c: &mut Criterion) {
+fn portrait(sets: &[&str]) -> Scene {
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/portrait.toml");
-    let scene = Scene::load(&path, &["width=512".into(), "height=640".into()]).expect("default scene");
-    let model = prepare(&scene, &|_| {}).expect("default model");
-    let camera = camera_for(&scene, &model);
-    let mut g = c.benchmark_group("portrait-512");
+    let sets: Vec<String> = sets.iter().map(|s| s.to_string()).collect();
+    Scene::load(&path, &sets).expect("default scene")
+}
+
+fn one_time(c: &mut Criterion) {
+    let scene = portrait(&[]);
+    let mut g = c.benchmark_group("once");
     g.sample_size(10);
-    g.bench_function("frame", |b| {
-        b.iter(|| black_box(render_frame(&scene, &model, &camera, &|_| {})))
+    g.bench_function("resolve", |b| {
+        b.iter(|| black_box(impasto::resolve::resolve(&scene).unwrap()))
+    });
+    let spec = impasto::resolve::resolve(&scene).unwrap();
+    g.bench_function("bvh", |b| b.iter(|| black_box(Tracer::new(&spec.surface))));
+    g.bench_function("flow", |b| b.iter(|| black_box(impasto::render::layer_flows(&spec))));
+    let budget = Budget::default();
+    g.bench_function("seed", |b| {
+        b.iter(|| black_box(spec.seed(spec.plan(&budget, 0, "bench").unwrap())))
+    });
+    let tracer = Tracer::new(&spec.surface);
+    let flows = impasto::render::layer_flows(&spec);
+    let particles = spec.seed(spec.plan(&budget, 0, "bench").unwrap());
+    let walk = Walk {
+        surface: &spec.surface,
+        adjacency: &spec.adjacency,
+        tracer: &tracer,
+    };
+    g.bench_function("paths", |b| {
+        b.iter(|| {
+            for (layer, ps) in spec.layers.iter().zip(&particles) {
+                let field = &flows.iter().find(|(m, _)| *m == layer.flow).unwrap().1;
+                let style = PathStyle {
+                    size: layer.style.size,
+                    length: layer.style.length,
+                    brushes: &layer.style.brushes,
+                    dryness: layer.style.dryness,
+                };
+                black_box(view::surface_strokes(ps, &style, field, &walk, spec.seed));
+            }
+        })
+    });
+    g.bench_function("prepare", |b| b.iter(|| black_box(prepare(&scene, &|_| {}).unwrap())));
+    g.finish();
+}
+
+fn per_frame(c: &mut Criterion) {
+    let model = prepare(&portrait(&["width=1280", "height=720"]), &|_| {}).expect("default model");
+    let spec = model.frame_spec();
+    let mut g = c.benchmark_group("frame-1280x720");
+    g.sample_size(10);
+    let mut buffers = FrameBuffers::default();
+    g.bench_function("reused-buffers", |b| {
+        b.iter(|| black_box(render_frame(&model, &spec, &mut buffers).strokes_visible))
+    });
+    g.bench_function("fresh-buffers", |b| {
+        b.iter(|| black_box(render_frame(&model, &spec, &mut FrameBuffers::default()).strokes_visible))
     });
     g.finish();
 }
 
-criterion_group!(benches, real_mesh, portrait_frame);
+criterion_group!(benches, one_time, per_frame, real_mesh);
 criterion_main!(benches);

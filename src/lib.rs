@@ -14,11 +14,13 @@ pub mod output;
 pub mod paint;
 pub mod particles;
 pub mod render;
+pub mod resolve;
 pub mod rng;
 pub mod scene;
 pub mod shade;
 pub mod surface;
+pub mod vocab;
 
 pub use error::{Error, Result};
-pub use render::{Frame, Model, camera_for, check_view, prepare, prepare_within, render_frame};
+pub use render::{Frame, FrameBuffers, FrameSpec, Model, check_frame, prepare, prepare_within, render_frame};
 pub use scene::Scene;

@@ -4,10 +4,17 @@ use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 use std::time::Instant;
 
+use clap::builder::PossibleValuesParser;
 use clap::{Parser, Subcommand};
 use impasto::output::{self, BitDepth};
 use impasto::scene::{Input, Overrides};
-use impasto::{Error, Scene};
+use impasto::vocab::{Aov, FlowMode, Show, UpAxis};
+use impasto::{Error, FrameBuffers, FrameSpec, Scene};
+
+/// The words of a vocabulary, for clap's value checking and `--help`.
+fn words<T: Copy>(all: &[T], word: fn(T) -> &'static str, extra: &[&'static str]) -> PossibleValuesParser {
+    PossibleValuesParser::new(all.iter().map(|v| word(*v)).chain(extra.iter().copied()))
+}
 
 #[derive(Parser)]
 #[command(
@@ -46,17 +53,17 @@ enum Command {
         #[arg(long = "set", value_name = "KEY=VALUE")]
         sets: Vec<String>,
         /// Up axis of a bare mesh (default: detected).
-        #[arg(long, value_parser = ["y", "z"])]
+        #[arg(long, value_parser = words(UpAxis::ALL, UpAxis::word, &[]))]
         up: Option<String>,
         /// Bits per channel of a PNG output (an .exr holds 32-bit floats).
         #[arg(long, default_value = "8", value_parser = ["8", "16"])]
         depth: String,
         /// Extra outputs beside OUT.png, comma-separated: depth, height, normal, albedo, stroke-id
         /// (float/uint OpenEXR: OUT.<name>.exr), base (the smooth lit surface: OUT.base.png), or all.
-        #[arg(long, value_delimiter = ',', value_parser = ["depth", "height", "normal", "albedo", "stroke-id", "base", "all"])]
+        #[arg(long, value_delimiter = ',', value_parser = words(Aov::ALL, Aov::word, &["all"]))]
         aov: Vec<String>,
         /// What to draw: the painting, or the flow field as streaks over the smooth surface.
-        #[arg(long, default_value = "paint", value_parser = ["paint", "flow"])]
+        #[arg(long, default_value = "paint", value_parser = words(Show::ALL, Show::word, &[]))]
         show: String,
         /// Worker threads, up to 256 or the core count (default or 0: all cores). The image does not depend on it.
         #[arg(long, allow_negative_numbers = true)]
@@ -111,7 +118,7 @@ enum Command {
         output: PathBuf,
         /// The principal direction to follow, along the form (min) or around it (max), or each
         /// layer's own (scene; only for a scene file). Default: scene for a scene, curvature-min for a mesh.
-        #[arg(long, value_parser = ["curvature-min", "curvature-max", "scene"])]
+        #[arg(long, value_parser = words(FlowMode::ALL, FlowMode::word, &["scene"]))]
         mode: Option<String>,
         /// Override a key of the scene file: KEY=VALUE (repeatable), e.g. layer.hair.flow=curvature-min.
         #[arg(long = "set", value_name = "KEY=VALUE")]
@@ -212,14 +219,15 @@ fn run(cli: Cli) -> Result<(), Error> {
             quiet,
             max_particles,
         } => {
-            let target = render_destination(&output, &depth, &aov)?;
+            let aovs = wanted_aovs(&aov);
+            let target = render_destination(&output, &depth, &aovs)?;
             let threads = thread_count(threads)?;
             let overrides = Overrides {
                 sets,
                 width,
                 height,
                 seed,
-                up,
+                up: up.as_deref().and_then(UpAxis::from_word),
             };
             let scene = match Input::of(&input)? {
                 Input::Mesh => Scene::for_mesh(&input, &overrides)?,
@@ -235,69 +243,25 @@ fn run(cli: Cli) -> Result<(), Error> {
                 .build()
                 .map_err(|e| Error::Usage(format!("--threads: {e}")))?;
             let budget = impasto::budget::Budget::new(max_particles);
-            pool.install(|| render(&scene, &budget, &target, depth, &aov, show == "flow", quiet))
+            let show = Show::from_word(&show).unwrap_or(Show::Paint);
+            pool.install(|| render(&scene, &budget, &target, depth, &aovs, show, quiet))
         }
     }
 }
 
-/// Each AOV: its `--aov` name, the suffix of its file beside OUT, and its encoding.
-type Aov = (&'static str, &'static str, fn(&impasto::Frame, BitDepth) -> Vec<u8>);
-
-const AOVS: [Aov; 6] = {
-    use output::{Channel, encode_exr, vec3_channels};
-    [
-        ("depth", "depth.exr", |f, _| {
-            encode_exr(
-                f.camera.width,
-                f.camera.height,
-                vec![Channel::F32("Z", f.view.depth.clone())],
-            )
-        }),
-        ("height", "height.exr", |f, _| {
-            encode_exr(
-                f.camera.width,
-                f.camera.height,
-                vec![Channel::F32("Y", f.canvas.height_map.clone())],
-            )
-        }),
-        ("normal", "normal.exr", |f, _| {
-            let normals = impasto::shade::impasto::normals(&f.canvas, &f.paint_light);
-            encode_exr(
-                f.camera.width,
-                f.camera.height,
-                vec3_channels(&normals, ["R", "G", "B"]),
-            )
-        }),
-        ("albedo", "albedo.exr", |f, _| {
-            encode_exr(
-                f.camera.width,
-                f.camera.height,
-                vec3_channels(&f.canvas.color, ["R", "G", "B"]),
-            )
-        }),
-        ("stroke-id", "stroke-id.exr", |f, _| {
-            encode_exr(
-                f.camera.width,
-                f.camera.height,
-                vec![Channel::U32("id", &f.canvas.stroke_id)],
-            )
-        }),
-        ("base", "base.png", |f, depth| {
-            output::encode_png(&f.base, f.camera.width, f.camera.height, depth)
-        }),
-    ]
-};
-
-/// The AOVs asked for.
-fn wanted_aovs(aovs: &[String]) -> impl Iterator<Item = &'static Aov> {
-    AOVS.iter()
-        .filter(|(name, _, _)| aovs.iter().any(|a| a == name || a == "all"))
+/// The AOVs `--aov` asks for, in the order they are listed (`all`: every one).
+fn wanted_aovs(names: &[String]) -> Vec<Aov> {
+    Aov::ALL
+        .iter()
+        .copied()
+        .filter(|a| names.iter().any(|n| n == a.word() || n == "all"))
+        .collect()
 }
 
 /// Checks the render's output and the sidecars beside it before any work: the format from the
 /// extension, `--depth 16` only for a PNG, and `--aov` only beside a regular file (beside
 /// `/dev/null` the AOVs would go into `/dev`). A device or FIFO gets no `OUT.json` either.
-fn render_destination(out: &Path, depth: &str, aovs: &[String]) -> Result<output::Destination, Error> {
+fn render_destination(out: &Path, depth: &str, aovs: &[Aov]) -> Result<output::Destination, Error> {
     use output::Format;
     let target = output::destination(out, &[Format::Png, Format::Exr])?;
     if target.format == Format::Exr && depth == "16" {
@@ -309,13 +273,14 @@ fn render_destination(out: &Path, depth: &str, aovs: &[String]) -> Result<output
     if !target.is_file {
         if let Some(first) = aovs.first() {
             return Err(Error::Usage(format!(
-                "--aov {first}: {} is not a regular file (a device or FIFO), so there is no folder to put OUT.<name>.exr beside it; write the render to a file",
+                "--aov {}: {} is not a regular file (a device or FIFO), so there is no folder to put OUT.<name>.exr beside it; write the render to a file",
+                first.word(),
                 out.display()
             )));
         }
         return Ok(target);
     }
-    for suffix in wanted_aovs(aovs).map(|(_, suffix, _)| *suffix).chain(["json"]) {
+    for suffix in aovs.iter().map(|a| impasto::render::aov_suffix(*a)).chain(["json"]) {
         output::check_writable(&output::beside(out, suffix))?;
     }
     Ok(target)
@@ -335,14 +300,6 @@ fn thread_count(threads: Option<usize>) -> Result<usize, Error> {
             "--threads {n}: expected 0 (all {cores} cores) to {limit} threads"
         ))),
     }
-}
-
-/// The AOVs asked for, beside `out`: float (and uint) OpenEXR images and the base PNG.
-fn write_aovs(frame: &impasto::Frame, out: &Path, depth: BitDepth, aovs: &[String]) -> Result<(), Error> {
-    for (_, suffix, encode) in wanted_aovs(aovs) {
-        output::write_atomic(&output::beside(out, suffix), &encode(frame, depth))?;
-    }
-    Ok(())
 }
 
 /// `impasto particles`: seeds layers (a bare mesh gets one over everything) and writes a PLY.
@@ -386,15 +343,10 @@ fn particles(
         let place = Placement::uniform(0, Vec::new(), count);
         let adjacency = impasto::surface::walk::Adjacency::new(&surface);
         let source = format!("{}: {source}", input.display());
-        let mut seeded = impasto::render::seed_within(
-            &surface,
-            &adjacency,
-            None,
-            seed.unwrap_or(0),
-            &[(source, place)],
-            budget,
-        )?;
-        let ps = seeded.remove(0);
+        let seed = seed.unwrap_or(0);
+        let layers = [(source.clone(), &place)];
+        let plan = impasto::resolve::plan_seeding(&surface, None, seed, &layers, budget, 0, &source)?.remove(0);
+        let ps = seed::seed_planned(&surface, &adjacency, None, seed, &place, plan);
         report.push(("mesh".to_string(), seed::stats(&surface, &[], &ps)));
         ps
     } else {
@@ -412,34 +364,19 @@ fn particles(
                 names.join(", ")
             )));
         }
-        let (model_surface, _) = impasto::render::load_surface(&scene)?;
-        let topo = impasto::field::flow::Topology::new(&model_surface);
-        let curvature = impasto::render::curvature_for_masks(&scene, &topo);
-        let adjacency = impasto::surface::walk::Adjacency::from_welded(&model_surface, &topo.welded);
-        let mut places = Vec::new();
-        for (i, spec) in scene.file.layers.iter().enumerate() {
-            if layer.is_some_and(|n| n != spec.name) {
-                continue;
+        let mut spec = impasto::resolve::resolve(&scene)?;
+        spec.layers.retain(|l| layer.is_none_or(|n| n == l.name));
+        if let Some((c, flag)) = count {
+            for l in &mut spec.layers {
+                l.placement.count = c;
+                l.count_source = format!("{flag} for layer `{}`", l.name);
             }
-            let mut place = impasto::render::placement(&scene, &model_surface, i, spec)?;
-            let mut source = impasto::render::layer_source(&scene, i);
-            if let Some((c, flag)) = count {
-                place.count = c;
-                source = format!("{flag} for layer `{}`", spec.name);
-            }
-            places.push((source, place));
         }
-        let seeded = impasto::render::seed_within(
-            &model_surface,
-            &adjacency,
-            curvature.as_deref(),
-            scene.file.seed,
-            &places,
-            budget,
-        )?;
-        for ((_, place), ps) in places.iter().zip(&seeded) {
-            let name = &scene.file.layers[place.layer as usize].name;
-            report.push((name.clone(), seed::stats(&model_surface, &place.parts, ps)));
+        let source = spec.layers.first().map_or(String::new(), |l| l.count_source.clone());
+        let plans = spec.plan(budget, 0, &source)?;
+        let seeded = spec.seed(plans);
+        for (l, ps) in spec.layers.iter().zip(&seeded) {
+            report.push((l.name.clone(), seed::stats(&spec.surface, &l.placement.parts, ps)));
         }
         seeded.into_iter().flatten().collect()
     };
@@ -469,10 +406,10 @@ fn no_sets_on_mesh(input: &Path, sets: &[String]) -> Result<(), Error> {
 }
 
 fn flow(input: &Path, out: &Path, mode: Option<&str>, sets: &[String]) -> Result<(), Error> {
-    use impasto::field::flow::{self, FlowMode, Topology};
+    use impasto::field::flow::{self, Topology};
     use impasto::surface::geometry::Surface;
     output::destination(out, &[output::Format::Ply])?;
-    let curvature = mode.and_then(FlowMode::parse);
+    let curvature = mode.and_then(FlowMode::from_word);
     let (surface, field) = if Input::of(input)? == Input::Mesh {
         if mode == Some("scene") {
             return Err(Error::Usage(format!(
@@ -485,17 +422,12 @@ fn flow(input: &Path, out: &Path, mode: Option<&str>, sets: &[String]) -> Result
         let field = flow::compute(&Topology::new(&surface), curvature.unwrap_or(FlowMode::CurvatureMin));
         (surface, field)
     } else {
-        let scene = Scene::load(input, sets)?;
-        let (surface, _) = impasto::render::load_surface(&scene)?;
-        let topo = Topology::new(&surface);
+        let spec = impasto::resolve::resolve(&Scene::load(input, sets)?)?;
         let field = match curvature {
-            Some(mode) => flow::compute_guided(&topo, mode, &impasto::render::scene_guides(&scene, &surface, &topo)?),
-            None => {
-                let flows = impasto::render::layer_flows(&scene, &surface, &topo)?;
-                impasto::render::painted_field(&scene, &surface, &flows)?
-            }
+            Some(mode) => flow::compute_guided(&spec.topology, mode, &spec.guides),
+            None => impasto::render::painted_field(&spec, &impasto::render::layer_flows(&spec)),
         };
-        (surface, field)
+        (spec.surface, field)
     };
     output::write_atomic(out, &output::encode_flow_ply(&surface, &field))
 }
@@ -505,8 +437,8 @@ fn render(
     budget: &impasto::budget::Budget,
     target: &output::Destination,
     depth: BitDepth,
-    aovs: &[String],
-    show_flow: bool,
+    aovs: &[Aov],
+    show: Show,
     quiet: bool,
 ) -> Result<(), Error> {
     let out = target.path.as_path();
@@ -519,30 +451,16 @@ fn render(
     bar.enable_steady_tick(std::time::Duration::from_millis(120));
     let progress = |stage: &str| bar.set_message(stage.to_string());
     let model = impasto::prepare_within(scene, budget, &progress)?;
-    let camera = impasto::camera_for(scene, &model);
-    impasto::check_view(scene, &model, &camera)?;
-    let frame = if show_flow {
-        impasto::render::render_flow(scene, &model, &camera, &progress)
-    } else {
-        impasto::render_frame(scene, &model, &camera, &progress)
+    let spec = FrameSpec {
+        show,
+        ..model.frame_spec()
     };
+    impasto::check_frame(&model, &spec)?;
+    bar.set_message("painting");
+    let mut buffers = FrameBuffers::default();
+    let frame = impasto::render_frame(&model, &spec, &mut buffers);
     bar.set_message("writing");
-    let image = match target.format {
-        output::Format::Exr => output::encode_exr(
-            camera.width,
-            camera.height,
-            output::vec3_channels(&frame.image, ["R", "G", "B"]),
-        ),
-        _ => output::encode_png(&frame.image, camera.width, camera.height, depth),
-    };
-    output::write_atomic(out, &image)?;
-    if target.is_file {
-        write_aovs(&frame, out, depth, aovs)?;
-        output::write_atomic(
-            &output::beside(out, "json"),
-            impasto::render::metadata_json(scene, &model, &frame).as_bytes(),
-        )?;
-    }
+    impasto::render::write_frame(&model, &frame, target, depth, aovs)?;
     bar.finish_and_clear();
     if !quiet {
         let stages: Vec<String> = model
@@ -567,8 +485,8 @@ fn render(
         eprintln!(
             "{}: {}x{}, {} strokes drawn, {} visible, {} triangles{dropped}, {:.1}s ({})",
             out.display(),
-            camera.width,
-            camera.height,
+            spec.camera.width,
+            spec.camera.height,
             frame.strokes_drawn,
             frame.strokes_visible,
             model.surface.triangles.len(),

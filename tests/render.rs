@@ -6,7 +6,7 @@ mod common;
 use std::path::Path;
 
 use impasto::output::{BitDepth, encode_png};
-use impasto::{Scene, camera_for, prepare, render_frame};
+use impasto::{FrameBuffers, Scene, prepare, render_frame};
 
 fn small_portrait() -> Scene {
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/portrait.toml");
@@ -17,9 +17,10 @@ fn render_png(scene: &Scene, threads: usize) -> (Vec<u8>, usize, usize) {
     let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
     pool.install(|| {
         let model = prepare(scene, &|_| {}).unwrap();
-        let camera = camera_for(scene, &model);
-        let frame = render_frame(scene, &model, &camera, &|_| {});
-        let png = encode_png(&frame.image, camera.width, camera.height, BitDepth::Eight);
+        let spec = model.frame_spec();
+        let mut buffers = FrameBuffers::default();
+        let frame = render_frame(&model, &spec, &mut buffers);
+        let png = encode_png(frame.image, spec.camera.width, spec.camera.height, BitDepth::Eight);
         (png, frame.strokes_visible, frame.strokes_drawn)
     })
 }

@@ -4,6 +4,7 @@ use std::path::Path;
 
 use impasto::Scene;
 use impasto::scene::Overrides;
+use impasto::vocab::{FlowMode, Palette, Preset, UpAxis};
 
 const MINIMAL: &str = r#"
 [[mesh]]
@@ -25,9 +26,9 @@ fn parse_err(text: &str) -> String {
 fn minimal_scene_gets_defaults() {
     let s = Scene::parse(MINIMAL, None).unwrap();
     assert_eq!(s.file.width, 1024);
-    assert_eq!(s.file.lighting.preset, "broad");
+    assert_eq!(s.file.lighting.preset, Preset::Broad);
     assert_eq!(s.file.layers[0].brush, "general");
-    assert_eq!(s.file.layers[0].flow, "curvature-min");
+    assert_eq!(s.file.layers[0].flow, FlowMode::CurvatureMin);
 }
 
 #[test]
@@ -85,7 +86,7 @@ fn set_overrides_layer_and_section_keys() {
     .map(String::from);
     let s = Scene::load(&path, &sets).unwrap();
     assert_eq!(s.file.layers[0].size, 0.02);
-    assert_eq!(s.file.lighting.preset, "short");
+    assert_eq!(s.file.lighting.preset, Preset::Short);
     assert_eq!(s.file.seed, 42);
     assert_eq!(s.file.camera.fov, 35.0);
     let e = Scene::load(&path, &["layer.hair.size=1".into()])
@@ -176,7 +177,7 @@ fn guides_are_checked() {
 #[test]
 fn palette_presets_are_checked_and_accept_a_bare_year() {
     let s = Scene::parse(&format!("palette = 1889\n{MINIMAL}"), None).unwrap();
-    assert_eq!(s.file.palette.as_deref(), Some("1889"));
+    assert_eq!(s.file.palette, Some(Palette::Orsay1889));
     let dir = std::env::temp_dir().join(format!("impasto-palette-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     let path = dir.join("p.toml");
@@ -185,12 +186,8 @@ fn palette_presets_are_checked_and_accept_a_bare_year() {
     assert!(e.contains("p.toml:1:1") && e.contains("unknown palette `1890`"), "{e}");
     std::fs::write(&path, MINIMAL).unwrap();
     assert_eq!(
-        Scene::load(&path, &["palette=1887".into()])
-            .unwrap()
-            .file
-            .palette
-            .as_deref(),
-        Some("1887")
+        Scene::load(&path, &["palette=1887".into()]).unwrap().file.palette,
+        Some(Palette::Paris1887)
     );
     std::fs::remove_dir_all(&dir).unwrap();
 }
@@ -570,7 +567,7 @@ fn overridden_values_name_the_set_or_the_flag() {
         (
             &placed,
             Overrides {
-                up: Some("z".into()),
+                up: Some(UpAxis::Z),
                 ..Overrides::default()
             },
             "--up: ",
@@ -639,8 +636,8 @@ fn set_values_are_whole_values_or_bare_words() {
         "layer.skin.color=#c08040",
         "camera.frame=[\"skin\"]",
     ]);
-    assert_eq!(s.file.lighting.preset, "short");
-    assert_eq!(s.file.layers[0].color, "#c08040");
+    assert_eq!(s.file.lighting.preset, Preset::Short);
+    assert_eq!(s.file.layers[0].color.to_string(), "#c08040");
     assert_eq!(s.file.camera.frame, ["skin"]);
     assert_eq!(
         ok(&["layer.skin.brush=../brushes/flat.png"]).file.layers[0].brush,

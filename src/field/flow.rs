@@ -26,25 +26,7 @@ use glam::{DVec2, Mat3, Vec2, Vec3};
 use rayon::prelude::*;
 
 use crate::surface::geometry::Surface;
-
-/// Which principal direction the strokes follow.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum FlowMode {
-    /// Least bending: along a cylinder's axis, down the nose, along the length of locks.
-    CurvatureMin,
-    /// Strongest bending: around a cylinder, around the skull.
-    CurvatureMax,
-}
-
-impl FlowMode {
-    pub fn parse(s: &str) -> Option<FlowMode> {
-        match s {
-            "curvature-min" => Some(FlowMode::CurvatureMin),
-            "curvature-max" => Some(FlowMode::CurvatureMax),
-            _ => None,
-        }
-    }
-}
+pub use crate::vocab::FlowMode;
 
 /// Vertices welded by position, with one-ring neighbours: the mesh as the flow sees it.
 /// Welded normals are area-weighted face normals, so a mesh's own split normals do not matter.

@@ -182,31 +182,6 @@ pub fn beside(out: &Path, suffix: &str) -> PathBuf {
     out.with_file_name(format!("{stem}.{suffix}"))
 }
 
-/// A JSON string literal.
-pub fn json_string(s: &str) -> String {
-    let mut out = String::with_capacity(s.len() + 2);
-    out.push('"');
-    for c in s.chars() {
-        match c {
-            '"' => out.push_str("\\\""),
-            '\\' => out.push_str("\\\\"),
-            c if (c as u32) < 0x20 => out.push_str(&format!("\\u{:04x}", c as u32)),
-            c => out.push(c),
-        }
-    }
-    out.push('"');
-    out
-}
-
-/// A 4×4 matrix as a row-major JSON array of 16 numbers.
-pub fn json_matrix(m: &glam::Mat4) -> String {
-    let rows: Vec<String> = (0..4)
-        .flat_map(|r| (0..4).map(move |c| m.col(c)[r]))
-        .map(|v| format!("{v}"))
-        .collect();
-    format!("[{}]", rows.join(", "))
-}
-
 /// The file formats impasto writes; the output's extension chooses one.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Format {
@@ -422,10 +397,7 @@ mod tests {
     }
 
     #[test]
-    fn json_helpers_escape_and_order_rows() {
-        assert_eq!(json_string("a\"b\\c\n"), r#""a\"b\\c\u000a""#);
-        let m = glam::Mat4::from_translation(glam::Vec3::new(1.0, 2.0, 3.0));
-        assert_eq!(json_matrix(&m), "[1, 0, 0, 1, 0, 1, 0, 2, 0, 0, 1, 3, 0, 0, 0, 1]");
+    fn sidecars_go_beside_the_output() {
         assert_eq!(
             beside(Path::new("out/p.png"), "depth.exr"),
             Path::new("out/p.depth.exr")

@@ -32,47 +32,62 @@ const LANE_OFFSETS: [f32; LANES] = [0.0, 1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0];
 ///
 /// Height is in paint units: an opaque stroke of thickness 1 raises a flat spot by about 1;
 /// the impasto pass turns units into relief with its `relief` factor.
+#[derive(Debug, Default)]
 pub struct Canvas {
+    /// Width in pixels.
     pub width: u32,
+    /// Height in pixels.
     pub height: u32,
     /// Linear RGB, opaque.
     pub color: Vec<Vec3>,
+    /// Paint height per pixel, paint units.
     pub height_map: Vec<f32>,
     /// 1 + id of the topmost stroke covering the pixel (α > 0.5), 0 where none.
     pub stroke_id: Vec<u32>,
 }
 
 impl Canvas {
-    /// A primed canvas: the bare ground with its weave where nothing will be painted, and under the
-    /// figure a thin underpainting of `under` colours (so gaps between strokes read as paint, not holes).
-    pub fn primed(width: u32, height: u32, ground: Vec3, weave: f32, view: &SurfaceView, under: &[Vec3]) -> Canvas {
+    /// Primes the canvas for a frame of `view`'s size: the bare ground with its weave where
+    /// nothing will be painted, and under the figure a thin underpainting of `under` colours (so
+    /// gaps between strokes read as paint, not holes). Keeps its buffers' allocation when the
+    /// size does not change.
+    pub fn prime(&mut self, ground: Vec3, weave: f32, view: &SurfaceView, under: &[Vec3]) {
+        let (width, height) = (view.width, view.height);
         let n = (width * height) as usize;
-        let mut c = Canvas {
-            width,
-            height,
-            color: vec![ground; n],
-            height_map: vec![0.0; n],
-            stroke_id: vec![0; n],
-        };
-        for (i, under) in under.iter().enumerate() {
-            let (x, y) = ((i % width as usize) as f32, (i / width as usize) as f32);
-            // A plain weave: two crossing sinusoids, a little irregular per thread.
-            let wx = (x * 1.9).sin() * (0.8 + 0.2 * ((y * 0.37).sin()));
-            let wy = (y * 1.9).sin() * (0.8 + 0.2 * ((x * 0.41).sin()));
-            c.height_map[i] = weave * 0.15 * (wx * wy + 0.5 * (wx + wy));
-            if view.part[i] != 0 {
-                c.color[i] = *under;
-            } else {
-                c.color[i] = ground * (1.0 + 0.05 * (wx + wy));
-            }
-        }
-        c
+        self.width = width;
+        self.height = height;
+        self.color.resize(n, Vec3::ZERO);
+        self.height_map.resize(n, 0.0);
+        self.stroke_id.resize(n, 0);
+        let w = width as usize;
+        self.color
+            .par_chunks_mut(w)
+            .zip(self.height_map.par_chunks_mut(w))
+            .zip(self.stroke_id.par_chunks_mut(w))
+            .enumerate()
+            .for_each(|(y, ((color, height), id))| {
+                let row = y * w;
+                for x in 0..w {
+                    let i = row + x;
+                    let (xf, yf) = (x as f32, y as f32);
+                    // A plain weave: two crossing sinusoids, a little irregular per thread.
+                    let wx = (xf * 1.9).sin() * (0.8 + 0.2 * ((yf * 0.37).sin()));
+                    let wy = (yf * 1.9).sin() * (0.8 + 0.2 * ((xf * 0.41).sin()));
+                    height[x] = weave * 0.15 * (wx * wy + 0.5 * (wx + wy));
+                    color[x] = if view.part[i] != 0 {
+                        under[i]
+                    } else {
+                        ground * (1.0 + 0.05 * (wx + wy))
+                    };
+                    id[x] = 0;
+                }
+            });
     }
 }
 
 /// Background strokes over the whole frame where the figure is not: a jittered grid of strokes
-/// swirling around a few centres, coloured from `palette`, painted with `brushes`. Their ids follow
-/// all particle ids.
+/// swirling around a few centres, coloured from `palette`, painted with `brushes`, added to `out`.
+/// Their ids follow all particle ids.
 pub fn background_strokes(
     view: &SurfaceView,
     palette: &[Vec3],
@@ -80,9 +95,10 @@ pub fn background_strokes(
     size_px: f32,
     seed: u64,
     layer: u16,
-) -> Vec<ScreenStroke> {
+    out: &mut Vec<ScreenStroke>,
+) {
     if palette.is_empty() || brushes.is_empty() {
-        return Vec::new();
+        return;
     }
     let (w, h) = (view.width as f32, view.height as f32);
     let spacing = size_px * 1.1;
@@ -96,7 +112,6 @@ pub fn background_strokes(
             )
         })
         .collect();
-    let mut out = Vec::new();
     for j in 0..ny {
         for i in 0..nx {
             let k = j * nx + i;
@@ -154,12 +169,35 @@ pub fn background_strokes(
             });
         }
     }
-    out
 }
 
-/// Paints `strokes` (already in painter's order) into `canvas`.
-pub fn paint(strokes: &[ScreenStroke], brushes: &[Brush], canvas: &mut Canvas) {
-    paint_with(Isa::detect(), strokes, brushes, canvas);
+/// The compositor for one set of brushes: the brushes packed for sampling, and the build of the
+/// tile painter this CPU runs.
+pub struct Painter {
+    isa: Isa,
+    brushes: Vec<PackedBrush>,
+}
+
+/// The compositor's working memory, kept from frame to frame: the tiles' stroke lists and pixels.
+#[derive(Default)]
+pub struct PaintScratch {
+    bins: Vec<Vec<u32>>,
+    tiles: Vec<TileBuf>,
+}
+
+impl Painter {
+    /// Packs `brushes` (indexed by the strokes' `brush`).
+    pub fn new(brushes: &[Brush]) -> Painter {
+        Painter {
+            isa: Isa::detect(),
+            brushes: brushes.iter().map(PackedBrush::new).collect(),
+        }
+    }
+
+    /// Paints `strokes` (already in painter's order) into `canvas`.
+    pub fn paint(&self, strokes: &[ScreenStroke], canvas: &mut Canvas, scratch: &mut PaintScratch) {
+        paint_with(self.isa, strokes, &self.brushes, canvas, scratch);
+    }
 }
 
 /// Which build of the tile painter runs: one source, compiled plain and for AVX2. Both round every
@@ -181,10 +219,19 @@ impl Isa {
     }
 }
 
-fn paint_with(isa: Isa, strokes: &[ScreenStroke], brushes: &[Brush], canvas: &mut Canvas) {
+fn paint_with(
+    isa: Isa,
+    strokes: &[ScreenStroke],
+    brushes: &[PackedBrush],
+    canvas: &mut Canvas,
+    scratch: &mut PaintScratch,
+) {
     let (w, h) = (canvas.width as usize, canvas.height as usize);
     let (tx, ty) = (w.div_ceil(TILE), h.div_ceil(TILE));
-    let mut bins: Vec<Vec<u32>> = vec![Vec::new(); tx * ty];
+    let bins = &mut scratch.bins;
+    bins.resize_with(tx * ty, Vec::new);
+    bins.truncate(tx * ty);
+    bins.iter_mut().for_each(Vec::clear);
     for (i, s) in strokes.iter().enumerate() {
         let (lo, hi) = footprint(s);
         if hi.x < 0.0 || hi.y < 0.0 || lo.x >= w as f32 || lo.y >= h as f32 {
@@ -198,19 +245,18 @@ fn paint_with(isa: Isa, strokes: &[ScreenStroke], brushes: &[Brush], canvas: &mu
             }
         }
     }
-    let packed: Vec<PackedBrush> = brushes.iter().map(PackedBrush::new).collect();
-    let tiles: Vec<TileBuf> = (0..tx * ty)
-        .into_par_iter()
-        .map(|t| {
-            let (bx, by) = (t % tx, t / tx);
-            let (x0, y0) = (bx * TILE, by * TILE);
-            let (tw, th) = (TILE.min(w - x0), TILE.min(h - y0));
-            let mut tile = TileBuf::load(canvas, x0, y0, tw, th);
-            tile.paint(isa, &bins[t], strokes, &packed);
-            tile
-        })
-        .collect();
-    for tile in tiles {
+    let tiles = &mut scratch.tiles;
+    tiles.resize_with(tx * ty, TileBuf::new);
+    tiles.truncate(tx * ty);
+    let bins = &scratch.bins;
+    let source: &Canvas = canvas;
+    tiles.par_iter_mut().enumerate().for_each(|(t, tile)| {
+        let (bx, by) = (t % tx, t / tx);
+        let (x0, y0) = (bx * TILE, by * TILE);
+        tile.load(source, x0, y0, TILE.min(w - x0), TILE.min(h - y0));
+        tile.paint(isa, &bins[t], strokes, brushes);
+    });
+    for tile in tiles.iter() {
         tile.store(canvas);
     }
 }
@@ -394,19 +440,31 @@ fn lanes<T>(plane: &mut [T], i: usize) -> &mut [T; LANES] {
 }
 
 impl TileBuf {
-    fn load(c: &Canvas, x0: usize, y0: usize, w: usize, h: usize) -> TileBuf {
+    /// An empty tile with its planes allocated.
+    fn new() -> TileBuf {
         let n = TILE * TILE + LANES;
-        let mut t = TileBuf {
-            x0,
-            y0,
-            w,
-            h,
+        TileBuf {
+            x0: 0,
+            y0: 0,
+            w: 0,
+            h: 0,
             red: vec![0.0; n],
             green: vec![0.0; n],
             blue: vec![0.0; n],
             height: vec![0.0; n],
             id: vec![0; n],
-        };
+        }
+    }
+
+    /// Copies the canvas's `w` × `h` pixels at (`x0`, `y0`) in; the rest of the planes is zero.
+    fn load(&mut self, c: &Canvas, x0: usize, y0: usize, w: usize, h: usize) {
+        (self.x0, self.y0, self.w, self.h) = (x0, y0, w, h);
+        self.red.fill(0.0);
+        self.green.fill(0.0);
+        self.blue.fill(0.0);
+        self.height.fill(0.0);
+        self.id.fill(0);
+        let t = self;
         for y in 0..h {
             let (row, at) = ((y0 + y) * c.width as usize + x0, y * TILE);
             for x in 0..w {
@@ -416,7 +474,6 @@ impl TileBuf {
                 t.id[at + x] = c.stroke_id[row + x];
             }
         }
-        t
     }
 
     fn store(&self, c: &mut Canvas) {
@@ -622,7 +679,7 @@ mod tests {
         let s = stroke(&[Vec2::new(10.0, 20.0), Vec2::new(50.0, 20.0)], 8.0, Vec3::ONE, 0.0, 1);
         let column = |brush: Brush| {
             let mut c = blank(60, 40);
-            paint(std::slice::from_ref(&s), &[brush], &mut c);
+            Painter::new(&[brush]).paint(std::slice::from_ref(&s), &mut c, &mut PaintScratch::default());
             (13..28).map(|y| c.height_map[y * 60 + 30]).collect::<Vec<f32>>()
         };
         let ramped = column(ramp);
@@ -652,7 +709,11 @@ mod tests {
         );
         let painted = |brush: &Brush| {
             let mut c = blank(80, 220);
-            paint(std::slice::from_ref(&s), std::slice::from_ref(brush), &mut c);
+            Painter::new(std::slice::from_ref(brush)).paint(
+                std::slice::from_ref(&s),
+                &mut c,
+                &mut PaintScratch::default(),
+            );
             c.height_map
         };
         let (with_profile, without) = (painted(&brush), painted(&derived));
@@ -685,7 +746,10 @@ mod tests {
         if !matches!(Isa::detect(), Isa::Avx2) {
             return;
         }
-        let brushes = [Brush::generated(crate::paint::brush::BrushKind::General, 1)];
+        let brushes = [PackedBrush::new(&Brush::generated(
+            crate::paint::brush::BrushKind::General,
+            1,
+        ))];
         let mut s = Stream::new(5);
         let strokes: Vec<ScreenStroke> = (0..400)
             .map(|i| {
@@ -701,8 +765,14 @@ mod tests {
             })
             .collect();
         let (mut plain, mut avx2) = (blank(150, 130), blank(150, 130));
-        paint_with(Isa::Portable, &strokes, &brushes, &mut plain);
-        paint_with(Isa::Avx2, &strokes, &brushes, &mut avx2);
+        paint_with(
+            Isa::Portable,
+            &strokes,
+            &brushes,
+            &mut plain,
+            &mut PaintScratch::default(),
+        );
+        paint_with(Isa::Avx2, &strokes, &brushes, &mut avx2, &mut PaintScratch::default());
         let bits = |c: &Canvas| {
             let colors = c.color.iter().flat_map(|v| v.to_array()).map(f32::to_bits);
             let heights = c.height_map.iter().map(|h| h.to_bits());

@@ -1,24 +1,29 @@
-//! Per frame: the camera's view of the smooth surface (depth, normal) and the particles turned into
-//! screen strokes: projected, tested for visibility, faded at silhouettes, ordered (layer, depth, id).
+//! The camera's view of the model: per frame, the smooth surface it sees (depth, normal, part,
+//! colour per pixel) and the particles' strokes projected to the screen: tested for visibility,
+//! cut where they turn away or go behind something, faded at silhouettes. The strokes' paths on
+//! the surface do not depend on the camera: `surface_strokes` traces them once per model.
 
 use glam::{Vec2, Vec3};
 use rayon::prelude::*;
 
 use crate::field::flow::FlowField;
 use crate::paint::camera::Camera;
-use crate::paint::stroke::{self, MAX_POINTS, Walk};
+use crate::paint::stroke::{self, MAX_POINTS, Path, Walk};
 use crate::particles::seed::Particle;
 use crate::rng::Purpose;
 use crate::surface::geometry::Surface;
 use crate::surface::trace::Tracer;
 
 /// What the camera sees of the smooth surface, one entry per pixel (row-major, top row first).
+#[derive(Debug, Default)]
 pub struct SurfaceView {
+    /// Width in pixels.
     pub width: u32,
+    /// Height in pixels.
     pub height: u32,
-    /// Distance along the view axis, world units; +inf where no surface is hit.
+    /// Distance along the view axis, in the units of the surface traced; +inf where no surface is hit.
     pub depth: Vec<f32>,
-    /// Unit world shading normal (zero where no surface).
+    /// Unit shading normal, in the surface's frame (zero where no surface).
     pub normal: Vec<Vec3>,
     /// Part index + 1 (0 = background).
     pub part: Vec<u32>,
@@ -27,44 +32,38 @@ pub struct SurfaceView {
 }
 
 impl SurfaceView {
-    /// Casts one ray per pixel centre.
-    pub fn trace(surface: &Surface, tracer: &Tracer, camera: &Camera) -> SurfaceView {
+    /// Casts one ray per pixel centre into this view's buffers, which keep their allocation
+    /// from frame to frame when the size does not change.
+    pub fn trace(&mut self, surface: &Surface, tracer: &Tracer, camera: &Camera) {
         let (w, h) = (camera.width as usize, camera.height as usize);
+        let n = w * h;
+        self.width = w as u32;
+        self.height = h as u32;
+        self.depth.resize(n, 0.0);
+        self.normal.resize(n, Vec3::ZERO);
+        self.part.resize(n, 0);
+        self.albedo.resize(n, Vec3::ZERO);
         let (_, _, back) = camera.basis();
-        let rows: Vec<Vec<(f32, Vec3, u32, Vec3)>> = (0..h)
-            .into_par_iter()
-            .map(|y| {
-                (0..w)
-                    .map(|x| {
-                        let dir = camera.ray(Vec2::new(x as f32 + 0.5, y as f32 + 0.5));
-                        match tracer.closest(camera.eye, dir, 0.0) {
-                            Some(hit) => {
-                                let t = hit.triangle as usize;
-                                let (_, n, _) = surface.point(t, hit.bary);
-                                let depth = hit.t * -dir.dot(back);
-                                (depth, n, surface.triangle_part[t] + 1, surface.albedo(t, hit.bary))
-                            }
-                            None => (f32::INFINITY, Vec3::ZERO, 0, Vec3::ZERO),
+        self.depth
+            .par_chunks_mut(w)
+            .zip(self.normal.par_chunks_mut(w))
+            .zip(self.part.par_chunks_mut(w))
+            .zip(self.albedo.par_chunks_mut(w))
+            .enumerate()
+            .for_each(|(y, (((depth, normal), part), albedo))| {
+                for x in 0..w {
+                    let dir = camera.ray(Vec2::new(x as f32 + 0.5, y as f32 + 0.5));
+                    (depth[x], normal[x], part[x], albedo[x]) = match tracer.closest(camera.eye, dir, 0.0) {
+                        Some(hit) => {
+                            let t = hit.triangle as usize;
+                            let (_, n, _) = surface.point(t, hit.bary);
+                            let d = hit.t * -dir.dot(back);
+                            (d, n, surface.triangle_part[t] + 1, surface.albedo(t, hit.bary))
                         }
-                    })
-                    .collect()
-            })
-            .collect();
-        let mut view = SurfaceView {
-            width: w as u32,
-            height: h as u32,
-            depth: Vec::with_capacity(w * h),
-            normal: Vec::with_capacity(w * h),
-            part: Vec::with_capacity(w * h),
-            albedo: Vec::with_capacity(w * h),
-        };
-        for (d, n, p, a) in rows.into_iter().flatten() {
-            view.depth.push(d);
-            view.normal.push(n);
-            view.part.push(p);
-            view.albedo.push(a);
-        }
-        view
+                        None => (f32::INFINITY, Vec3::ZERO, 0, Vec3::ZERO),
+                    };
+                }
+            });
     }
 
     /// Depth at a pixel position (nearest pixel), +inf outside the image.
@@ -119,43 +118,98 @@ impl ScreenStroke {
     }
 }
 
-/// How a layer's particles become strokes.
-pub struct LayerLook<'a> {
+/// How a layer's strokes lie on the surface.
+pub struct PathStyle<'a> {
     /// World stroke width at size factor 1.
     pub size: f32,
     /// Length as a multiple of width.
     pub length: f32,
-    pub opacity: f32,
-    pub thickness: f32,
     /// Brush indices to pick from per stroke.
     pub brushes: &'a [u16],
-    pub flow: &'a FlowField,
     /// 0..1: the driest a stroke of this layer can be.
     pub dryness: f32,
+}
+
+/// A particle's stroke on the surface, the same in every frame: its path along the flow and the
+/// paint it carries.
+#[derive(Debug, Clone, Copy)]
+pub struct SurfaceStroke {
+    /// The centre line on the surface, with its normals.
+    pub path: Path,
+    /// Unit flow tangent at the particle, pointing the way the stroke was laid (for the dab a
+    /// stroke falls back to when its path is cut short on screen).
+    pub tangent: Vec3,
+    /// Index into the brush list.
+    pub brush: u16,
+    /// 0 = loaded paint, up to 1 = dry brush.
+    pub dry: f32,
+    /// Paint load: the share of the layer's thickness this stroke deposits.
+    pub load: f32,
+}
+
+/// Traces each particle's stroke along `flow` on the surface and draws its brush and paint from
+/// the particle's own stream, so a stroke looks the same in every frame.
+pub fn surface_strokes(
+    particles: &[Particle],
+    style: &PathStyle,
+    flow: &FlowField,
+    walk: &Walk,
+    seed: u64,
+) -> Vec<SurfaceStroke> {
+    particles
+        .par_iter()
+        .map(|p| {
+            let width = style.size * p.size;
+            let t = flow.at(walk.surface, p.triangle as usize, p.bary, p.normal);
+            let mut s = p.stream(seed, Purpose::Stroke);
+            // The direction along the line field is free (θ ≡ θ + π): let the stream choose the landing end.
+            let tangent = if s.f32() < 0.5 { t } else { -t };
+            let path = stroke::trace(walk, flow, p, tangent, width * style.length);
+            let brush = style.brushes[s.below(style.brushes.len() as u32) as usize];
+            // Paint load varies stroke by stroke: most loaded and thick, a few dry and thin.
+            let dry = style.dryness * s.f32().powi(3);
+            let load = (0.75 + 0.5 * s.f32()) * (1.0 - 0.6 * dry);
+            SurfaceStroke {
+                path,
+                tangent,
+                brush,
+                dry,
+                load,
+            }
+        })
+        .collect()
+}
+
+/// How a layer's strokes show on screen.
+pub struct ScreenStyle {
+    /// World stroke width at size factor 1.
+    pub size: f32,
+    /// Opacity 0..1.
+    pub opacity: f32,
+    /// Height an opaque, fully loaded stroke adds.
+    pub thickness: f32,
     /// Half width floor in pixels (0 for paint: sub-pixel strokes are dropped; flow streaks keep a line).
     pub min_half_width: f32,
 }
 
-/// Projects one layer's particles, tracing each stroke's path along the flow on the surface and
-/// cutting it where it turns away from the camera or goes behind something. `colors` are the
-/// particles' paint colours.
-#[allow(clippy::too_many_arguments)]
+/// Projects one layer's strokes into `out`, keeping the run of each path around its particle that
+/// faces the camera and is not hidden. `color(k)` is particle `k`'s paint colour.
 pub fn project(
     particles: &[Particle],
-    colors: &[Vec3],
-    look: &LayerLook,
-    walk: &Walk,
+    strokes: &[SurfaceStroke],
+    color: &(dyn Fn(usize) -> Vec3 + Sync),
+    style: &ScreenStyle,
     camera: &Camera,
     view: &SurfaceView,
-    seed: u64,
     out: &mut Vec<ScreenStroke>,
 ) {
     let focal = camera.focal();
     let in_frame = |c: Vec2| c.x >= 0.0 && c.y >= 0.0 && c.x < camera.width as f32 && c.y < camera.height as f32;
-    let strokes: Vec<Option<ScreenStroke>> = particles
+    let projected = particles
         .par_iter()
-        .zip(colors)
-        .map(|(p, &color)| {
+        .zip(strokes)
+        .enumerate()
+        .filter_map(|(k, (p, surface))| {
             let (centre, depth) = camera.project(p.position);
             if depth <= 0.0 {
                 return None;
@@ -164,7 +218,7 @@ pub fn project(
             if facing <= 0.02 {
                 return None;
             }
-            let width = look.size * p.size;
+            let width = style.size * p.size;
             // Visible when nothing nearer than the stroke's own footprint covers its centre.
             let visible = |q: Vec3, d: f32| {
                 let (px, _) = camera.project(q);
@@ -178,23 +232,17 @@ pub fn project(
             if !visible(p.position, depth) {
                 return None;
             }
-            let t = look.flow.at(walk.surface, p.triangle as usize, p.bary, p.normal);
-            let mut s = p.stream(seed, Purpose::Stroke);
-            // The direction along the line field is free (θ ≡ θ + π): let the stream choose the landing end.
-            let t = if s.f32() < 0.5 { t } else { -t };
-            let traced = stroke::trace(walk, look.flow, p, t, width * look.length);
-            // Keep the run of points around the centre that face the camera and are not hidden.
-            let centre_index = traced.centre;
+            let traced = &surface.path;
             let ok = |k: usize| {
                 let q = traced.points[k];
                 let d = camera.project(q).1;
                 d > 0.0 && traced.normals[k].dot(camera.eye - q) > 0.0 && visible(q, d)
             };
-            let mut lo = centre_index;
+            let mut lo = traced.centre;
             while lo > 0 && ok(lo - 1) {
                 lo -= 1;
             }
-            let mut hi = centre_index;
+            let mut hi = traced.centre;
             while hi + 1 < traced.len && ok(hi + 1) {
                 hi += 1;
             }
@@ -212,40 +260,39 @@ pub fn project(
                     < width_px
             {
                 // Too short on screen (edge-on or cut): a dab as long as it is wide, along the flow.
+                let t = surface.tangent;
                 let (a, _) = camera.project(p.position - t * width * 0.5);
                 let (b, _) = camera.project(p.position + t * width * 0.5);
                 let dir = (b - a).try_normalize().unwrap_or(Vec2::X);
                 (path, len) = ScreenStroke::straight(centre - dir * width_px * 0.5, centre + dir * width_px * 0.5);
             }
-            let brush = look.brushes[s.below(look.brushes.len() as u32) as usize];
-            // Paint load varies stroke by stroke: most loaded and thick, a few dry and thin.
-            let dry = look.dryness * s.f32().powi(3);
-            let load = (0.75 + 0.5 * s.f32()) * (1.0 - 0.6 * dry);
             // Fade at silhouettes so strokes do not stick out edge-on.
             let fade = ((facing - 0.02) / 0.25).clamp(0.0, 1.0);
             Some(ScreenStroke {
                 path,
                 len,
-                half_width: (0.5 * width_px).max(look.min_half_width),
-                color,
-                opacity: look.opacity * fade,
-                thickness: look.thickness * load,
-                dry,
-                brush,
+                half_width: (0.5 * width_px).max(style.min_half_width),
+                color: color(k),
+                opacity: style.opacity * fade,
+                thickness: style.thickness * surface.load,
+                dry: surface.dry,
+                brush: surface.brush,
                 id: p.id + 1,
                 layer: p.layer,
                 depth,
             })
-        })
-        .collect();
-    out.extend(strokes.into_iter().flatten().filter(|s| s.half_width >= 0.3));
+            .filter(|s| s.half_width >= 0.3)
+        });
+    out.par_extend(projected);
 }
 
-/// Painter's order: layer by layer; within a layer far to near, ties by id.
-pub fn order(strokes: &mut [ScreenStroke]) {
-    strokes.sort_by(|a, b| {
-        a.layer
-            .cmp(&b.layer)
+/// Painter's order: the backdrop (`background_layer`) first, then the figure layer by layer;
+/// within a layer far to near, ties by id.
+pub fn order(strokes: &mut [ScreenStroke], background_layer: u16) {
+    strokes.par_sort_unstable_by(|a, b| {
+        (a.layer != background_layer)
+            .cmp(&(b.layer != background_layer))
+            .then(a.layer.cmp(&b.layer))
             .then(b.depth.total_cmp(&a.depth))
             .then(a.id.cmp(&b.id))
     });

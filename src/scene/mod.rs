@@ -6,6 +6,7 @@ use glam::Vec3;
 use serde::{Deserialize, Serialize};
 
 use crate::error::{Error, Result};
+use crate::vocab::{Builtin, Bulge, Channel, FlowMode, LayerColor, Palette, Preset, Srgb, UpAxis};
 
 /// A whole scene as written in TOML. Lengths are in world units (metres for the built-in head).
 #[derive(Debug, Clone, Serialize, Deserialize)]
@@ -30,8 +31,8 @@ pub struct SceneFile {
     /// A palette preset after the self-portraits: "1889" (pale, grey-blue, cool) or "1887"
     /// (warm yellow-orange with red accents). It grades every stroke's colour and, unless
     /// `[canvas] background` is given, sets the background colours. A year may be written bare.
-    #[serde(default, deserialize_with = "string_or_integer")]
-    pub palette: Option<String>,
+    #[serde(default)]
+    pub palette: Option<Palette>,
     #[serde(default, rename = "layer")]
     pub layers: Vec<LayerSpec>,
     /// Flow guides (`[[guide]]`), steering every layer's flow field.
@@ -83,20 +84,6 @@ fn default_guide_falloff() -> f32 {
     0.03
 }
 
-/// Accepts `"1889"` or `1889` (as `--set palette=1889` gives).
-fn string_or_integer<'de, D: serde::Deserializer<'de>>(d: D) -> std::result::Result<Option<String>, D::Error> {
-    #[derive(Deserialize)]
-    #[serde(untagged)]
-    enum Raw {
-        Text(String),
-        Number(i64),
-    }
-    Ok(Option::<Raw>::deserialize(d)?.map(|r| match r {
-        Raw::Text(s) => s,
-        Raw::Number(n) => n.to_string(),
-    }))
-}
-
 fn default_width() -> u32 {
     1024
 }
@@ -131,7 +118,7 @@ pub struct CameraSpec {
     pub frame: Vec<String>,
     /// World up axis: "y", "z" or "auto" (Z only when the model is clearly tallest along Z).
     #[serde(default = "default_up")]
-    pub up: String,
+    pub up: UpAxis,
 }
 
 fn default_fov() -> f32 {
@@ -146,8 +133,8 @@ fn default_elevation() -> f32 {
 fn default_fill() -> f32 {
     0.8
 }
-fn default_up() -> String {
-    "y".into()
+fn default_up() -> UpAxis {
+    UpAxis::Y
 }
 
 impl Default for CameraSpec {
@@ -172,7 +159,7 @@ pub struct MeshSpec {
     /// A mesh file (.obj, .gltf, .glb), relative to the scene file.
     pub path: Option<String>,
     /// A built-in model instead of a file: "head".
-    pub builtin: Option<String>,
+    pub builtin: Option<Builtin>,
     /// Object name (default: the file stem or the built-in's name).
     pub name: Option<String>,
     /// Translation, rotation (degrees about x, then y, then z) and uniform scale, applied scale first.
@@ -199,7 +186,7 @@ fn one() -> f32 {
 #[serde(deny_unknown_fields)]
 pub struct LightingSpec {
     #[serde(default = "default_preset")]
-    pub preset: String,
+    pub preset: Preset,
     /// Mirror the preset left ↔ right (for a face turned the other way).
     #[serde(default)]
     pub mirror: bool,
@@ -210,8 +197,8 @@ pub struct LightingSpec {
     pub lights: Vec<LightSpec>,
 }
 
-fn default_preset() -> String {
-    "broad".into()
+fn default_preset() -> Preset {
+    Preset::Broad
 }
 
 impl Default for LightingSpec {
@@ -256,10 +243,10 @@ fn default_light_size() -> f32 {
 pub struct CanvasSpec {
     /// sRGB ground colour of the bare canvas, "#rrggbb".
     #[serde(default = "default_ground")]
-    pub ground: String,
+    pub ground: Srgb,
     /// Background stroke colours, sRGB "#rrggbb"; empty = bare canvas.
     #[serde(default = "default_background")]
-    pub background: Vec<String>,
+    pub background: Vec<Srgb>,
     /// Background stroke width in pixels at 1024 px image height.
     #[serde(default = "default_background_size")]
     pub background_size: f32,
@@ -268,13 +255,19 @@ pub struct CanvasSpec {
     pub weave: f32,
 }
 
-fn default_ground() -> String {
-    "#d8cdb4".into()
+fn default_ground() -> Srgb {
+    Srgb([0xd8, 0xcd, 0xb4])
 }
-fn default_background() -> Vec<String> {
-    ["#5f8c8a", "#7ea6a0", "#4d7481", "#93b7ae", "#3f6170"]
-        .map(String::from)
-        .to_vec()
+fn default_background() -> Vec<Srgb> {
+    [
+        [0x5f, 0x8c, 0x8a],
+        [0x7e, 0xa6, 0xa0],
+        [0x4d, 0x74, 0x81],
+        [0x93, 0xb7, 0xae],
+        [0x3f, 0x61, 0x70],
+    ]
+    .map(Srgb)
+    .to_vec()
 }
 fn default_background_size() -> f32 {
     10.0
@@ -320,7 +313,7 @@ pub struct LayerSpec {
     pub size_variation: f32,
     /// Colour source: "reference" (the lit model), "base" (unlit part colour) or sRGB "#rrggbb".
     #[serde(default = "default_color")]
-    pub color: String,
+    pub color: LayerColor,
     /// 0..1: how far each stroke's colour is jittered (hue, chroma, value).
     #[serde(default = "default_jitter")]
     pub color_jitter: f32,
@@ -330,7 +323,7 @@ pub struct LayerSpec {
     /// With `color = "field"`: sRGB colours laid over the model in broad, noise-shaped regions
     /// (an object-space colour map), lit like the model.
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
-    pub field_colors: Vec<String>,
+    pub field_colors: Vec<Srgb>,
     /// Size of the field's regions, world units.
     #[serde(default = "default_field_scale")]
     pub field_scale: f32,
@@ -346,7 +339,7 @@ pub struct LayerSpec {
     pub opacity: f32,
     /// Flow the strokes follow: "curvature-min" (along the form) or "curvature-max" (around it).
     #[serde(default = "default_flow")]
-    pub flow: String,
+    pub flow: FlowMode,
     /// Spacing multipliers over regions (`[[layer.density]]`): denser round the eyes, sparser on the skull.
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub density: Vec<SelectSpec>,
@@ -373,14 +366,14 @@ pub struct SelectSpec {
     /// Density: spacing multiplier inside the region (0.5 = strokes twice as close and half the size).
     pub scale: Option<f32>,
     /// Mask: a vertex-colour channel, "r", "g" or "b".
-    pub vertex_color: Option<String>,
+    pub vertex_color: Option<Channel>,
     /// Mask: a greyscale image looked up with the mesh's UVs, relative to the scene file.
     pub texture: Option<String>,
     /// Mask: surfaces facing this world direction.
     #[serde(default, deserialize_with = "vec3::option")]
     pub facing: Option<[f32; 3]>,
     /// Mask: "convex" or "concave" surfaces, full where the radius of curvature is below `radius`.
-    pub curvature: Option<String>,
+    pub curvature: Option<Bulge>,
     pub radius: Option<f32>,
 }
 
@@ -413,34 +406,6 @@ pub struct PlaneSpec {
 }
 
 impl SelectSpec {
-    /// The region, if this entry names one.
-    pub fn region(&self) -> Option<crate::particles::seed::Region> {
-        use crate::particles::seed::{Region, Shape};
-        let shape = if let Some(s) = &self.sphere {
-            Shape::Sphere {
-                centre: s.centre.into(),
-                radius: s.radius,
-            }
-        } else if let Some(b) = &self.cuboid {
-            Shape::Box {
-                centre: b.centre.into(),
-                half: glam::Vec3::from(b.size) * 0.5,
-            }
-        } else if let Some(p) = &self.plane {
-            Shape::Plane {
-                point: p.point.into(),
-                normal: glam::Vec3::from(p.normal).normalize_or(glam::Vec3::Y),
-            }
-        } else {
-            return None;
-        };
-        Some(Region {
-            shape,
-            falloff: self.falloff.unwrap_or(0.0),
-            invert: self.invert,
-        })
-    }
-
     /// Names of the selectors this entry sets.
     fn selectors(&self) -> Vec<&'static str> {
         [
@@ -481,16 +446,6 @@ impl SelectSpec {
         if self.scale.is_some() {
             return Some("`scale` belongs in [[layer.density]], not [[layer.mask]]".into());
         }
-        if let Some(c) = &self.vertex_color
-            && !["r", "g", "b"].contains(&c.as_str())
-        {
-            return Some(format!("vertex_color must be \"r\", \"g\" or \"b\", not `{c}`"));
-        }
-        if let Some(c) = &self.curvature
-            && !["convex", "concave"].contains(&c.as_str())
-        {
-            return Some(format!("curvature must be \"convex\" or \"concave\", not `{c}`"));
-        }
         if self.curvature.is_some() && !self.radius.is_some_and(|r| r > 0.0) {
             return Some("a curvature mask needs a positive `radius` (world units)".into());
         }
@@ -515,8 +470,8 @@ fn default_length() -> f32 {
 fn default_size_variation() -> f32 {
     0.3
 }
-fn default_color() -> String {
-    "reference".into()
+fn default_color() -> LayerColor {
+    LayerColor::Reference
 }
 fn default_jitter() -> f32 {
     0.25
@@ -530,8 +485,8 @@ fn default_dryness() -> f32 {
 fn default_accents() -> f32 {
     0.2
 }
-fn default_flow() -> String {
-    "curvature-min".into()
+fn default_flow() -> FlowMode {
+    FlowMode::CurvatureMin
 }
 
 /// A scene as loaded: its file (for resolving relative paths and locating errors), its text, and
@@ -556,8 +511,8 @@ pub struct Overrides {
     pub width: Option<u32>,
     pub height: Option<u32>,
     pub seed: Option<u64>,
-    /// `--up`: the camera's `up` ("y" or "z").
-    pub up: Option<String>,
+    /// `--up`: the camera's `up`.
+    pub up: Option<UpAxis>,
 }
 
 impl Overrides {
@@ -599,18 +554,6 @@ impl Input {
 }
 
 impl Scene {
-    /// A scene made in code (no file to point errors at).
-    pub fn from_file(file: SceneFile) -> Result<Scene> {
-        let scene = Scene {
-            file,
-            path: None,
-            source: String::new(),
-            origins: Vec::new(),
-        };
-        scene.check()?;
-        Ok(scene)
-    }
-
     /// The default look for a bare mesh: fitted to a head's size, framed automatically, broad light.
     pub fn for_mesh(path: &Path, overrides: &Overrides) -> Result<Scene> {
         let file = SceneFile {
@@ -618,7 +561,7 @@ impl Scene {
             width: default_width(),
             height: default_height(),
             camera: CameraSpec {
-                up: "auto".into(),
+                up: UpAxis::Auto,
                 ..CameraSpec::default()
             },
             meshes: vec![MeshSpec {
@@ -772,8 +715,8 @@ impl Scene {
             self.file.seed = s;
             flag("seed", "--seed");
         }
-        if let Some(up) = &overrides.up {
-            self.file.camera.up = up.clone();
+        if let Some(up) = overrides.up {
+            self.file.camera.up = up;
             flag("camera.up", "--up");
         }
         Ok(())
@@ -886,11 +829,7 @@ impl Scene {
                 }
             }
             match (&m.path, &m.builtin) {
-                (Some(_), None) => {}
-                (None, Some(b)) if b == "head" => {}
-                (None, Some(b)) => {
-                    return Err(self.error(&at("builtin"), format!("unknown builtin `{b}`: expected `head`")));
-                }
+                (Some(_), None) | (None, Some(_)) => {}
                 _ => {
                     return Err(self.error(
                         &[Seg::Key("mesh"), Seg::Index(i)],
@@ -910,20 +849,6 @@ impl Scene {
         self.check_camera()?;
         self.check_lighting()?;
         let c = &f.canvas;
-        parse_hex(&c.ground).ok_or_else(|| {
-            self.error(
-                &[Seg::Key("canvas"), Seg::Key("ground")],
-                "expected an sRGB colour \"#rrggbb\"",
-            )
-        })?;
-        for (k, colour) in c.background.iter().enumerate() {
-            parse_hex(colour).ok_or_else(|| {
-                self.error(
-                    &[Seg::Key("canvas"), Seg::Key("background"), Seg::Index(k)],
-                    format!("`{colour}` is not an sRGB colour \"#rrggbb\""),
-                )
-            })?;
-        }
         self.number(
             &[Seg::Key("canvas"), Seg::Key("background_size")],
             c.background_size,
@@ -936,17 +861,6 @@ impl Scene {
         )?;
         for i in 0..f.guides.len() {
             self.check_guide(i)?;
-        }
-        if let Some(p) = &f.palette
-            && crate::shade::color::palette(p).is_none()
-        {
-            return Err(self.error(
-                &[Seg::Key("palette")],
-                format!(
-                    "unknown palette `{p}`: expected one of {}",
-                    crate::shade::color::PALETTES.join(", ")
-                ),
-            ));
         }
         if f.layers.is_empty() {
             return Err(self.error(&[Seg::Key("layer")], "the scene has no [[layer]] of paint"));
@@ -962,11 +876,10 @@ impl Scene {
     fn check_camera(&self) -> Result<()> {
         let c = &self.file.camera;
         let at = |k: &'static str| [Seg::Key("camera"), Seg::Key(k)];
-        let up = match c.up.as_str() {
-            "y" => Some(Vec3::Y),
-            "z" => Some(Vec3::Z),
-            "auto" => None,
-            _ => return Err(self.error(&at("up"), "up must be \"y\", \"z\" or \"auto\"")),
+        let up = match c.up {
+            UpAxis::Y => Some(Vec3::Y),
+            UpAxis::Z => Some(Vec3::Z),
+            UpAxis::Auto => None,
         };
         self.number(&at("fov"), c.fov, Range::Within(1.0, 120.0))?;
         self.number(&at("azimuth"), c.azimuth, Range::Within(-360.0, 360.0))?;
@@ -989,16 +902,6 @@ impl Scene {
 
     fn check_lighting(&self) -> Result<()> {
         let l = &self.file.lighting;
-        if !crate::shade::light::PRESETS.contains(&l.preset.as_str()) {
-            return Err(self.error(
-                &[Seg::Key("lighting"), Seg::Key("preset")],
-                format!(
-                    "unknown lighting preset `{}`: expected one of {}",
-                    l.preset,
-                    crate::shade::light::PRESETS.join(", ")
-                ),
-            ));
-        }
         self.number(
             &[Seg::Key("lighting"), Seg::Key("exposure")],
             l.exposure,
@@ -1097,25 +1000,10 @@ impl Scene {
             self.number(&at(k), v, Range::Within(0.0, 1.0))?;
         }
         self.number(&at("thickness"), l.thickness, Range::Within(0.0, RELIEF_LIMIT))?;
-        if !["reference", "base", "field"].contains(&l.color.as_str()) && parse_hex(&l.color).is_none() {
-            return Err(self.error(
-                &at("color"),
-                "expected \"reference\", \"base\", \"field\" or an sRGB colour \"#rrggbb\"",
-            ));
-        }
-        if l.color == "field" && l.field_colors.is_empty() {
+        if l.color == LayerColor::Field && l.field_colors.is_empty() {
             return Err(self.error(&at("field_colors"), "color = \"field\" needs `field_colors`"));
         }
-        if let Some(bad) = l.field_colors.iter().find(|c| parse_hex(c).is_none()) {
-            return Err(self.error(
-                &at("field_colors"),
-                format!("`{bad}` is not an sRGB colour \"#rrggbb\""),
-            ));
-        }
         self.number(&at("field_scale"), l.field_scale, Range::Positive(WORLD_LIMIT))?;
-        if !["curvature-min", "curvature-max"].contains(&l.flow.as_str()) {
-            return Err(self.error(&at("flow"), "expected \"curvature-min\" or \"curvature-max\""));
-        }
         for (kind, entries) in [("density", &l.density), ("mask", &l.masks)] {
             for (k, entry) in entries.iter().enumerate() {
                 let here = [Seg::Key("layer"), Seg::Index(i), Seg::Key(kind), Seg::Index(k)];
@@ -1304,7 +1192,7 @@ pub fn default_layers(extent: f32) -> Vec<LayerSpec> {
             size: size * s,
             length,
             size_variation: 0.3,
-            color: "reference".into(),
+            color: LayerColor::Reference,
             color_jitter: jitter,
             accents: default_accents(),
             field_colors: Vec::new(),
@@ -1312,7 +1200,7 @@ pub fn default_layers(extent: f32) -> Vec<LayerSpec> {
             dryness: default_dryness(),
             thickness,
             opacity: 1.0,
-            flow: "curvature-min".into(),
+            flow: FlowMode::CurvatureMin,
             density: Vec::new(),
             masks: Vec::new(),
         };
@@ -1398,20 +1286,6 @@ fn escaped(s: &str) -> String {
 pub enum Seg {
     Key(&'static str),
     Index(usize),
-}
-
-/// sRGB "#rrggbb" → linear RGB.
-pub fn parse_hex(s: &str) -> Option<glam::Vec3> {
-    let h = s.strip_prefix('#')?;
-    if h.len() != 6 || !h.is_ascii() {
-        return None;
-    }
-    let c = |i: usize| {
-        u8::from_str_radix(&h[i..i + 2], 16)
-            .ok()
-            .map(crate::surface::geometry::srgb_to_linear)
-    };
-    Some(glam::Vec3::new(c(0)?, c(2)?, c(4)?))
 }
 
 /// Three-number keys (`translate`, `direction`, `centre`, curve points, ...). toml 1.2 forwards

@@ -4,6 +4,7 @@
 use glam::Vec3;
 
 use crate::rng::Stream;
+use crate::vocab::{Palette, Srgb};
 
 /// Linear sRGB → OKLab (L, a, b).
 pub fn to_oklab(c: Vec3) -> Vec3 {
@@ -83,14 +84,10 @@ pub fn field(colors: &[Vec3], p: Vec3, seed: u32) -> Vec3 {
     }
 }
 
-/// Palette preset names.
-pub const PALETTES: [&str; 2] = ["1889", "1887"];
-
-/// A palette preset: its grade and background colours (sRGB hex).
-pub fn palette(name: &str) -> Option<(Grade, &'static [&'static str])> {
-    match name {
-        // The Orsay self-portrait: pale, cool, grey-blue swirls; flesh greener and paler.
-        "1889" => Some((
+/// A palette preset: its grade and backdrop colours.
+pub fn palette(palette: Palette) -> (Grade, &'static [Srgb]) {
+    match palette {
+        Palette::Orsay1889 => (
             Grade {
                 hue: 0.0,
                 chroma: 0.78,
@@ -98,10 +95,15 @@ pub fn palette(name: &str) -> Option<(Grade, &'static [&'static str])> {
                 tint: Vec3::new(0.55, 0.65, 0.7),
                 tint_amount: 0.1,
             },
-            &["#8fb3b5", "#a9c6c4", "#6f979e", "#c3d6cf", "#5b8089"],
-        )),
-        // Paris 1887: warm yellow-orange ground, red and vermilion accents, broken dashes.
-        "1887" => Some((
+            &[
+                Srgb([0x8f, 0xb3, 0xb5]),
+                Srgb([0xa9, 0xc6, 0xc4]),
+                Srgb([0x6f, 0x97, 0x9e]),
+                Srgb([0xc3, 0xd6, 0xcf]),
+                Srgb([0x5b, 0x80, 0x89]),
+            ],
+        ),
+        Palette::Paris1887 => (
             Grade {
                 hue: 0.08,
                 chroma: 1.15,
@@ -109,9 +111,14 @@ pub fn palette(name: &str) -> Option<(Grade, &'static [&'static str])> {
                 tint: Vec3::new(0.8, 0.5, 0.2),
                 tint_amount: 0.1,
             },
-            &["#d9a441", "#e8b95a", "#c9803a", "#b5542c", "#e0c27a"],
-        )),
-        _ => None,
+            &[
+                Srgb([0xd9, 0xa4, 0x41]),
+                Srgb([0xe8, 0xb9, 0x5a]),
+                Srgb([0xc9, 0x80, 0x3a]),
+                Srgb([0xb5, 0x54, 0x2c]),
+                Srgb([0xe0, 0xc2, 0x7a]),
+            ],
+        ),
     }
 }
 

@@ -66,28 +66,27 @@ pub fn normals(canvas: &Canvas, light: &PaintLight) -> Vec<Vec3> {
         .collect()
 }
 
-/// Lights the canvas; returns linear RGB per pixel.
-pub fn shade(canvas: &Canvas, light: &PaintLight) -> Vec<Vec3> {
+/// Lights the canvas into `image` (linear RGB per pixel), which keeps its allocation when the
+/// size does not change.
+pub fn shade(canvas: &Canvas, light: &PaintLight, image: &mut Vec<Vec3>) {
     let (w, h) = (canvas.width as usize, canvas.height as usize);
+    image.resize(w * h, Vec3::ZERO);
     let l = light.direction;
     let v = Vec3::Z;
     let half = (l + v).normalize();
     let flat = l.z.max(0.2);
     let norm = (light.shininess + 8.0) / (8.0 * std::f32::consts::PI);
-    (0..w * h)
-        .into_par_iter()
-        .map(|i| {
-            let n = normal_at(canvas, i, light.relief);
-            let c = canvas.color[i];
-            let lambert = n.dot(l).max(0.0) / flat;
-            let diffuse = c * ((1.0 - light.diffuse) + light.diffuse * lambert);
-            let nh = n.dot(half).max(0.0);
-            let f = fresnel(n.dot(v));
-            let spec = light.specular * f * norm * nh.powf(light.shininess);
-            let refl = light.reflection * f * light.environment;
-            diffuse + Vec3::splat(spec) + refl
-        })
-        .collect()
+    image.par_iter_mut().enumerate().for_each(|(i, out)| {
+        let n = normal_at(canvas, i, light.relief);
+        let c = canvas.color[i];
+        let lambert = n.dot(l).max(0.0) / flat;
+        let diffuse = c * ((1.0 - light.diffuse) + light.diffuse * lambert);
+        let nh = n.dot(half).max(0.0);
+        let f = fresnel(n.dot(v));
+        let spec = light.specular * f * norm * nh.powf(light.shininess);
+        let refl = light.reflection * f * light.environment;
+        *out = diffuse + Vec3::splat(spec) + refl;
+    });
 }
 
 #[cfg(test)]
@@ -110,19 +109,24 @@ mod tests {
             reflection: 0.0,
             ..Default::default()
         };
-        let flat = shade(&canvas, &light);
+        let shaded = |canvas: &Canvas| {
+            let mut image = Vec::new();
+            shade(canvas, &light, &mut image);
+            image
+        };
+        let flat = shaded(&canvas);
         assert!(flat.iter().all(|c| (c.x - 0.5).abs() < 1e-4));
         // A ramp rising to the right turns its normal toward the light on the left: lighter;
         // falling to the right, darker.
         for (i, hgt) in canvas.height_map.iter_mut().enumerate() {
             *hgt = (i % w as usize) as f32 * 0.3;
         }
-        let ramp = shade(&canvas, &light);
+        let ramp = shaded(&canvas);
         assert!(ramp[(3 * w + 8) as usize].x > 0.51);
         for hgt in canvas.height_map.iter_mut() {
             *hgt = -*hgt;
         }
-        let fall = shade(&canvas, &light);
+        let fall = shaded(&canvas);
         assert!(fall[(3 * w + 8) as usize].x < 0.49);
     }
 

@@ -8,11 +8,34 @@ use crate::field::flow::any_tangent;
 use crate::paint::camera::Camera;
 use crate::particles::seed::Particle;
 use crate::rng::{Purpose, Stream};
-use crate::scene::LightingSpec;
 use crate::surface::trace::Tracer;
+use crate::vocab::Preset;
 
-/// Preset names, as written in scene files.
-pub const PRESETS: [&str; 6] = ["broad", "short", "back", "butterfly", "studio", "none"];
+/// A scene's lighting relative to the camera: a preset and explicit lights, before a camera
+/// places them in the world.
+#[derive(Debug, Clone)]
+pub struct Rig {
+    /// The preset's lights.
+    pub preset: Preset,
+    /// Mirror the preset left ↔ right (for a face turned the other way).
+    pub mirror: bool,
+    /// Scales every light, the environment included.
+    pub exposure: f32,
+    /// Explicit lights besides the preset's.
+    pub lights: Vec<RigLight>,
+}
+
+/// A distant light in the camera frame (x right, y up, z toward the camera), so a light set up
+/// for a portrait stays put when the camera moves.
+#[derive(Debug, Clone, Copy)]
+pub struct RigLight {
+    /// Direction from the subject toward the light, camera frame (not necessarily unit).
+    pub direction: Vec3,
+    /// Linear RGB radiance scale (colour × intensity).
+    pub color: Vec3,
+    /// Angular radius in degrees (0 = hard shadows).
+    pub size: f32,
+}
 
 /// A distant area light: a disc of directions around `direction`.
 #[derive(Debug, Clone, Copy)]
@@ -41,12 +64,12 @@ type PresetLight = ([f32; 3], [f32; 3], f32);
 
 /// Lights of a preset, for a face turned toward camera-left (the default three-quarter view):
 /// its broad side, toward the camera, is on camera-right.
-fn preset(name: &str) -> (Vec<PresetLight>, Vec3) {
+fn preset(preset: Preset) -> (Vec<PresetLight>, Vec3) {
     let warm = [1.0, 0.9, 0.75];
     let cool = [0.55, 0.65, 0.85];
-    match name {
+    match preset {
         // Key on the side facing the camera, a soft cool fill opposite.
-        "broad" => (
+        Preset::Broad => (
             vec![
                 ([0.8, 0.55, 0.6], [1.5, 1.35, 1.1], 14.0),
                 ([-0.9, 0.1, 0.5], [0.25, 0.3, 0.4], 25.0),
@@ -54,7 +77,7 @@ fn preset(name: &str) -> (Vec<PresetLight>, Vec3) {
             Vec3::new(0.22, 0.26, 0.32),
         ),
         // Key on the side turned away, a second lower key, a weak fill.
-        "short" => (
+        Preset::Short => (
             vec![
                 ([-0.85, 0.5, 0.35], [1.5, 1.33, 1.1], 12.0),
                 ([-0.6, -0.2, 0.7], [0.35, 0.3, 0.25], 20.0),
@@ -63,7 +86,7 @@ fn preset(name: &str) -> (Vec<PresetLight>, Vec3) {
             Vec3::new(0.2, 0.24, 0.3),
         ),
         // Two large lights behind, a low fill in front.
-        "back" => (
+        Preset::Back => (
             vec![
                 ([0.8, 0.5, -0.6], [1.1, 1.0, 0.85], 25.0),
                 ([-0.8, 0.5, -0.6], [1.0, 0.95, 0.85], 25.0),
@@ -72,7 +95,7 @@ fn preset(name: &str) -> (Vec<PresetLight>, Vec3) {
             Vec3::new(0.25, 0.28, 0.34),
         ),
         // Key high above the camera: a small shadow under the nose.
-        "butterfly" => (
+        Preset::Butterfly => (
             vec![
                 ([0.0, 0.85, 0.55], [1.5, 1.38, 1.15], 12.0),
                 ([0.0, -0.3, 1.0], [0.2, 0.22, 0.26], 30.0),
@@ -80,7 +103,7 @@ fn preset(name: &str) -> (Vec<PresetLight>, Vec3) {
             Vec3::new(0.2, 0.23, 0.28),
         ),
         // Key, fill, hair light from behind above.
-        "studio" => (
+        Preset::Studio => (
             vec![
                 ([-0.6, 0.5, 0.65], [1.4, 1.3, 1.1], 12.0),
                 ([0.8, 0.05, 0.6], [0.4, 0.42, 0.48], 25.0),
@@ -88,19 +111,19 @@ fn preset(name: &str) -> (Vec<PresetLight>, Vec3) {
             ],
             Vec3::new(0.18, 0.2, 0.24),
         ),
-        _ => (Vec::new(), Vec3::new(0.3, 0.32, 0.36)),
+        Preset::Bare => (Vec::new(), Vec3::new(0.3, 0.32, 0.36)),
     }
 }
 
 impl Lighting {
-    /// Resolves presets and explicit lights (camera frame) into world space.
-    pub fn new(spec: &LightingSpec, camera: &Camera) -> Lighting {
+    /// Places a rig's preset and explicit lights (camera frame) in the world of `camera`.
+    pub fn new(spec: &Rig, camera: &Camera) -> Lighting {
         let (right, up, back) = camera.basis();
-        let (mut list, sky) = preset(&spec.preset);
+        let (mut list, sky) = preset(spec.preset);
         list.extend(
             spec.lights
                 .iter()
-                .map(|l| (l.direction, l.color.map(|c| c * l.intensity), l.size)),
+                .map(|l| (l.direction.to_array(), l.color.to_array(), l.size)),
         );
         let mirror = if spec.mirror { -1.0 } else { 1.0 };
         let lights = list

@@ -1,0 +1,311 @@
+//! One frame of a prepared model: the view of the surface, the particles' reference colours, the
+//! strokes projected and ordered, the canvas painted and lit as impasto. It cannot fail, and it
+//! paints into buffers the caller keeps from frame to frame.
+
+use std::time::Duration;
+
+use glam::{Mat4, Vec3};
+use rayon::prelude::*;
+
+use super::{Model, STREAK_WIDTH, Stages};
+use crate::paint::camera::Camera;
+use crate::paint::compositor::{self, Canvas, PaintScratch};
+use crate::paint::view::{self, ScreenStroke, ScreenStyle, SurfaceView};
+use crate::resolve::ColorSource;
+use crate::rng::Purpose;
+use crate::shade::color;
+use crate::shade::impasto::{self, PaintLight};
+use crate::shade::light::{self, Lighting};
+use crate::vocab::Show;
+
+/// Colour of the flow streaks of `Show::Flow`.
+const STREAK_COLOR: Vec3 = Vec3::new(0.02, 0.015, 0.03);
+
+/// The light the impasto pass takes when the scene has none: above left, toward the viewer.
+const DEFAULT_KEY: Vec3 = Vec3::new(-0.4, 0.6, 0.7);
+
+/// What one frame shows: the camera, where the model is, and what to draw.
+#[derive(Debug, Clone, Copy)]
+pub struct FrameSpec {
+    /// The camera, in the world.
+    pub camera: Camera,
+    /// Object → world: where the frame puts the model (a rotation, translation and uniform scale;
+    /// the identity leaves it where the scene placed it). The lights move with the camera.
+    pub object: Mat4,
+    /// The painting, or the flow field.
+    pub show: Show,
+}
+
+/// Every image-sized buffer a frame paints into, owned by the caller and kept from frame to
+/// frame: after the first frame of a size, a frame allocates none of them again.
+#[derive(Default)]
+pub struct FrameBuffers {
+    view: SurfaceView,
+    under: Vec<Vec3>,
+    canvas: Canvas,
+    image: Vec<Vec3>,
+    base: Vec<Vec3>,
+    strokes: Vec<ScreenStroke>,
+    colors: Vec<Vec<Vec3>>,
+    scratch: PaintScratch,
+    ids: Vec<u32>,
+}
+
+impl FrameBuffers {
+    /// The start of each image-sized buffer and its capacity, to tell whether a frame reallocated
+    /// any of them.
+    pub fn image_buffers(&self) -> Vec<(usize, usize)> {
+        fn at<T>(v: &Vec<T>) -> (usize, usize) {
+            (v.as_ptr() as usize, v.capacity())
+        }
+        vec![
+            at(&self.view.depth),
+            at(&self.view.normal),
+            at(&self.view.part),
+            at(&self.view.albedo),
+            at(&self.under),
+            at(&self.canvas.color),
+            at(&self.canvas.height_map),
+            at(&self.canvas.stroke_id),
+            at(&self.image),
+            at(&self.base),
+            at(&self.ids),
+        ]
+    }
+}
+
+/// A finished frame: its pictures, borrowed from the `FrameBuffers` it was painted into.
+pub struct Frame<'a> {
+    /// The camera, in the world.
+    pub camera: Camera,
+    /// Object → world, as the frame was asked.
+    pub object: Mat4,
+    /// What the camera sees of the smooth surface, in object space (depth in object units).
+    pub view: &'a SurfaceView,
+    /// The painted canvas: colour, paint height, stroke ids.
+    pub canvas: &'a Canvas,
+    /// The light the impasto pass used (for the `normal` AOV).
+    pub paint_light: PaintLight,
+    /// Linear RGB after the impasto pass.
+    pub image: &'a [Vec3],
+    /// The smooth lit surface without strokes, over the bare ground, linear RGB.
+    pub base: &'a [Vec3],
+    /// Strokes painted, the backdrop's included.
+    pub strokes_drawn: usize,
+    /// Distinct strokes visible in the final image.
+    pub strokes_visible: usize,
+    /// Wall time of each stage of the frame.
+    pub timings: Vec<(&'static str, Duration)>,
+}
+
+impl Frame<'_> {
+    /// Depth along the camera's view axis per pixel, in world units; +inf where no surface.
+    pub fn depth(&self) -> Vec<f32> {
+        let scale = uniform_scale(&self.object);
+        self.view.depth.iter().map(|d| d * scale).collect()
+    }
+}
+
+/// The uniform scale of an object matrix (1 for a rigid motion).
+fn uniform_scale(object: &Mat4) -> f32 {
+    object.determinant().abs().cbrt()
+}
+
+/// The frame's camera in the model's own frame: seeing the model moved by `object` from
+/// `camera` is seeing it unmoved from the camera moved by the inverse.
+pub(super) fn object_camera(camera: &Camera, object: &Mat4) -> Camera {
+    if *object == Mat4::IDENTITY {
+        return *camera;
+    }
+    let inverse = object.inverse();
+    Camera {
+        eye: inverse.transform_point3(camera.eye),
+        target: inverse.transform_point3(camera.target),
+        up: inverse.transform_vector3(camera.up).normalize(),
+        ..*camera
+    }
+}
+
+/// Paints one frame of `model` as `spec` asks, into `buffers`.
+pub fn render_frame<'a>(model: &Model, spec: &FrameSpec, buffers: &'a mut FrameBuffers) -> Frame<'a> {
+    let mut stages = Stages::start();
+    let camera = object_camera(&spec.camera, &spec.object);
+    let FrameBuffers {
+        view,
+        under,
+        canvas,
+        image,
+        base,
+        strokes,
+        colors,
+        scratch,
+        ids,
+    } = buffers;
+    view.trace(&model.surface, &model.tracer, &camera);
+    stages.lap("view");
+
+    let lighting = Lighting::new(&model.lighting, &camera);
+    let (lo, hi) = model.surface.bounds();
+    let reach = 0.25 * (hi - lo).length();
+    colors.resize_with(model.layers.len(), Vec::new);
+    colors.truncate(model.layers.len());
+    if spec.show == Show::Paint {
+        for (layer, colors) in model.layers.iter().zip(colors.iter_mut()) {
+            let lit = match layer.spec.color {
+                ColorSource::Base => None,
+                _ => Some(light::shade(
+                    &layer.particles,
+                    &layer.albedo,
+                    &lighting,
+                    &model.tracer,
+                    model.seed,
+                    reach,
+                )),
+            };
+            let lit = lit.as_deref().unwrap_or(&layer.albedo);
+            colors.clear();
+            colors.par_extend(
+                layer
+                    .particles
+                    .par_iter()
+                    .zip(lit)
+                    .zip(&layer.albedo)
+                    .map(|((p, &c), &albedo)| {
+                        let mut s = p.stream(model.seed, Purpose::StrokeColor);
+                        let c = model.grade.apply(color::jitter(c, layer.spec.color_jitter, &mut s));
+                        // How far in shadow: lit luminance against the albedo under full light.
+                        let lum = |v: Vec3| v.dot(Vec3::new(0.2126, 0.7152, 0.0722));
+                        let shade = 1.0 - (lum(c) / (1.2 * lum(albedo)).max(1e-4)).min(1.0);
+                        color::accent(c, shade, layer.spec.accents, &mut s)
+                    }),
+            );
+        }
+    }
+    stages.lap("reference");
+
+    // The thin underpainting under the figure, a little darker than the strokes that carry the light.
+    lit_surface(view, &lighting, &camera, 0.6, 0.15, Vec3::ZERO, under);
+    let look = &model.canvas;
+    strokes.clear();
+    if spec.show == Show::Paint {
+        // At least 2 px: at 16384 × 16 a 10-unit backdrop would otherwise be 9 million dots.
+        let size_px = (look.background_size * camera.height as f32 / 1024.0).max(2.0);
+        compositor::background_strokes(
+            view,
+            &look.background,
+            &model.background_brushes,
+            size_px,
+            model.seed,
+            model.layers.len() as u16,
+            strokes,
+        );
+    }
+    match spec.show {
+        Show::Paint => {
+            for (layer, colors) in model.layers.iter().zip(colors.iter()) {
+                let style = ScreenStyle {
+                    size: layer.spec.style.size,
+                    opacity: layer.spec.style.opacity,
+                    thickness: layer.spec.style.thickness,
+                    min_half_width: 0.0,
+                };
+                let color = |k: usize| colors[k];
+                view::project(&layer.particles, &layer.strokes, &color, &style, &camera, view, strokes);
+            }
+        }
+        Show::Flow => {
+            for (layer, streaks) in model.layers.iter().zip(model.streaks()) {
+                let style = ScreenStyle {
+                    size: layer.spec.style.size * STREAK_WIDTH,
+                    opacity: 0.85,
+                    thickness: 0.0,
+                    min_half_width: 0.6,
+                };
+                let color = |_: usize| STREAK_COLOR;
+                view::project(
+                    &streaks.particles,
+                    &streaks.strokes,
+                    &color,
+                    &style,
+                    &camera,
+                    view,
+                    strokes,
+                );
+            }
+        }
+    }
+    view::order(strokes, model.layers.len() as u16);
+    stages.lap("strokes");
+
+    canvas.prime(look.ground, look.weave, view, under);
+    model.painter.paint(strokes, canvas, scratch);
+    stages.lap("paint");
+
+    let key = lighting.lights.first().map_or(DEFAULT_KEY, |l| l.direction);
+    let (r, u, b) = camera.basis();
+    let paint_light = PaintLight {
+        direction: Vec3::new(key.dot(r), key.dot(u), key.dot(b).max(0.0) + 0.8).normalize(),
+        ..Default::default()
+    };
+    match spec.show {
+        Show::Paint => impasto::shade(canvas, &paint_light, image),
+        Show::Flow => {
+            image.clear();
+            image.extend_from_slice(&canvas.color);
+        }
+    }
+    stages.lap("impasto");
+    lit_surface(view, &lighting, &camera, 1.0, 0.0, look.ground, base);
+    ids.clear();
+    ids.extend(canvas.stroke_id.iter().copied().filter(|&i| i != 0));
+    ids.par_sort_unstable();
+    ids.dedup();
+    Frame {
+        camera: spec.camera,
+        object: spec.object,
+        view,
+        canvas,
+        paint_light,
+        image,
+        base,
+        strokes_drawn: strokes.len(),
+        strokes_visible: ids.len(),
+        timings: stages.timings,
+    }
+}
+
+/// The smooth surface lit by the scene's lights (scaled by `direct`) and its sky and ground
+/// bounce, plus a flat `floor`, into `out`; two-sided, so the inside of a shell seen past its
+/// rim is not black; `background` where there is no surface. No shadows: it is a quick, smooth
+/// picture.
+fn lit_surface(
+    view: &SurfaceView,
+    lighting: &Lighting,
+    camera: &Camera,
+    direct: f32,
+    floor: f32,
+    background: Vec3,
+    out: &mut Vec<Vec3>,
+) {
+    let (_, _, back) = camera.basis();
+    out.clear();
+    out.par_extend(
+        view.part
+            .par_iter()
+            .zip(&view.normal)
+            .zip(&view.albedo)
+            .map(|((&part, &n), &albedo)| {
+                if part == 0 {
+                    return background;
+                }
+                let n = if n.dot(back) < 0.0 { -n } else { n };
+                let key: Vec3 = lighting
+                    .lights
+                    .iter()
+                    .map(|l| l.color * n.dot(l.direction).max(0.0))
+                    .sum();
+                let h = 0.5 + 0.5 * n.dot(lighting.up);
+                albedo * (key * direct + lighting.sky * h + lighting.ground * (1.0 - h) + Vec3::splat(floor))
+            }),
+    );
+}

@@ -1,0 +1,57 @@
+//! Writing a frame: the image, the AOVs asked for, and the JSON sidecar, each file replaced
+//! atomically.
+
+use std::path::Path;
+
+use super::{Frame, Model, sidecar_json};
+use crate::error::Result;
+use crate::output::{self, BitDepth, Channel, Destination, Format, encode_exr, vec3_channels};
+use crate::shade::impasto;
+use crate::vocab::Aov;
+
+/// The file an AOV goes into beside `OUT.png`: `OUT.<suffix>`.
+pub fn aov_suffix(aov: Aov) -> &'static str {
+    match aov {
+        Aov::Depth => "depth.exr",
+        Aov::Height => "height.exr",
+        Aov::Normal => "normal.exr",
+        Aov::Albedo => "albedo.exr",
+        Aov::StrokeId => "stroke-id.exr",
+        Aov::Base => "base.png",
+    }
+}
+
+/// An AOV's file contents.
+fn encode_aov(aov: Aov, frame: &Frame, depth: BitDepth) -> Vec<u8> {
+    let (w, h) = (frame.camera.width, frame.camera.height);
+    match aov {
+        Aov::Depth => encode_exr(w, h, vec![Channel::F32("Z", frame.depth())]),
+        Aov::Height => encode_exr(w, h, vec![Channel::F32("Y", frame.canvas.height_map.clone())]),
+        Aov::Normal => {
+            let normals = impasto::normals(frame.canvas, &frame.paint_light);
+            encode_exr(w, h, vec3_channels(&normals, ["R", "G", "B"]))
+        }
+        Aov::Albedo => encode_exr(w, h, vec3_channels(&frame.canvas.color, ["R", "G", "B"])),
+        Aov::StrokeId => encode_exr(w, h, vec![Channel::U32("id", &frame.canvas.stroke_id)]),
+        Aov::Base => output::encode_png(frame.base, w, h, depth),
+    }
+}
+
+/// Writes `frame` to `target` (PNG at `depth` bits, or linear OpenEXR); beside a regular file
+/// also the `aovs` and the sidecar `OUT.json`.
+pub fn write_frame(model: &Model, frame: &Frame, target: &Destination, depth: BitDepth, aovs: &[Aov]) -> Result<()> {
+    let out: &Path = &target.path;
+    let (w, h) = (frame.camera.width, frame.camera.height);
+    let image = match target.format {
+        Format::Exr => encode_exr(w, h, vec3_channels(frame.image, ["R", "G", "B"])),
+        _ => output::encode_png(frame.image, w, h, depth),
+    };
+    output::write_atomic(out, &image)?;
+    if target.is_file {
+        for &aov in aovs {
+            output::write_atomic(&output::beside(out, aov_suffix(aov)), &encode_aov(aov, frame, depth))?;
+        }
+        output::write_atomic(&output::beside(out, "json"), sidecar_json(model, frame).as_bytes())?;
+    }
+    Ok(())
+}
