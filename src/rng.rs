@@ -22,8 +22,10 @@ pub fn hash(words: &[u64]) -> u64 {
 pub enum Purpose {
     /// A particle's size variation.
     ParticleSize,
-    /// A particle's light samples (soft shadows).
+    /// A particle's shadow rays toward each light (soft shadows).
     LightSamples,
+    /// A particle's rays for the environment's occlusion.
+    Occlusion,
     /// A stroke's landing end, brush, dryness and paint load.
     Stroke,
     /// A stroke's colour jitter and accents.
@@ -44,6 +46,7 @@ impl Purpose {
             Purpose::LightSamples => 2,
             Purpose::Stroke => 3,
             Purpose::StrokeColor => 4,
+            Purpose::Occlusion => 5,
             Purpose::CandidateCarry => 0x5EED,
             Purpose::MaskThreshold => 0x7A1,
             Purpose::Background => 0xBAC6,

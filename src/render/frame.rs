@@ -145,8 +145,7 @@ pub fn render_frame<'a>(model: &Model, spec: &FrameSpec, buffers: &'a mut FrameB
     stages.lap("view");
 
     let lighting = Lighting::new(&model.lighting, &camera);
-    let (lo, hi) = model.surface.bounds();
-    let reach = 0.25 * (hi - lo).length();
+    let reach = super::occlusion_reach(&model.surface);
     colors.resize_with(model.layers.len(), Vec::new);
     colors.truncate(model.layers.len());
     if spec.show == Show::Paint {
@@ -156,6 +155,7 @@ pub fn render_frame<'a>(model: &Model, spec: &FrameSpec, buffers: &'a mut FrameB
                 _ => Some(light::shade(
                     &layer.particles,
                     &layer.albedo,
+                    &layer.openness,
                     &lighting,
                     &model.tracer,
                     model.seed,

@@ -31,7 +31,7 @@ use crate::particles::seed::Particle;
 use crate::resolve::{self, CameraRig, CanvasLook, ColorSource, PaintLayer, Spec};
 use crate::scene::{Scene, Seg};
 use crate::shade::color::{self, Grade};
-use crate::shade::light::Rig;
+use crate::shade::light::{self, Rig};
 use crate::surface::geometry::Surface;
 use crate::surface::trace::Tracer;
 use crate::surface::walk::Adjacency;
@@ -47,6 +47,8 @@ pub struct Layer {
     pub strokes: Vec<SurfaceStroke>,
     /// Unlit colour per particle (part colour × texture, the fixed colour, or the colour field's).
     pub albedo: Vec<Vec3>,
+    /// The unoccluded share of each particle's hemisphere (empty for a layer of unlit colour).
+    pub openness: Vec<f32>,
     /// Index into `Model::flows` of the field its strokes follow.
     pub flow: usize,
 }
@@ -175,7 +177,7 @@ fn build(
     let seeded = spec.seed(plans);
     stages.lap("seed");
 
-    progress("tracing stroke paths");
+    progress("tracing stroke paths and occlusion");
     let walk = Walk {
         surface: &spec.surface,
         adjacency: &spec.adjacency,
@@ -204,11 +206,16 @@ fn build(
             dryness: layer.style.dryness,
         };
         let strokes = view::surface_strokes(&particles, &style, &flows[flow].1, &walk, spec.seed);
+        let openness = match layer.color {
+            ColorSource::Base => Vec::new(),
+            _ => light::openness(&particles, &tracer, spec.seed, occlusion_reach(&spec.surface)),
+        };
         layers.push(Layer {
             spec: layer.clone(),
             particles,
             strokes,
             albedo,
+            openness,
             flow,
         });
     }
@@ -303,6 +310,12 @@ impl Model {
                 .collect()
         })
     }
+}
+
+/// How far occlusion rays reach: a quarter of the model's diagonal.
+pub(crate) fn occlusion_reach(surface: &Surface) -> f32 {
+    let (lo, hi) = surface.bounds();
+    0.25 * (hi - lo).length()
 }
 
 /// Width of a flow streak as a fraction of its layer's stroke width.

@@ -7,7 +7,7 @@ use rayon::prelude::*;
 use crate::field::flow::any_tangent;
 use crate::paint::camera::Camera;
 use crate::particles::seed::Particle;
-use crate::rng::{Purpose, Stream};
+use crate::rng::{Purpose, Stream, hash};
 use crate::surface::trace::Tracer;
 use crate::vocab::Preset;
 
@@ -150,11 +150,32 @@ impl Lighting {
 const SHADOW_RAYS: usize = 4;
 const AO_RAYS: usize = 6;
 
+/// The unoccluded share of each particle's hemisphere (0..1) within `reach`, the environment's
+/// occlusion. It depends on neither the camera nor the lights, so a model traces it once: 6 of
+/// the 14 rays a particle of the default portrait took per frame.
+pub fn openness(particles: &[Particle], tracer: &Tracer, seed: u64, reach: f32) -> Vec<f32> {
+    particles
+        .par_iter()
+        .map(|p| {
+            let mut s = p.stream(seed, Purpose::Occlusion);
+            let origin = p.position + p.normal * reach * 1e-3;
+            (0..AO_RAYS)
+                .filter(|_| tracer.unoccluded(origin, cosine_sample(p.normal, &mut s), 0.0, reach))
+                .count() as f32
+                / AO_RAYS as f32
+        })
+        .collect()
+}
+
 /// The lit colour of each particle (linear RGB, not clamped): albedo × (direct light with soft
-/// shadows + environment with occlusion). `albedo` is per particle; `reach` bounds occlusion rays.
+/// shadows + environment darkened by `openness`). `albedo` and `openness` are per particle;
+/// `reach` sets the ray offset. Each light's shadow rays come from a stream of the particle and
+/// that light alone, so a particle's samples are the same in every frame, whichever other
+/// lights reach it.
 pub fn shade(
     particles: &[Particle],
     albedo: &[Vec3],
+    openness: &[f32],
     lighting: &Lighting,
     tracer: &Tracer,
     seed: u64,
@@ -163,16 +184,18 @@ pub fn shade(
     particles
         .par_iter()
         .zip(albedo)
-        .map(|(p, &a)| {
-            let mut s = p.stream(seed, Purpose::LightSamples);
+        .zip(openness)
+        .map(|((p, &a), &open)| {
+            let key = p.stream(seed, Purpose::LightSamples).next_u64();
             let n = p.normal;
             let origin = p.position + n * reach * 1e-3;
             let mut light = Vec3::ZERO;
-            for l in &lighting.lights {
+            for (k, l) in lighting.lights.iter().enumerate() {
                 let cos = n.dot(l.direction);
                 if cos <= -0.2 {
                     continue;
                 }
+                let mut s = Stream::new(hash(&[key, k as u64]));
                 let visible = (0..SHADOW_RAYS)
                     .filter(|_| {
                         tracer.unoccluded(origin, cone_sample(l.direction, l.radius, &mut s), 0.0, f32::INFINITY)
@@ -183,10 +206,6 @@ pub fn shade(
                 let wrap = ((cos + 0.1) / 1.1).max(0.0);
                 light += l.color * wrap * visible;
             }
-            let open = (0..AO_RAYS)
-                .filter(|_| tracer.unoccluded(origin, cosine_sample(n, &mut s), 0.0, reach))
-                .count() as f32
-                / AO_RAYS as f32;
             let h = 0.5 + 0.5 * n.dot(lighting.up);
             // Occlusion darkens the environment but never to black: painters keep colour in the shadows.
             light += (lighting.sky * h + lighting.ground * (1.0 - h)) * (0.6 + 0.4 * open);
