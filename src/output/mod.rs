@@ -18,7 +18,9 @@ use crate::surface::geometry::Surface;
 /// Bits per channel of PNG output.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum BitDepth {
+    /// 8 bits per channel.
     Eight,
+    /// 16 bits per channel.
     Sixteen,
 }
 
@@ -32,6 +34,7 @@ pub fn tone(x: f32) -> f32 {
     }
 }
 
+/// Linear → sRGB-encoded, clamped to 0..1.
 pub fn linear_to_srgb(c: f32) -> f32 {
     let c = c.clamp(0.0, 1.0);
     if c <= 0.003_130_8 {
@@ -131,7 +134,9 @@ pub fn encode_flow_ply(surface: &Surface, field: &FlowField) -> Vec<u8> {
 
 /// One channel of an AOV image: float samples, or 32-bit unsigned ones (stroke ids).
 pub enum Channel<'a> {
+    /// A float channel: its name and one value per pixel.
     F32(&'static str, Vec<f32>),
+    /// A 32-bit unsigned channel: its name and one value per pixel.
     U32(&'static str, &'a [u32]),
 }
 
@@ -208,8 +213,11 @@ impl Format {
 /// FIFO they would land in `/dev`.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct Destination {
+    /// Where the file goes.
     pub path: PathBuf,
+    /// Its format, from the extension.
     pub format: Format,
+    /// Whether it is a regular file (or will be), beside which sidecars can go; not a device or FIFO.
     pub is_file: bool,
 }
 

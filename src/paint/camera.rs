@@ -6,12 +6,17 @@ use glam::{Mat4, Vec2, Vec3, Vec4};
 /// pixel space has its origin at the top-left corner, y down, pixel centres at +0.5.
 #[derive(Debug, Clone, Copy)]
 pub struct Camera {
+    /// World position of the eye.
     pub eye: Vec3,
+    /// World point looked at.
     pub target: Vec3,
+    /// World up; the image's up is its part across the view direction.
     pub up: Vec3,
     /// Vertical field of view, radians.
     pub fov_y: f32,
+    /// Image width in pixels.
     pub width: u32,
+    /// Image height in pixels.
     pub height: u32,
 }
 

@@ -8,10 +8,11 @@
 //! Within a tile each row of a stroke is painted `LANES` pixels at a time, every step one operation
 //! on all lanes (`lanes`: an array, or an AVX2 register where the CPU has it) with no branch per
 //! pixel; the tile is held as planes (red, green, blue, height, id) so a lane step is one load and
-//! one store per plane. The per-pixel
-//! loop this replaced (nearest segment, bilinear sample and blend, branching on each; whether a
-//! pixel took paint was a coin toss to the branch predictor) took 3.6 s on one core for the bench's
-//! 300k strokes, about 30 ns per covered pixel; lane by lane they take 1.35 s.
+//! one store per plane. A pixel-at-a-time loop (nearest segment, bilinear sample and blend,
+//! branching on each, and whether a pixel takes paint a coin toss to the branch predictor) takes
+//! 3.6 s on one core for the bench's 300k strokes, about 30 ns per covered pixel; lane by lane
+//! they take 1.35 s. Brushes are packed once per model (`Painter`), and the tiles and their stroke
+//! lists are kept from frame to frame (`PaintScratch`).
 
 use glam::{Vec2, Vec3};
 use rayon::prelude::*;
@@ -353,10 +354,10 @@ impl Sweep {
 
     /// The x range on the row at height `y` that the stroke can paint: the union of each segment's
     /// band and a disc at each inner joint, each convex, so a hull of their intervals. The ends take
-    /// no disc: past them v leaves [0, 1] and nothing is painted (for a straight stroke the discs
-    /// were a sixth of the span). Multiplies by the segment's reciprocals instead of dividing four
-    /// times a row: the bench's one-core time against the plain loop went from 1.45× to 1.30×
-    /// (benches/paint.rs, a busy host). `None` when the row misses.
+    /// no disc: past them v leaves [0, 1] and nothing is painted (for a straight stroke discs would
+    /// add a sixth of the span). Multiplies by the segment's reciprocals instead of dividing four
+    /// times a row: the bench's one-core time against the plain loop is 1.30× with them and 1.45×
+    /// with divisions (benches/paint.rs, a busy host). `None` when the row misses.
     #[inline(always)]
     fn row_span(&self, y: f32) -> Option<(f32, f32)> {
         let r = self.half_width;

@@ -80,11 +80,13 @@ impl SurfaceView {
 pub struct ScreenStroke {
     /// The centre line in pixels, from the landing end to the lifting end; `len` points are used (≥ 2).
     pub path: [Vec2; MAX_POINTS],
+    /// Points of `path` in use.
     pub len: u8,
     /// Half width, pixels.
     pub half_width: f32,
     /// Linear RGB paint colour.
     pub color: Vec3,
+    /// Opacity 0..1 (faded at silhouettes).
     pub opacity: f32,
     /// Paint thickness (height units added by an opaque stroke).
     pub thickness: f32,
@@ -94,6 +96,7 @@ pub struct ScreenStroke {
     pub brush: u16,
     /// 1 + the particle id (0 is "no stroke" in the id buffer).
     pub id: u32,
+    /// The layer the stroke belongs to (the backdrop's after all of the figure's).
     pub layer: u16,
     /// Camera depth of the stroke centre, for ordering.
     pub depth: f32,
@@ -108,6 +111,7 @@ impl ScreenStroke {
         (path, 2)
     }
 
+    /// The centre line's points in use.
     pub fn points(&self) -> &[Vec2] {
         &self.path[..self.len as usize]
     }

@@ -19,14 +19,19 @@ pub struct SceneFile {
     #[serde(default = "default_width")]
     pub width: u32,
     #[serde(default = "default_height")]
+    /// Image height in pixels.
     pub height: u32,
     #[serde(default)]
+    /// The camera: framed automatically or placed.
     pub camera: CameraSpec,
     #[serde(default, rename = "mesh")]
+    /// The meshes of the model (`[[mesh]]`), painted as one.
     pub meshes: Vec<MeshSpec>,
     #[serde(default)]
+    /// The lighting: a preset and explicit lights.
     pub lighting: LightingSpec,
     #[serde(default)]
+    /// The bare canvas and the painted backdrop.
     pub canvas: CanvasSpec,
     /// A palette preset after the self-portraits: "1889" (pale, grey-blue, cool) or "1887"
     /// (warm yellow-orange with red accents). It grades every stroke's colour and, unless
@@ -34,6 +39,7 @@ pub struct SceneFile {
     #[serde(default)]
     pub palette: Option<Palette>,
     #[serde(default, rename = "layer")]
+    /// The layers of paint (`[[layer]]`), painted in order.
     pub layers: Vec<LayerSpec>,
     /// Flow guides (`[[guide]]`), steering every layer's flow field.
     #[serde(default, rename = "guide", skip_serializing_if = "Vec::is_empty")]
@@ -166,8 +172,10 @@ pub struct MeshSpec {
     #[serde(default, deserialize_with = "vec3::exact")]
     pub translate: [f32; 3],
     #[serde(default, deserialize_with = "vec3::exact")]
+    /// Rotation in degrees about x, then y, then z.
     pub rotate: [f32; 3],
     #[serde(default = "one")]
+    /// Uniform scale.
     pub scale: f32,
     /// Scale the mesh so its height along the up axis is this many world units, centred at the
     /// origin, before the transform above (bare meshes are fitted to a head's 0.25 m).
@@ -186,6 +194,7 @@ fn one() -> f32 {
 #[serde(deny_unknown_fields)]
 pub struct LightingSpec {
     #[serde(default = "default_preset")]
+    /// The preset's lights, placed relative to the camera.
     pub preset: Preset,
     /// Mirror the preset left ↔ right (for a face turned the other way).
     #[serde(default)]
@@ -194,6 +203,7 @@ pub struct LightingSpec {
     #[serde(default = "one")]
     pub exposure: f32,
     #[serde(default, rename = "light")]
+    /// Explicit lights besides the preset's (`[[lighting.light]]`).
     pub lights: Vec<LightSpec>,
 }
 
@@ -224,6 +234,7 @@ pub struct LightSpec {
     #[serde(default = "white", deserialize_with = "vec3::exact")]
     pub color: [f32; 3],
     #[serde(default = "one")]
+    /// Multiplies the colour.
     pub intensity: f32,
     /// Angular radius in degrees (0 = a point light with hard shadows).
     #[serde(default = "default_light_size")]
@@ -291,6 +302,7 @@ impl Default for CanvasSpec {
 #[derive(Debug, Clone, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct LayerSpec {
+    /// The layer's name, unique in the scene (`--set layer.NAME.KEY`, `--layer NAME`).
     pub name: String,
     /// A brush kind of the catalogue (`general`, `long`, `short`: one of its three picked per
     /// stroke), one profile (`long-2`), or a PNG file relative to the scene file.
@@ -354,9 +366,12 @@ pub struct LayerSpec {
 #[derive(Debug, Clone, Default, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct SelectSpec {
+    /// A sphere region.
     pub sphere: Option<SphereSpec>,
     #[serde(rename = "box")]
+    /// An axis-aligned box region.
     pub cuboid: Option<BoxSpec>,
+    /// A half-space region.
     pub plane: Option<PlaneSpec>,
     /// Width of a region's soft edge (world units); for `facing`, the width in n·d (default 0.5).
     pub falloff: Option<f32>,
@@ -374,21 +389,27 @@ pub struct SelectSpec {
     pub facing: Option<[f32; 3]>,
     /// Mask: "convex" or "concave" surfaces, full where the radius of curvature is below `radius`.
     pub curvature: Option<Bulge>,
+    /// With `curvature`: the radius of curvature (world units) below which the mask is full.
     pub radius: Option<f32>,
 }
 
 #[derive(Debug, Clone, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
+/// A sphere: its centre and radius, world units.
 pub struct SphereSpec {
     #[serde(deserialize_with = "vec3::exact")]
+    /// World centre.
     pub centre: [f32; 3],
+    /// Radius, world units.
     pub radius: f32,
 }
 
 #[derive(Debug, Clone, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
+/// An axis-aligned box: its centre and edge lengths, world units.
 pub struct BoxSpec {
     #[serde(deserialize_with = "vec3::exact")]
+    /// World centre.
     pub centre: [f32; 3],
     /// Full edge lengths.
     #[serde(deserialize_with = "vec3::exact")]
@@ -397,8 +418,10 @@ pub struct BoxSpec {
 
 #[derive(Debug, Clone, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
+/// A half-space: a point on its plane and the normal pointing into it.
 pub struct PlaneSpec {
     #[serde(deserialize_with = "vec3::exact")]
+    /// A world point on the plane.
     pub point: [f32; 3],
     /// Points into the selected half-space.
     #[serde(deserialize_with = "vec3::exact")]
@@ -493,6 +516,7 @@ fn default_flow() -> FlowMode {
 /// which keys the command line overrode.
 #[derive(Debug, Clone)]
 pub struct Scene {
+    /// The scene as read, with the command line's overrides applied.
     pub file: SceneFile,
     /// The scene file's path (`None` for a scene built in code, e.g. for a bare mesh).
     pub path: Option<PathBuf>,
@@ -506,10 +530,13 @@ pub struct Scene {
 /// flags, which win over both the file and the `--set`s.
 #[derive(Debug, Clone, Default)]
 pub struct Overrides {
+    /// `--set KEY=VALUE`s, in order.
     pub sets: Vec<String>,
     /// `--width`, `--height`, `--seed`.
     pub width: Option<u32>,
+    /// `--height`.
     pub height: Option<u32>,
+    /// `--seed`.
     pub seed: Option<u64>,
     /// `--up`: the camera's `up`.
     pub up: Option<UpAxis>,
@@ -1284,7 +1311,9 @@ fn escaped(s: &str) -> String {
 /// A step in a key path, for locating errors.
 #[derive(Debug, Clone, Copy)]
 pub enum Seg {
+    /// A table key.
     Key(&'static str),
+    /// An entry of an array of tables.
     Index(usize),
 }
 

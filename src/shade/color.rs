@@ -125,15 +125,20 @@ pub fn palette(palette: Palette) -> (Grade, &'static [Srgb]) {
 /// A palette's colour grade, applied to every stroke's colour.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Grade {
-    /// Hue rotation in radians (OKLab), chroma and lightness multipliers, and a lift toward a tint.
+    /// Hue rotation in radians (OKLab).
     pub hue: f32,
+    /// Chroma multiplier.
     pub chroma: f32,
+    /// Lightness multiplier.
     pub lightness: f32,
+    /// The colour lifted toward, linear.
     pub tint: Vec3,
+    /// How far toward `tint`, 0..1.
     pub tint_amount: f32,
 }
 
 impl Grade {
+    /// No grade: colours pass unchanged.
     pub const NONE: Grade = Grade {
         hue: 0.0,
         chroma: 1.0,
@@ -142,6 +147,7 @@ impl Grade {
         tint_amount: 0.0,
     };
 
+    /// Grades a linear colour.
     pub fn apply(&self, c: Vec3) -> Vec3 {
         if *self == Grade::NONE {
             return c;

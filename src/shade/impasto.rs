@@ -23,6 +23,7 @@ pub struct PaintLight {
     pub shininess: f32,
     /// Environment reflection strength (0.3 in the original) and its colour.
     pub reflection: f32,
+    /// The environment's colour in the reflection.
     pub environment: Vec3,
 }
 

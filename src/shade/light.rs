@@ -51,9 +51,11 @@ pub struct Light {
 /// All the light of a scene, in world space.
 #[derive(Debug, Clone)]
 pub struct Lighting {
+    /// Distant area lights, in world space.
     pub lights: Vec<Light>,
     /// Sky colour reaching upward-facing surfaces, and bounce from below.
     pub sky: Vec3,
+    /// Bounce from below, reaching downward-facing surfaces.
     pub ground: Vec3,
     /// World up, for the environment's gradient.
     pub up: Vec3,
