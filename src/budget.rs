@@ -12,8 +12,10 @@ pub const DEFAULT_MAX_PARTICLES: u64 = 4_000_000;
 /// head peak at 529 MB against 161 MB for the loaded mesh alone.
 const BYTES_PER_CANDIDATE: f64 = 150.0;
 
-/// Bytes a particle keeps through a render (record, colours, stroke path), rounded up.
-const BYTES_PER_PARTICLE: f64 = 200.0;
+/// Bytes a particle keeps through a render (record, colours, occlusion, its stroke path on the
+/// surface: 9 points and normals, 256 bytes), rounded up: tracing the default portrait's 96.7k
+/// paths once per model raises its peak from 279 MB to 325 MB, 475 bytes a particle.
+const BYTES_PER_PARTICLE: f64 = 480.0;
 
 /// Bytes per image pixel over a render's buffers: the default portrait peaks at 250 MB at 512×640
 /// and 663 MB at 2048×2560, 84 bytes a pixel more; AOVs copy some buffers while they encode.

@@ -26,6 +26,7 @@ use glam::{DVec2, Mat3, Vec2, Vec3};
 use rayon::prelude::*;
 
 use crate::surface::geometry::Surface;
+/// Which principal direction a field follows: the scene file's `flow` vocabulary.
 pub use crate::vocab::FlowMode;
 
 /// Vertices welded by position, with one-ring neighbours: the mesh as the flow sees it.
