@@ -315,8 +315,8 @@ fn particles(
     stats: bool,
     budget: &impasto::budget::Budget,
 ) -> Result<(), Error> {
-    use impasto::particles::seed::{self, Count, Placement};
-    use impasto::surface::geometry::Surface;
+    use impasto::particles::seed::{Count, Particle};
+    use impasto::render::inspect::{self, SeededLayer};
     output::destination(out, &[output::Format::Ply])?;
     let count = match (amount, spacing) {
         (_, Some(d)) if !d.is_finite() || d <= 0.0 => {
@@ -329,8 +329,7 @@ fn particles(
         (None, Some(d)) => Some((Count::Spacing(d), "--spacing")),
         (None, None) => None,
     };
-    let mut report = Vec::new();
-    let all: Vec<seed::Particle> = if Input::of(input)? == Input::Mesh {
+    let layers = if Input::of(input)? == Input::Mesh {
         no_sets_on_mesh(input, sets)?;
         if let Some(name) = layer {
             return Err(Error::Usage(format!(
@@ -338,17 +337,8 @@ fn particles(
                 input.display()
             )));
         }
-        let surface = Surface::assemble(impasto::surface::load::load_mesh_file(input)?);
         let (count, source) = count.unwrap_or((Count::Amount(100_000), "the default amount"));
-        let place = Placement::uniform(0, Vec::new(), count);
-        let adjacency = impasto::surface::walk::Adjacency::new(&surface);
-        let source = format!("{}: {source}", input.display());
-        let seed = seed.unwrap_or(0);
-        let layers = [(source.clone(), &place)];
-        let plan = impasto::resolve::plan_seeding(&surface, None, seed, &layers, budget, 0, &source)?.remove(0);
-        let ps = seed::seed_planned(&surface, &adjacency, None, seed, &place, plan);
-        report.push(("mesh".to_string(), seed::stats(&surface, &[], &ps)));
-        ps
+        vec![inspect::seed_mesh(input, count, source, seed.unwrap_or(0), budget)?]
     } else {
         let overrides = Overrides {
             seed,
@@ -364,25 +354,12 @@ fn particles(
                 names.join(", ")
             )));
         }
-        let mut spec = impasto::resolve::resolve(&scene)?;
-        spec.layers.retain(|l| layer.is_none_or(|n| n == l.name));
-        if let Some((c, flag)) = count {
-            for l in &mut spec.layers {
-                l.placement.count = c;
-                l.count_source = format!("{flag} for layer `{}`", l.name);
-            }
-        }
-        let source = spec.layers.first().map_or(String::new(), |l| l.count_source.clone());
-        let plans = spec.plan(budget, 0, &source)?;
-        let seeded = spec.seed(plans);
-        for (l, ps) in spec.layers.iter().zip(&seeded) {
-            report.push((l.name.clone(), seed::stats(&spec.surface, &l.placement.parts, ps)));
-        }
-        seeded.into_iter().flatten().collect()
+        inspect::seed_scene(&scene, layer, count, budget)?
     };
+    let all: Vec<Particle> = layers.iter().flat_map(|l| l.particles.iter().copied()).collect();
     output::write_atomic(out, &output::encode_ply(&all))?;
     if stats {
-        for (name, s) in report {
+        for SeededLayer { name, stats: s, .. } in &layers {
             println!(
                 "{name}: {} particles on area {:.6}, relative radius {:.3}, mean nearest neighbour {:.3} d_max, density CV across triangle sizes {:.4}",
                 s.count, s.area, s.relative_radius, s.mean_nearest, s.density_cv
@@ -406,8 +383,7 @@ fn no_sets_on_mesh(input: &Path, sets: &[String]) -> Result<(), Error> {
 }
 
 fn flow(input: &Path, out: &Path, mode: Option<&str>, sets: &[String]) -> Result<(), Error> {
-    use impasto::field::flow::{self, Topology};
-    use impasto::surface::geometry::Surface;
+    use impasto::render::inspect;
     output::destination(out, &[output::Format::Ply])?;
     let curvature = mode.and_then(FlowMode::from_word);
     let (surface, field) = if Input::of(input)? == Input::Mesh {
@@ -418,16 +394,9 @@ fn flow(input: &Path, out: &Path, mode: Option<&str>, sets: &[String]) -> Result
             )));
         }
         no_sets_on_mesh(input, sets)?;
-        let surface = Surface::assemble(impasto::surface::load::load_mesh_file(input)?);
-        let field = flow::compute(&Topology::new(&surface), curvature.unwrap_or(FlowMode::CurvatureMin));
-        (surface, field)
+        inspect::mesh_flow(input, curvature.unwrap_or(FlowMode::CurvatureMin))?
     } else {
-        let spec = impasto::resolve::resolve(&Scene::load(input, sets)?)?;
-        let field = match curvature {
-            Some(mode) => flow::compute_guided(&spec.topology, mode, &spec.guides),
-            None => impasto::render::painted_field(&spec, &impasto::render::layer_flows(&spec)),
-        };
-        (spec.surface, field)
+        inspect::scene_flow(&Scene::load(input, sets)?, curvature)?
     };
     output::write_atomic(out, &output::encode_flow_ply(&surface, &field))
 }

@@ -6,6 +6,7 @@
 
 mod check;
 mod frame;
+pub mod inspect;
 mod sidecar;
 mod write;
 
