@@ -297,7 +297,7 @@ fn density_regions_and_soft_masks() {
             .filter(|p| p.position.x >= lo && p.position.x < hi)
             .map(|p| p.position)
             .collect();
-        impasto::particles::poisson::mean_nearest_neighbour(&pts)
+        impasto::particles::mean_nearest_neighbour(&pts)
     };
     let expected = nn(0.0, 0.25) * (full / mid).sqrt();
     assert!(

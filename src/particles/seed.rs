@@ -2,19 +2,19 @@
 //!
 //! Candidates are spread over the selected triangles by area (never by UV or triangle count),
 //! thinned by the layer's density field and hard masks, then reduced to the wanted count by
-//! weighted sample elimination (`poisson`), which gives Poisson-disk spacing in 3D (Euclidean, so
+//! weighted sample elimination (`eliminate`), which gives Poisson-disk spacing in 3D (Euclidean, so
 //! thin and touching parts keep their spacing). Soft masks then thin the set further in the
 //! order of a progressive (blue-noise) ranking, so half a mask keeps a sparser blue-noise set
 //! rather than fading strokes. Last, a relaxation slides the closest pairs apart along the surface
-//! (`poisson::relax`, `walk::slide`): elimination alone leaves a relative radius of 0.6-0.67, the
-//! relaxation lifts it to 0.75.
+//! (`relax`, `walk::slide`): elimination alone leaves a relative radius of 0.6-0.67, the
+//! relaxation lifts it to 0.76.
 
 use std::sync::Arc;
 
 use glam::{Vec2, Vec3};
 use rayon::prelude::*;
 
-use crate::particles::poisson;
+use crate::particles::{self, OnSurface};
 use crate::rng::{Purpose, Stream, hash};
 use crate::surface::geometry::{Surface, Texture};
 use crate::surface::walk::{self, Adjacency};
@@ -300,7 +300,7 @@ struct Spot {
     normal: Vec3,
 }
 
-impl poisson::OnSurface for Spot {
+impl OnSurface for Spot {
     fn position(&self) -> Vec3 {
         self.position
     }
@@ -450,7 +450,7 @@ pub fn seed_planned(
     let rate = CANDIDATES_PER_PARTICLE * target as f64 / effective / (s_min * s_min) as f64;
     let candidates = generate(surface, &selected, &below, rate, &key, place, curvature, s_min);
     let uniform = place.density.is_empty();
-    let kept = poisson::eliminate(
+    let kept = particles::eliminate(
         &candidates.position,
         (!uniform).then_some(&candidates.scale[..]),
         effective,
@@ -516,7 +516,7 @@ pub fn seed_planned(
                     .all(|m| mask_value(m, surface, curvature, t, bary, p, n, uv) > 0.0)
             })
     };
-    poisson::relax(
+    particles::relax(
         &mut located,
         |spot, step| {
             let length = step.length();
@@ -692,7 +692,7 @@ fn thin_by_mask(masks: &[f32], points: &[Vec3], scales: &[f32], area: f64, key: 
         let pts: Vec<Vec3> = current.iter().map(|&i| points[i as usize]).collect();
         let sc: Vec<f32> = current.iter().map(|&i| scales[i as usize]).collect();
         let half = current.len() / 2;
-        let survivors = poisson::eliminate(&pts, Some(&sc), area, half);
+        let survivors = particles::eliminate(&pts, Some(&sc), area, half);
         let mut survive = vec![false; current.len()];
         for &s in &survivors {
             survive[s as usize] = true;
@@ -765,9 +765,9 @@ pub fn stats(surface: &Surface, parts: &[u32], particles: &[Particle]) -> SeedSt
     SeedStats {
         count: n,
         area,
-        relative_radius: poisson::relative_radius(&points, area),
+        relative_radius: particles::relative_radius(&points, area),
         mean_nearest: if d_max > 0.0 {
-            poisson::mean_nearest_neighbour(&points) / d_max
+            particles::mean_nearest_neighbour(&points) / d_max
         } else {
             0.0
         },
