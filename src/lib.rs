@@ -17,6 +17,7 @@ pub mod render;
 pub mod rng;
 pub mod scene;
 pub mod shade;
+pub mod srgb;
 pub mod surface;
 
 pub use error::{Error, Result};

@@ -1,4 +1,9 @@
 //! The surface every later stage works on: triangles in world units with their parts, whatever file they came from.
+//!
+//! In: `MeshData` from the loaders (one per placed object, in its own object space) with their
+//! model matrices. Out: one [`Surface`], placed, merged by part name, with degenerate and duplicate
+//! triangles dropped and counted; and the per-triangle queries the later stages ask of it
+//! (corners, area, interpolated position, normal, UV, vertex colour, albedo).
 
 use std::collections::HashMap;
 use std::sync::Arc;
@@ -6,10 +11,14 @@ use std::sync::Arc;
 use glam::{Mat4, Vec2, Vec3, Vec4};
 use rayon::prelude::*;
 
+use crate::srgb;
+
 /// A colour texture a mesh brings (glTF base colour), kept as loaded (sRGB bytes).
 #[derive(Debug)]
 pub struct Texture {
+    /// Width in texels.
     pub width: u32,
+    /// Height in texels.
     pub height: u32,
     /// RGBA8, row-major, row 0 at the top (v = 0 in glTF convention).
     pub rgba: Vec<u8>,
@@ -28,40 +37,41 @@ impl Texture {
     /// The texel at `uv` as linear RGB.
     pub fn sample_linear(&self, uv: Vec2) -> Vec3 {
         let c = self.texel(uv);
-        Vec3::new(srgb_to_linear(c[0]), srgb_to_linear(c[1]), srgb_to_linear(c[2]))
+        Vec3::new(srgb::to_linear(c[0]), srgb::to_linear(c[1]), srgb::to_linear(c[2]))
     }
 }
 
-pub fn srgb_to_linear(c: u8) -> f32 {
-    let c = c as f32 / 255.0;
-    if c <= 0.04045 {
-        c / 12.92
-    } else {
-        ((c + 0.055) / 1.055).powf(2.4)
-    }
-}
+/// `scene::parse_hex` calls the sRGB decoding by this name; the one body is [`srgb::to_linear`].
+pub use crate::srgb::to_linear as srgb_to_linear;
 
 /// A named piece of the model (skin, hair, a glTF primitive, an OBJ group). Layers select parts by name.
 #[derive(Debug, Clone)]
 pub struct Part {
+    /// The name layers select it by (unique within a `Surface`: parts of one name merge).
     pub name: String,
     /// Linear RGB base colour (glTF base colour factor, OBJ `Kd`, or the built-in head's palette).
     pub base_color: Vec3,
+    /// The base-colour texture it multiplies by, looked up with the mesh's UVs (glTF only).
     pub texture: Option<Arc<Texture>>,
 }
 
 /// One mesh as loaded, in its own object space, before placement.
 #[derive(Debug, Clone)]
 pub struct MeshData {
+    /// Vertex positions, object space.
     pub positions: Vec<Vec3>,
+    /// Unit vertex normals, object space, one per position.
     pub normals: Vec<Vec3>,
     /// Empty when the mesh has no UVs; only colour textures and UV masks ever read them.
     pub uvs: Vec<Vec2>,
     /// Linear RGB vertex colours multiplying the part colour; empty when the mesh has none.
     pub colors: Vec<Vec3>,
+    /// Vertex indices, wound as the file winds them (`orient_outward` turns parts wound
+    /// inside-out).
     pub triangles: Vec<[u32; 3]>,
     /// Index into `parts` per triangle.
     pub triangle_part: Vec<u32>,
+    /// The mesh's parts, in the order `triangle_part` indexes them.
     pub parts: Vec<Part>,
     /// Degenerate (zero-area) triangles dropped while loading.
     pub dropped_triangles: usize,
@@ -73,12 +83,20 @@ pub struct MeshData {
 /// `triangle_part.len() == triangles.len()`; normals are unit length.
 #[derive(Debug, Clone)]
 pub struct Surface {
+    /// Vertex positions, world units.
     pub positions: Vec<Vec3>,
+    /// Unit vertex (shading) normals, world space.
     pub normals: Vec<Vec3>,
+    /// Vertex UVs; empty when no mesh has any.
     pub uvs: Vec<Vec2>,
+    /// Linear RGB vertex colours multiplying the part colour; empty when no mesh has any.
     pub colors: Vec<Vec3>,
+    /// Vertex indices, wound as the meshes wind them (a mirroring placement re-wound, so faces
+    /// keep facing the same way).
     pub triangles: Vec<[u32; 3]>,
+    /// Index into `parts` per triangle.
     pub triangle_part: Vec<u32>,
+    /// The parts, one per distinct name across the placed meshes.
     pub parts: Vec<Part>,
     /// Name and model matrix (object → world) of each placed mesh, for the render's metadata.
     pub objects: Vec<(String, Mat4)>,
@@ -134,11 +152,6 @@ impl MeshData {
         self.triangles.extend(tris.into_iter().map(|t| t.map(|i| i + base)));
     }
 
-    /// Object-space bounds (min, max).
-    pub fn bounds(&self) -> (Vec3, Vec3) {
-        bounds(&self.positions)
-    }
-
     /// Turns parts wound inside-out (negative signed volume about their centroid) the right way
     /// round, triangles and normals both, so strokes face the viewer. Returns how many parts flipped.
     pub fn orient_outward(&mut self) -> usize {
@@ -187,13 +200,18 @@ impl MeshData {
 /// One piece of vertex data for `MeshData::append`; optional attributes may be absent.
 #[derive(Clone, Copy)]
 pub struct Vertices<'a> {
+    /// Positions, object space.
     pub positions: &'a [Vec3],
+    /// Normals, one per position; computed from the faces when absent (or of another length).
     pub normals: Option<&'a [Vec3]>,
+    /// UVs, one per position.
     pub uvs: Option<&'a [Vec2]>,
+    /// Linear RGB colours, one per position.
     pub colors: Option<&'a [Vec3]>,
 }
 
 impl<'a> Vertices<'a> {
+    /// Positions alone, no optional attribute.
     pub fn new(positions: &'a [Vec3]) -> Self {
         Vertices {
             positions,
@@ -204,7 +222,7 @@ impl<'a> Vertices<'a> {
     }
 }
 
-/// An optional attribute stays empty until some piece brings it; from then on it is kept as long
+/// An optional attribute stays empty while no piece brings it; once one does, it is kept as long
 /// as the positions, filled with `fill` where a piece has none.
 fn extend_aligned<T: Copy>(dst: &mut Vec<T>, base: usize, src: Option<&[T]>, count: usize, fill: T) {
     match src {
@@ -217,6 +235,7 @@ fn extend_aligned<T: Copy>(dst: &mut Vec<T>, base: usize, src: Option<&[T]>, cou
     }
 }
 
+/// Axis-aligned bounds (min, max) of `points`; (`f32::MAX`, `f32::MIN`) splats when empty.
 pub fn bounds(points: &[Vec3]) -> (Vec3, Vec3) {
     points
         .iter()
@@ -226,7 +245,7 @@ pub fn bounds(points: &[Vec3]) -> (Vec3, Vec3) {
 }
 
 /// Area-weighted vertex normals (a face's cross product is twice its area times its normal).
-pub fn vertex_normals(positions: &[Vec3], triangles: &[[u32; 3]]) -> Vec<Vec3> {
+fn vertex_normals(positions: &[Vec3], triangles: &[[u32; 3]]) -> Vec<Vec3> {
     let mut n = vec![Vec3::ZERO; positions.len()];
     for t in triangles {
         let [a, b, c] = t.map(|i| positions[i as usize]);
@@ -340,6 +359,7 @@ impl Surface {
         duplicates
     }
 
+    /// World-space bounds (min, max) of the vertices.
     pub fn bounds(&self) -> (Vec3, Vec3) {
         bounds(&self.positions)
     }
@@ -349,6 +369,7 @@ impl Surface {
         self.triangles[t].map(|i| self.positions[i as usize])
     }
 
+    /// Area of triangle `t`, world units².
     pub fn triangle_area(&self, t: usize) -> f32 {
         let [a, b, c] = self.corners(t);
         0.5 * (b - a).cross(c - a).length()
@@ -377,6 +398,7 @@ impl Surface {
         (p, n, uv)
     }
 
+    /// Unit geometric normal of triangle `t` (by its winding; +Y for a degenerate one).
     pub fn face_normal(&self, t: usize) -> Vec3 {
         let [a, b, c] = self.corners(t);
         (b - a).cross(c - a).try_normalize().unwrap_or(Vec3::Y)
