@@ -10,7 +10,7 @@ pub fn mix64(mut z: u64) -> u64 {
     z ^ (z >> 31)
 }
 
-/// Hash several words into one key.
+/// Hashes several words into one key, in order (`[a, b]` and `[b, a]` differ).
 #[inline]
 pub fn hash(words: &[u64]) -> u64 {
     words.iter().fold(0x51_7CC1_B727_220A, |h, &w| mix64(h ^ mix64(w)))
@@ -28,6 +28,10 @@ pub enum Purpose {
     Stroke,
     /// A stroke's colour jitter and accents.
     StrokeColor,
+    /// Where a layer's seeding candidates fall, per triangle and candidate.
+    Candidates,
+    /// The fixed probe set that estimates a layer's effective area before it is seeded.
+    AreaProbe,
     /// The fractional carry that rounds a layer's candidate counts per triangle.
     CandidateCarry,
     /// The jittered elimination threshold of a masked candidate.
@@ -44,6 +48,8 @@ impl Purpose {
             Purpose::LightSamples => 2,
             Purpose::Stroke => 3,
             Purpose::StrokeColor => 4,
+            Purpose::Candidates => 0,
+            Purpose::AreaProbe => 0x9_B0BE,
             Purpose::CandidateCarry => 0x5EED,
             Purpose::MaskThreshold => 0x7A1,
             Purpose::Background => 0xBAC6,
@@ -58,10 +64,12 @@ pub struct Stream {
 }
 
 impl Stream {
+    /// The stream of `key` (a [`hash`] of its owner's ids and [`Purpose`]).
     pub fn new(key: u64) -> Self {
         Stream { state: key }
     }
 
+    /// The next 64 random bits: a Weyl sequence through [`mix64`] (SplitMix64 itself).
     #[inline]
     pub fn next_u64(&mut self) -> u64 {
         self.state = self.state.wrapping_add(0x9E37_79B9_7F4A_7C15);

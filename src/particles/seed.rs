@@ -29,11 +29,15 @@ pub struct Particle {
     pub position: Vec3,
     /// Unit shading normal there.
     pub normal: Vec3,
+    /// The surface triangle it lies on.
     pub triangle: u32,
     /// Barycentric (u, v) in `triangle` (weights 1 − u − v, u, v).
     pub bary: Vec2,
+    /// Unique across layers: `layer << ID_RANK_BITS | rank` (the rank within the layer).
     pub id: u32,
+    /// Index of the layer that seeded it.
     pub layer: u16,
+    /// The surface part of its triangle.
     pub part: u32,
     /// Stroke size factor (1 = the layer's nominal size): the local density scale times the
     /// particle's own size variation.
@@ -72,30 +76,43 @@ pub enum Count {
 /// A soft region in object space: weight 1 inside, 0 beyond `falloff` outside, smooth between.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Region {
+    /// Where the weight is 1.
     pub shape: Shape,
     /// Width of the soft edge, world units.
     pub falloff: f32,
+    /// Weight 1 outside instead, 0 inside.
     pub invert: bool,
 }
 
+/// The inside of a [`Region`], in object space (world units).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum Shape {
+    /// A ball.
     Sphere {
+        /// Its centre.
         centre: Vec3,
+        /// Its radius.
         radius: f32,
     },
+    /// An axis-aligned box.
     Box {
+        /// Its centre.
         centre: Vec3,
+        /// Half its extent along each axis.
         half: Vec3,
     },
     /// The half-space the normal points into.
     Plane {
+        /// A point on the bounding plane.
         point: Vec3,
+        /// The plane's unit normal, pointing inside.
         normal: Vec3,
     },
 }
 
 impl Region {
+    /// The weight at `p`: 1 inside, falling by a smoothstep of the distance outside over
+    /// `falloff` (at once without one), inverted if asked.
     pub fn weight(&self, p: Vec3) -> f32 {
         let d = match self.shape {
             Shape::Sphere { centre, radius } => (p - centre).length() - radius,
@@ -125,13 +142,16 @@ fn smoothstep(t: f32) -> f32 {
 /// A spacing multiplier over a region: `scale` 0.5 inside means strokes twice as close (and half the size).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Density {
+    /// Where the scale applies, softly.
     pub region: Region,
+    /// The spacing multiplier at full weight (blended towards 1 as the weight falls).
     pub scale: f32,
 }
 
 /// Where a layer lays paint; masks multiply. 0 = none, 1 = full density.
 #[derive(Debug, Clone)]
 pub enum Mask {
+    /// A soft region's weight.
     Region(Region),
     /// A vertex-colour channel (0 = r, 1 = g, 2 = b).
     VertexColor(usize),
@@ -139,12 +159,16 @@ pub enum Mask {
     Texture(Arc<Texture>),
     /// Surfaces facing `direction`: smooth from n·d = −falloff to +falloff.
     Facing {
+        /// Unit direction, world space.
         direction: Vec3,
+        /// Half the width of the soft band, in n·d.
         falloff: f32,
     },
     /// Mean curvature (1/world units), convex (> 0) or concave (< 0) side, full at `scale`.
     Curvature {
+        /// The convex side (mean curvature > 0) rather than the concave.
         convex: bool,
+        /// The curvature at which the mask is full, 1/world units.
         scale: f32,
     },
 }
@@ -152,12 +176,17 @@ pub enum Mask {
 /// How one layer is seeded.
 #[derive(Debug, Clone)]
 pub struct Placement {
+    /// The layer's index: the top bits of its particles' ids, and a key of their random streams.
     pub layer: u16,
     /// Part indices the layer covers (empty = all).
     pub parts: Vec<u32>,
+    /// How many particles.
     pub count: Count,
+    /// Spacing multipliers over regions; they multiply where they overlap.
     pub density: Vec<Density>,
+    /// Where paint goes; they multiply.
     pub masks: Vec<Mask>,
+    /// Each particle's size factor varies by up to ± this fraction (0.3: 0.7 to 1.3).
     pub size_variation: f32,
 }
 
@@ -390,7 +419,8 @@ pub fn plan_layer(surface: &Surface, curvature: Curvature, seed: u64, place: &Pl
         &plan.selected,
         &plan.below,
         probe_rate,
-        &[seed, place.layer as u64, 0x9B0BE],
+        seed,
+        Purpose::AreaProbe,
         place,
         curvature,
         1.0,
@@ -440,15 +470,24 @@ pub fn seed_planned(
     if effective <= 0.0 {
         return Vec::new();
     }
-    let key = [seed, place.layer as u64];
     let target = particles.round().min(((1u64 << ID_RANK_BITS) - 1) as f64) as usize;
     if target == 0 {
         return Vec::new();
     }
 
-    // Pass 2: candidates at CANDIDATES_PER_PARTICLE × the target rate, then elimination.
+    // The candidates proper, at CANDIDATES_PER_PARTICLE × the target rate, then elimination.
     let rate = CANDIDATES_PER_PARTICLE * target as f64 / effective / (s_min * s_min) as f64;
-    let candidates = generate(surface, &selected, &below, rate, &key, place, curvature, s_min);
+    let candidates = generate(
+        surface,
+        &selected,
+        &below,
+        rate,
+        seed,
+        Purpose::Candidates,
+        place,
+        curvature,
+        s_min,
+    );
     let uniform = place.density.is_empty();
     let kept = particles::eliminate(
         &candidates.position,
@@ -474,7 +513,8 @@ pub fn seed_planned(
             &kept_points,
             &field(Candidates::scale),
             effective,
-            &key,
+            seed,
+            place.layer,
         )
         .into_iter()
         .map(|k| kept[k as usize])
@@ -573,19 +613,22 @@ pub fn seed_planned(
 /// Area-uniform candidates at `rate` per unit area over the selected triangles, each kept with
 /// probability (s_min / s)², none where the masks are zero. Counts per triangle come from the area
 /// before it (`below`, one entry more than `selected`) and a random offset (systematic sampling),
-/// so tiny and huge triangles both get exactly their share; positions from per-triangle streams.
+/// so tiny and huge triangles both get exactly their share; positions from per-triangle streams
+/// of `purpose` (the probe's differ from the candidates proper).
 #[allow(clippy::too_many_arguments)]
 fn generate(
     surface: &Surface,
     selected: &[u32],
     below: &[f64],
     rate: f64,
-    key: &[u64],
+    seed: u64,
+    purpose: Purpose,
     place: &Placement,
     curvature: Curvature,
     s_min: f32,
 ) -> Candidates {
-    let carry = Stream::new(hash(&[key[0], key[1], Purpose::CandidateCarry.key()])).f32() as f64;
+    let layer = place.layer as u64;
+    let carry = Stream::new(hash(&[seed, layer, Purpose::CandidateCarry.key()])).f32() as f64;
     // Where each triangle's candidates start (one entry more than `selected`).
     let offsets: Vec<usize> = below
         .par_iter()
@@ -613,7 +656,7 @@ fn generate(
                 let t = selected[k];
                 let [a, b, c] = surface.corners(t as usize);
                 for j in 0..(offsets[k + 1] - offsets[k]) as u64 {
-                    let mut s = Stream::new(hash(&[key[0], key[1], key.get(2).copied().unwrap_or(0), t as u64, j]));
+                    let mut s = Stream::new(hash(&[seed, layer, purpose.key(), t as u64, j]));
                     let (mut u, mut v) = (s.f32(), s.f32());
                     if u + v > 1.0 {
                         (u, v) = (1.0 - u, 1.0 - v);
@@ -684,7 +727,7 @@ fn mask_value(
 
 /// Keeps particle k when its mask value exceeds its progressive rank (0 = most important): the
 /// ranks come from eliminating the set down by halves, so every prefix is itself blue noise.
-fn thin_by_mask(masks: &[f32], points: &[Vec3], scales: &[f32], area: f64, key: &[u64]) -> Vec<u32> {
+fn thin_by_mask(masks: &[f32], points: &[Vec3], scales: &[f32], area: f64, seed: u64, layer: u16) -> Vec<u32> {
     let n = points.len();
     let mut threshold = vec![0.0f32; n];
     let mut current: Vec<u32> = (0..n as u32).collect();
@@ -701,7 +744,7 @@ fn thin_by_mask(masks: &[f32], points: &[Vec3], scales: &[f32], area: f64, key: 
         for (k, &i) in current.iter().enumerate() {
             if !survive[k] {
                 // Within a band the order is random: jitter the threshold across it.
-                let mut s = Stream::new(hash(&[key[0], key[1], Purpose::MaskThreshold.key(), i as u64]));
+                let mut s = Stream::new(hash(&[seed, layer as u64, Purpose::MaskThreshold.key(), i as u64]));
                 threshold[i as usize] = band * (0.5 + 0.5 * s.f32());
             }
         }
@@ -715,6 +758,7 @@ fn thin_by_mask(masks: &[f32], points: &[Vec3], scales: &[f32], area: f64, key: 
 /// Spacing statistics of a seeded set (`impasto particles --stats`).
 #[derive(Debug, Clone, Copy)]
 pub struct SeedStats {
+    /// How many particles.
     pub count: usize,
     /// Area the particles cover (the selected triangles), world units².
     pub area: f64,
