@@ -4,17 +4,32 @@ use std::fmt;
 use std::path::{Path, PathBuf};
 
 /// Everything that can go wrong before rendering starts. After loading, stages cannot fail.
+///
+/// `Display` gives the whole one-line message the command prints: the place first (a path, or a
+/// `file:line:column` location), then what is wrong and what was expected.
 #[derive(Debug)]
 pub enum Error {
     /// A file could not be read or written.
-    Io { path: PathBuf, source: std::io::Error },
-    /// A scene value is wrong: `location` is `file:line:column`, or the `--set KEY=VALUE` or flag
-    /// that gave the value; `message` says what was expected.
-    Scene { location: String, message: String },
-    /// A mesh file is malformed or unsupported.
-    Mesh { path: PathBuf, message: String },
-    /// A brush image could not be used.
-    Brush { path: PathBuf, message: String },
+    Io {
+        /// The file.
+        path: PathBuf,
+        /// What the system said.
+        source: std::io::Error,
+    },
+    /// A scene value is wrong.
+    Scene {
+        /// `file:line:column`, or the `--set KEY=VALUE` or flag that gave the value.
+        location: String,
+        /// What is wrong and what was expected.
+        message: String,
+    },
+    /// A mesh file, or an image or buffer it refers to, is malformed or unsupported.
+    Mesh {
+        /// The mesh file.
+        path: PathBuf,
+        /// What is wrong, naming the line, accessor, node, material, buffer or image.
+        message: String,
+    },
     /// A command-line value is wrong.
     Usage(String),
     /// The work asked for exceeds a limit (particles, memory); the message names the source and both figures.
@@ -22,6 +37,7 @@ pub enum Error {
 }
 
 impl Error {
+    /// An I/O failure on `path`.
     pub fn io(path: &Path, source: std::io::Error) -> Self {
         Error::Io {
             path: path.to_path_buf(),
@@ -29,6 +45,7 @@ impl Error {
         }
     }
 
+    /// A problem with the mesh file `path`.
     pub fn mesh(path: &Path, message: impl Into<String>) -> Self {
         Error::Mesh {
             path: path.to_path_buf(),
@@ -43,7 +60,6 @@ impl fmt::Display for Error {
             Error::Io { path, source } => write!(f, "{}: {source}", path.display()),
             Error::Scene { location, message } => write!(f, "{location}: {message}"),
             Error::Mesh { path, message } => write!(f, "{}: {message}", path.display()),
-            Error::Brush { path, message } => write!(f, "{}: {message}", path.display()),
             Error::Usage(message) | Error::Budget(message) => f.write_str(message),
         }
     }
@@ -51,4 +67,5 @@ impl fmt::Display for Error {
 
 impl std::error::Error for Error {}
 
+/// The result of everything that can fail in impasto.
 pub type Result<T> = std::result::Result<T, Error>;
