@@ -4,7 +4,7 @@
 
 use crate::error::{Error, Result};
 
-/// Particles a scene may seed in all unless `--max-particles` says otherwise: 100× the default
+/// Particles a scene may seed in all unless `--max-particles` says otherwise: 40× the default
 /// portrait's 100k, and about 15 s of seeding on two cores.
 pub const DEFAULT_MAX_PARTICLES: u64 = 4_000_000;
 
@@ -39,7 +39,9 @@ impl Default for Budget {
 pub struct LayerDemand {
     /// Where the layer's count is set, for the error: `portrait.toml:31:1: layer `skin``.
     pub source: String,
+    /// The particles it seeds (`seed::LayerPlan::particles`), unrounded.
     pub particles: f64,
+    /// The candidates its elimination reads (`seed::LayerPlan::candidates`).
     pub candidates: f64,
 }
 

@@ -19,8 +19,11 @@ pub const MAX_POINTS: usize = 9;
 /// The surface as strokes walk on it: triangles, their neighbours, and the BVH for stepping
 /// from the open edge of one part onto the surface of another right beside it.
 pub struct Walk<'a> {
+    /// The triangles walked on.
     pub surface: &'a Surface,
+    /// Their neighbours across each edge.
     pub adjacency: &'a Adjacency,
+    /// The BVH over them, for the hops between parts.
     pub tracer: &'a Tracer,
 }
 
@@ -50,8 +53,11 @@ impl Walk<'_> {
 /// A traced path: world points with their normals, from one end to the other.
 #[derive(Debug, Clone, Copy)]
 pub struct Path {
+    /// World positions on the surface; the first `len` are the path.
     pub points: [Vec3; MAX_POINTS],
+    /// Unit shading normals at those points.
     pub normals: [Vec3; MAX_POINTS],
+    /// How many points the path holds (at least 1: the particle's own).
     pub len: usize,
     /// Index of the particle's own point.
     pub centre: usize,

@@ -15,6 +15,7 @@ pub struct Adjacency {
     across: Vec<[u32; 3]>,
 }
 
+/// An `across` entry for an edge without exactly one neighbour (open or non-manifold).
 const NONE: u32 = u32::MAX;
 
 impl Adjacency {
@@ -89,7 +90,10 @@ pub enum SlideEnd {
     /// The whole length was travelled.
     Arrived,
     /// An open edge was reached with `remaining` length left.
-    OpenEdge { remaining: f32 },
+    OpenEdge {
+        /// The length not travelled, world units.
+        remaining: f32,
+    },
     /// The next triangle turns by more than the allowed angle (or is degenerate).
     Crease,
 }
@@ -97,9 +101,13 @@ pub enum SlideEnd {
 /// A point on the surface with the direction it travels in (a unit tangent of its triangle).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Slide {
+    /// The triangle the point is on.
     pub triangle: usize,
+    /// Its barycentric (u, v) there.
     pub bary: Vec2,
+    /// The direction it travels in, turned into that triangle's plane.
     pub dir: Vec3,
+    /// Why the slide stopped.
     pub end: SlideEnd,
 }
 
@@ -435,8 +443,8 @@ mod tests {
     fn walks_straight_through_slivers() {
         // A walk in a plane ends near the straight line it set out along, not much farther than
         // its length, however thin the triangles it crosses. Strips narrower than about 1e-6 are
-        // degenerate in f32 and passed through, which costs up to ~1e-4 of accuracy; the walk
-        // before slivers were handled jumped by up to 0.6.
+        // degenerate in f32 and passed through, which costs up to ~1e-4 of accuracy; a walk that
+        // stepped into them as into any triangle would jump by up to 0.6.
         let s = strips();
         let adj = Adjacency::new(&s);
         for k in 0..40 {
