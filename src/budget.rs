@@ -1,6 +1,6 @@
 //! Limits checked before the work they bound: the particles of a scene, and the memory a render
 //! needs against what the machine has, so a runaway `spacing` or image size is refused at once
-//! with its numbers instead of growing until the allocator aborts.
+//! with its numbers instead of growing to where the allocator aborts.
 
 use crate::error::{Error, Result};
 
@@ -46,7 +46,7 @@ pub struct LayerDemand {
 }
 
 impl Budget {
-    /// A budget of `max_particles`, with the memory this machine has available now.
+    /// A budget of `max_particles`, with the memory this machine has available when it is made.
     pub fn new(max_particles: u64) -> Budget {
         Budget {
             max_particles,

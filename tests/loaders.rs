@@ -239,7 +239,8 @@ fn gltf_accessors_of_the_wrong_kind_are_refused() {
 #[test]
 fn gltf_accessors_and_views_beyond_their_buffers_are_refused() {
     let dir = common::scratch("loaders-accessor-bounds");
-    // 300 indices in a 6-byte view: the old loader read none and drew the vertices unindexed.
+    // 300 indices in a 6-byte view: the gltf crate reads none of them (and the vertices would be
+    // drawn unindexed) unless the loader checks the count against the view.
     let mut long_indices = triangle_gltf();
     long_indices["accessors"][1]["count"] = 300.into();
     refused(
@@ -455,8 +456,8 @@ fn obj_parse_errors_name_their_line() {
     assert!(e.contains("broken.mtl: line 2: expected `Kd r g b`"), "{e}");
 }
 
-/// `l` lines and `p` points are not triangles: lines once put two indices into the triangle list
-/// and shifted every triangle after them.
+/// `l` lines and `p` points are not triangles: triangulated, a line would put two indices into the
+/// triangle list and shift every triangle after it.
 #[test]
 fn obj_lines_and_points_are_skipped() {
     let dir = common::scratch("loaders-obj-lines-points");

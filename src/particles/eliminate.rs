@@ -230,8 +230,8 @@ fn run(grid: &Columns, r_max: f32, range: f32, frac: f32, target: usize) -> Vec<
         .map(|k| row_start(k * STRIPE_ROWS))
         .collect();
 
-    // A level's candidates when they were more than the removals left (its threshold is then
-    // raised, and its candidates are among these).
+    // A level's candidates when they outnumber the removals left (its threshold is then raised,
+    // and its candidates are among these).
     let mut too_many: Option<Vec<u32>> = None;
     while budget > 0 {
         let theta = theta_prev * step;

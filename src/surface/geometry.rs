@@ -496,7 +496,7 @@ mod tests {
         m.append(0, Vertices::new(&p), [[0, 1, 2], [0, 3, 1], [0, 2, 3], [1, 3, 2]]);
         assert_eq!(m.orient_outward(), 1);
         let s = Surface::assemble(vec![("t".into(), Mat4::IDENTITY, m)]);
-        // The face on the z = 0 plane now points down, out of the solid.
+        // Flipped, the face on the z = 0 plane points down, out of the solid.
         assert!(s.face_normal(0).z < -0.99);
         assert!(s.normals[3].dot(Vec3::ONE) > 0.0);
     }
