@@ -11,8 +11,9 @@
 //! the coordinates are padded by `LANES`, so the pair kernel reads whole SSE registers. Callers
 //! query every slot in slot order, so within a column a query's bounds in the neighbouring columns
 //! only move forward: [`Columns::forward_runs`] walks the previous query's bounds on ([`Finger`])
-//! rather than binary searching afresh, where one dependent cache miss per step took 47% of a
-//! sweep over a sphere's tall rim columns. On the 1.75M-triangle head (2.5M candidates, 1M kept)
+//! rather than binary searching afresh: each step of a binary search is a dependent cache miss,
+//! and in a sphere's tall rim columns those searches take 47% of a queue-driven elimination's
+//! time. On the 1.75M-triangle head (2.5M candidates, 1M kept)
 //! the walk brings the elimination's weights pass to 0.30 s from 0.37-0.41 s, and beats scanning
 //! whole rows of columns. Cells twice the query range, so that a query reads 2 × 2 columns
 //! instead of 3 × 3, change nothing measurable.
@@ -38,12 +39,14 @@ pub(super) struct Columns {
     /// Columns along `a` and along `b`.
     pub(super) na: usize,
     pub(super) nb: usize,
+    /// The grid's corner along `a` and `b`.
     origin: [f32; 2],
+    /// The cell side and its inverse, in the points' units.
     inv_h: f32,
     h: f32,
     /// `start[col]..start[col + 1]` are the slots of column `col = b * na + a`.
     pub(super) start: Vec<u32>,
-    /// Per slot coordinates.
+    /// Per slot coordinates along `a`, `b` and `c`, padded by `LANES` slots (NaN along `a`).
     pub(super) xa: Vec<f32>,
     pub(super) xb: Vec<f32>,
     pub(super) xc: Vec<f32>,

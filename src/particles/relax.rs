@@ -6,7 +6,7 @@
 //!
 //! Elimination only removes points, so the closest pairs it keeps stay as close as the candidates
 //! happened to fall: at 2.5 candidates per point it leaves a relative radius of 0.6-0.67, and the
-//! relaxation lifts it to 0.76 (the schedule's last `tau`). Most of the work is cheap: Jacobi
+//! relaxation lifts it to 0.76 (the schedule's last `tau`). Most iterations are cheap: Jacobi
 //! iterations within the tangent planes, on neighbour lists built once (`pairs::Neighbours`: the
 //! drift is bounded by `MAX_DRIFT`), looking after the first iteration only at points that moved
 //! or had a neighbour move. Each point then slides along the surface once, by its total step, and
