@@ -1,5 +1,5 @@
 //! Eight f32 lanes, as a plain array or as an AVX2 register: the compositor's inner loop is written
-//! once over [`Lanes`] and built with either.
+//! once over [`Lanes`](crate::paint::lanes::Lanes) and built with either.
 //!
 //! Why not leave it to the auto-vectoriser: written lane by lane over arrays, the sweep came out
 //! scalar (27 of some 1,800 instructions used ymm registers) and ran no faster. Why both builds give

@@ -6,10 +6,10 @@
 //!
 //! Elimination only removes points, so the closest pairs it keeps stay as close as the candidates
 //! happened to fall: at 2.5 candidates per point it leaves a relative radius of 0.6-0.67, and the
-//! relaxation lifts it to 0.76 (the schedule's last `tau`). Most iterations are cheap: Jacobi
-//! iterations within the tangent planes, on neighbour lists built once (`pairs::Neighbours`: the
-//! drift is bounded by `MAX_DRIFT`), looking after the first iteration only at points that moved
-//! or had a neighbour move. Each point then slides along the surface once, by its total step, and
+//! relaxation lifts it to 0.76 (the schedule's last `tau`). Most of its iterations are cheap
+//! Jacobi steps within the tangent planes (no walk on the mesh), on neighbour lists built once
+//! (`pairs::Neighbours`: `MAX_DRIFT` bounds the drift), and after the first they look only at
+//! points that moved or had a neighbour move. Each point then slides along the surface once, by its total step, and
 //! `REPAIR_ITERATIONS` on the surface part the few pairs that came out closer than planned.
 
 use std::sync::atomic::{AtomicU32, Ordering};
@@ -202,7 +202,7 @@ pub trait OnSurface: Copy + Send + Sync {
 /// points along their surface: `slide(state, delta)` is the state reached by carrying `state`
 /// along its surface by the displacement `delta`, which lies in its tangent plane (the caller
 /// may refuse by returning the state unchanged). `scale` and `area` mean what they mean for
-/// [`eliminate`](crate::particles::eliminate).
+/// [`eliminate`](crate::particles::eliminate()).
 ///
 /// The iterations of `RELAX_SCHEDULE` move points within their tangent planes, which is cheap
 /// (no walk on the mesh); each point then slides along the surface once, by its total step, and

@@ -344,7 +344,7 @@ pub struct LayerPlan {
     /// The selected triangles, and the area before each of them (one entry more).
     selected: Vec<u32>,
     below: Vec<f64>,
-    /// ∫ [mask > 0] / s² dA over the selected triangles.
+    /// `∫ [mask > 0] / s² dA` over the selected triangles.
     effective: f64,
     /// The smallest density scale, which bounds the candidate rate.
     s_min: f32,
