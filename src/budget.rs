@@ -1,10 +1,10 @@
 //! Limits checked before the work they bound: the particles of a scene, and the memory a render
 //! needs against what the machine has, so a runaway `spacing` or image size is refused at once
-//! with its numbers instead of growing until the allocator aborts.
+//! with its numbers instead of growing to where the allocator aborts.
 
 use crate::error::{Error, Result};
 
-/// Particles a scene may seed in all unless `--max-particles` says otherwise: 100× the default
+/// Particles a scene may seed in all unless `--max-particles` says otherwise: 40× the default
 /// portrait's 100k, and about 15 s of seeding on two cores.
 pub const DEFAULT_MAX_PARTICLES: u64 = 4_000_000;
 
@@ -41,12 +41,14 @@ impl Default for Budget {
 pub struct LayerDemand {
     /// Where the layer's count is set, for the error: `portrait.toml:31:1: layer `skin``.
     pub source: String,
+    /// The particles it seeds (`seed::LayerPlan::particles`), unrounded.
     pub particles: f64,
+    /// The candidates its elimination reads (`seed::LayerPlan::candidates`).
     pub candidates: f64,
 }
 
 impl Budget {
-    /// A budget of `max_particles`, with the memory this machine has available now.
+    /// A budget of `max_particles`, with the memory this machine has available when it is made.
     pub fn new(max_particles: u64) -> Budget {
         Budget {
             max_particles,

@@ -18,6 +18,7 @@ pub mod resolve;
 pub mod rng;
 pub mod scene;
 pub mod shade;
+pub mod srgb;
 pub mod surface;
 pub mod vocab;
 

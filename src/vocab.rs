@@ -216,7 +216,7 @@ impl Srgb {
 
     /// The colour in linear RGB, as every stage works.
     pub fn linear(self) -> Vec3 {
-        Vec3::from(self.0.map(crate::surface::geometry::srgb_to_linear))
+        Vec3::from(self.0.map(crate::srgb::to_linear))
     }
 }
 

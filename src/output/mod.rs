@@ -13,6 +13,7 @@ use image::codecs::png::PngEncoder;
 
 use crate::error::{Error, Result};
 use crate::field::flow::FlowField;
+use crate::srgb;
 use crate::surface::geometry::Surface;
 
 /// Bits per channel of PNG output.
@@ -34,16 +35,6 @@ pub fn tone(x: f32) -> f32 {
     }
 }
 
-/// Linear → sRGB-encoded, clamped to 0..1.
-pub fn linear_to_srgb(c: f32) -> f32 {
-    let c = c.clamp(0.0, 1.0);
-    if c <= 0.003_130_8 {
-        c * 12.92
-    } else {
-        1.055 * c.powf(1.0 / 2.4) - 0.055
-    }
-}
-
 /// Encodes linear RGB pixels (row-major, top row first) as PNG bytes.
 pub fn encode_png(pixels: &[Vec3], width: u32, height: u32, depth: BitDepth) -> Vec<u8> {
     let mut bytes = Vec::new();
@@ -52,14 +43,17 @@ pub fn encode_png(pixels: &[Vec3], width: u32, height: u32, depth: BitDepth) -> 
         BitDepth::Eight => {
             let data: Vec<u8> = pixels
                 .iter()
-                .flat_map(|c| c.to_array().map(|v| (linear_to_srgb(tone(v)) * 255.0 + 0.5) as u8))
+                .flat_map(|c| c.to_array().map(|v| (srgb::from_linear(tone(v)) * 255.0 + 0.5) as u8))
                 .collect();
             encoder.write_image(&data, width, height, image::ExtendedColorType::Rgb8)
         }
         BitDepth::Sixteen => {
             let data: Vec<u8> = pixels
                 .iter()
-                .flat_map(|c| c.to_array().map(|v| (linear_to_srgb(tone(v)) * 65535.0 + 0.5) as u16))
+                .flat_map(|c| {
+                    c.to_array()
+                        .map(|v| (srgb::from_linear(tone(v)) * 65535.0 + 0.5) as u16)
+                })
                 // The encoder takes native-endian samples and writes them big-endian itself.
                 .flat_map(u16::to_ne_bytes)
                 .collect();
@@ -395,7 +389,7 @@ mod tests {
 
     #[test]
     fn srgb_round_trip_and_tone_is_monotonic() {
-        assert!((linear_to_srgb(0.5) - 0.7354).abs() < 1e-3);
+        assert!((srgb::from_linear(0.5) - 0.7354).abs() < 1e-3);
         let mut last = 0.0;
         for i in 0..200 {
             let t = tone(i as f32 * 0.02);
@@ -470,7 +464,7 @@ mod tests {
             pixels
                 .iter()
                 .flat_map(|c| c.to_array())
-                .map(|v| (linear_to_srgb(tone(v)) * scale + 0.5) as u32)
+                .map(|v| (srgb::from_linear(tone(v)) * scale + 0.5) as u32)
                 .collect()
         };
         let eight = image::load_from_memory(&encode_png(&pixels, 2, 1, BitDepth::Eight)).unwrap();
