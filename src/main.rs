@@ -8,7 +8,7 @@ use clap::builder::PossibleValuesParser;
 use clap::{Parser, Subcommand};
 use impasto::output::{self, BitDepth};
 use impasto::scene::{Input, Overrides};
-use impasto::vocab::{Aov, FlowMode, Show, UpAxis};
+use impasto::vocab::{Aov, Axis, FlowMode, Show, UpAxis};
 use impasto::{Error, FrameBuffers, FrameSpec, Scene};
 
 /// The words of a vocabulary, for clap's value checking and `--help`.
@@ -40,40 +40,42 @@ enum Command {
         /// Output image: .png (sRGB) or .exr (the linear image, float RGB).
         #[arg(short, long)]
         output: PathBuf,
-        /// Image width in pixels, 16..16384 (default: the scene's, 1024).
+        #[command(flatten)]
+        frame: FrameArgs,
+    },
+    /// Render a turntable: a full revolution of the model (the lights stay with the camera) or, with --camera, of the camera round the still model and lights.
+    #[command(
+        after_help = "Frame 1 is the scene's own view; frame N is turned (N - 1) × 360° / FRAMES. Each frame writes NAME.####.png, its\nNAME.####.json sidecar and the AOVs asked for. A frame depends only on the scene and its number, so machines can\nsplit a sequence with --range and the frames are the same bytes as those of a whole run.\n\nExamples:\n  impasto turntable scenes/portrait.toml --frames 72 -o frames/head.####.png\n  impasto turntable head.glb --frames 36 --range 1..12 --aov depth,stroke-id,base -o out/head.###.png\n  impasto turntable scenes/portrait.toml --camera --resume --gif head.gif -o frames/head.####.png"
+    )]
+    Turntable {
+        /// Scene file or mesh.
+        input: PathBuf,
+        /// Frame pattern: a .png or .exr file name with one run of `#` for the zero-padded frame number.
+        #[arg(short, long, value_name = "DIR/NAME.####.png")]
+        output: PathBuf,
+        /// Frames in the revolution, 1..10000 (default: the scene's [turntable] frames, 72).
         #[arg(long, allow_negative_numbers = true)]
-        width: Option<u32>,
-        /// Image height in pixels, 16..16384 (default: the scene's, 1280).
+        frames: Option<u32>,
+        /// The frames to render, A..B (inclusive) or A, numbered from 1 (default: all).
+        #[arg(long, value_name = "A..B", allow_negative_numbers = true)]
+        range: Option<String>,
+        /// World axis to turn about (default: the scene's [turntable] axis, else the model's up axis).
+        #[arg(long, value_parser = words(Axis::ALL, Axis::word, &[]))]
+        axis: Option<String>,
+        /// Orbit the camera round the still model and its still lights.
+        #[arg(long)]
+        camera: bool,
+        /// Skip frames whose image and sidecar exist and whose sidecar's scene hash matches.
+        #[arg(long)]
+        resume: bool,
+        /// Also write the frames rendered as an animated GIF preview.
+        #[arg(long, value_name = "PATH")]
+        gif: Option<PathBuf>,
+        /// Frames per second of the GIF and the printed ffmpeg line, 1..100 (default: the scene's [turntable] fps, 24).
         #[arg(long, allow_negative_numbers = true)]
-        height: Option<u32>,
-        /// Random seed: the same seed gives the same image.
-        #[arg(long, allow_negative_numbers = true)]
-        seed: Option<u64>,
-        /// Override a scene key: KEY=VALUE (repeatable).
-        #[arg(long = "set", value_name = "KEY=VALUE")]
-        sets: Vec<String>,
-        /// Up axis of a bare mesh (default: detected).
-        #[arg(long, value_parser = words(UpAxis::ALL, UpAxis::word, &[]))]
-        up: Option<String>,
-        /// Bits per channel of a PNG output (an .exr holds 32-bit floats).
-        #[arg(long, default_value = "8", value_parser = ["8", "16"])]
-        depth: String,
-        /// Extra outputs beside OUT.png, comma-separated: depth, height, normal, albedo, stroke-id
-        /// (float/uint OpenEXR: OUT.<name>.exr), base (the smooth lit surface: OUT.base.png), or all.
-        #[arg(long, value_delimiter = ',', value_parser = words(Aov::ALL, Aov::word, &["all"]))]
-        aov: Vec<String>,
-        /// What to draw: the painting, or the flow field as streaks over the smooth surface.
-        #[arg(long, default_value = "paint", value_parser = words(Show::ALL, Show::word, &[]))]
-        show: String,
-        /// Worker threads, up to 256 or the core count (default or 0: all cores). The image does not depend on it.
-        #[arg(long, allow_negative_numbers = true)]
-        threads: Option<usize>,
-        /// Refuse scenes that would seed more particles than this, in all layers together.
-        #[arg(long, value_name = "N", allow_negative_numbers = true, default_value_t = impasto::budget::DEFAULT_MAX_PARTICLES)]
-        max_particles: u64,
-        /// No progress display and no summary.
-        #[arg(short, long)]
-        quiet: bool,
+        fps: Option<u32>,
+        #[command(flatten)]
+        frame: FrameArgs,
     },
     /// Seed stroke particles and write them as a PLY point cloud (x y z nx ny nz id layer part size).
     #[command(
@@ -129,6 +131,93 @@ enum Command {
         #[arg(long, default_value = "brushes")]
         out: PathBuf,
     },
+}
+
+/// What a frame looks like and how it is written: shared by `render` and `turntable`.
+#[derive(clap::Args)]
+struct FrameArgs {
+    /// Image width in pixels, 16..16384 (default: the scene's, 1024).
+    #[arg(long, allow_negative_numbers = true)]
+    width: Option<u32>,
+    /// Image height in pixels, 16..16384 (default: the scene's, 1280).
+    #[arg(long, allow_negative_numbers = true)]
+    height: Option<u32>,
+    /// Random seed: the same seed gives the same image.
+    #[arg(long, allow_negative_numbers = true)]
+    seed: Option<u64>,
+    /// Override a scene key: KEY=VALUE (repeatable).
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    sets: Vec<String>,
+    /// Up axis of a bare mesh (default: detected).
+    #[arg(long, value_parser = words(UpAxis::ALL, UpAxis::word, &[]))]
+    up: Option<String>,
+    /// Bits per channel of a PNG output (an .exr holds 32-bit floats).
+    #[arg(long, default_value = "8", value_parser = ["8", "16"])]
+    depth: String,
+    /// Extra outputs beside OUT.png, comma-separated: depth, height, normal, albedo, stroke-id
+    /// (float/uint OpenEXR: OUT.<name>.exr), base (the smooth lit surface: OUT.base.png), or all.
+    #[arg(long, value_delimiter = ',', value_parser = words(Aov::ALL, Aov::word, &["all"]))]
+    aov: Vec<String>,
+    /// What to draw: the painting, or the flow field as streaks over the smooth surface.
+    #[arg(long, default_value = "paint", value_parser = words(Show::ALL, Show::word, &[]))]
+    show: String,
+    /// Worker threads, up to 256 or the core count (default or 0: all cores). The image does not depend on it.
+    #[arg(long, allow_negative_numbers = true)]
+    threads: Option<usize>,
+    /// Refuse scenes that would seed more particles than this, in all layers together.
+    #[arg(long, value_name = "N", allow_negative_numbers = true, default_value_t = impasto::budget::DEFAULT_MAX_PARTICLES)]
+    max_particles: u64,
+    /// No progress display and no summary.
+    #[arg(short, long)]
+    quiet: bool,
+}
+
+/// A frame's options, checked: the scene with the command line's overrides, and how to write.
+struct Job {
+    scene: Scene,
+    depth: BitDepth,
+    aovs: Vec<Aov>,
+    show: Show,
+    budget: impasto::budget::Budget,
+    pool: rayon::ThreadPool,
+    quiet: bool,
+}
+
+impl FrameArgs {
+    /// Loads the scene or mesh with these overrides and `flags` (scene keys set by a command's own
+    /// flags: the `KEY=VALUE` and the flag) and checks the rest.
+    fn job(self, input: &Path, flags: Vec<(String, String)>) -> Result<Job, Error> {
+        let threads = thread_count(self.threads)?;
+        let overrides = Overrides {
+            sets: self.sets,
+            flags,
+            width: self.width,
+            height: self.height,
+            seed: self.seed,
+            up: self.up.as_deref().and_then(UpAxis::from_word),
+        };
+        let scene = match Input::of(input)? {
+            Input::Mesh => Scene::for_mesh(input, &overrides)?,
+            Input::Scene => Scene::load_with(input, &overrides)?,
+        };
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .map_err(|e| Error::Usage(format!("--threads: {e}")))?;
+        Ok(Job {
+            scene,
+            depth: if self.depth == "16" {
+                BitDepth::Sixteen
+            } else {
+                BitDepth::Eight
+            },
+            aovs: wanted_aovs(&self.aov),
+            show: Show::from_word(&self.show).unwrap_or(Show::Paint),
+            budget: impasto::budget::Budget::new(self.max_particles),
+            pool,
+            quiet: self.quiet,
+        })
+    }
 }
 
 fn main() -> ExitCode {
@@ -204,47 +293,61 @@ fn run(cli: Cli) -> Result<(), Error> {
                 &budget,
             )
         }
-        Command::Render {
+        Command::Render { input, output, frame } => {
+            let target = render_destination(&output, &frame.depth, &wanted_aovs(&frame.aov))?;
+            let job = frame.job(&input, Vec::new())?;
+            job.pool.install(|| render(&job, &target))
+        }
+        Command::Turntable {
             input,
             output,
-            width,
-            height,
-            seed,
-            sets,
-            up,
-            depth,
-            aov,
-            show,
-            threads,
-            quiet,
-            max_particles,
+            frames,
+            range,
+            axis,
+            camera,
+            resume,
+            gif,
+            fps,
+            frame,
         } => {
-            let aovs = wanted_aovs(&aov);
-            let target = render_destination(&output, &depth, &aovs)?;
-            let threads = thread_count(threads)?;
-            let overrides = Overrides {
-                sets,
-                width,
-                height,
-                seed,
-                up: up.as_deref().and_then(UpAxis::from_word),
+            // The flags set the scene's [turntable] keys, so they are checked as the file's are.
+            let mut sets = Vec::new();
+            if let Some(n) = frames {
+                sets.push((format!("turntable.frames={n}"), format!("--frames {n}")));
+            }
+            if let Some(a) = &axis {
+                sets.push((format!("turntable.axis={a}"), format!("--axis {a}")));
+            }
+            if camera {
+                sets.push(("turntable.camera=true".into(), "--camera".into()));
+            }
+            if let Some(f) = fps {
+                sets.push((format!("turntable.fps={f}"), format!("--fps {f}")));
+            }
+            let pattern = impasto::render::FramePattern::parse(&output)?;
+            if let Some(g) = &gif {
+                output::destination(g, &[output::Format::Gif])?;
+            }
+            let (depth, aovs) = (frame.depth.clone(), wanted_aovs(&frame.aov));
+            let job = frame.job(&input, sets)?;
+            let frames = job.scene.file.turntable.frames;
+            pattern.check_fits(frames, &output)?;
+            let frames = impasto::render::frame_range(range.as_deref(), frames)?;
+            // A sequence's folder is made for it (render farms point tasks at a fresh one); the
+            // first frame's path stands for all: same folder, same format.
+            let first = pattern.path(1);
+            if let Some(folder) = first.parent().filter(|f| !f.as_os_str().is_empty()) {
+                std::fs::create_dir_all(folder).map_err(|e| Error::io(folder, e))?;
+            }
+            render_destination(&first, &depth, &aovs)?;
+            let run = SequenceRun {
+                pattern,
+                output: &output,
+                frames,
+                resume,
+                gif: gif.as_deref(),
             };
-            let scene = match Input::of(&input)? {
-                Input::Mesh => Scene::for_mesh(&input, &overrides)?,
-                Input::Scene => Scene::load_with(&input, &overrides)?,
-            };
-            let depth = if depth == "16" {
-                BitDepth::Sixteen
-            } else {
-                BitDepth::Eight
-            };
-            let pool = rayon::ThreadPoolBuilder::new()
-                .num_threads(threads)
-                .build()
-                .map_err(|e| Error::Usage(format!("--threads: {e}")))?;
-            let budget = impasto::budget::Budget::new(max_particles);
-            let show = Show::from_word(&show).unwrap_or(Show::Paint);
-            pool.install(|| render(&scene, &budget, &target, depth, &aovs, show, quiet))
+            job.pool.install(|| turntable(&job, &run))
         }
     }
 }
@@ -401,27 +504,36 @@ fn flow(input: &Path, out: &Path, mode: Option<&str>, sets: &[String]) -> Result
     output::write_atomic(out, &output::encode_flow_ply(&surface, &field))
 }
 
-fn render(
-    scene: &Scene,
-    budget: &impasto::budget::Budget,
-    target: &output::Destination,
-    depth: BitDepth,
-    aovs: &[Aov],
-    show: Show,
-    quiet: bool,
-) -> Result<(), Error> {
+/// The progress display: a spinner or bar on a terminal, nothing with `-q` (indicatif hides it
+/// when stderr is not a terminal).
+fn progress_bar(quiet: bool, length: Option<u64>) -> indicatif::ProgressBar {
+    match (quiet, length) {
+        (true, _) => indicatif::ProgressBar::hidden(),
+        (false, None) => indicatif::ProgressBar::new_spinner(),
+        (false, Some(n)) => indicatif::ProgressBar::new(n).with_style(
+            indicatif::ProgressStyle::with_template("{bar:30} {pos}/{len} frames, {msg}, {eta} left")
+                .expect("a valid template"),
+        ),
+    }
+}
+
+/// The summary line's stage times: `load 1.20s, bvh 0.30s, …`.
+fn stage_times<'a>(timings: impl Iterator<Item = &'a (&'static str, std::time::Duration)>) -> String {
+    timings
+        .map(|(name, d)| format!("{name} {:.2}s", d.as_secs_f32()))
+        .collect::<Vec<_>>()
+        .join(", ")
+}
+
+fn render(job: &Job, target: &output::Destination) -> Result<(), Error> {
     let out = target.path.as_path();
     let start = Instant::now();
-    let bar = if quiet {
-        indicatif::ProgressBar::hidden()
-    } else {
-        indicatif::ProgressBar::new_spinner()
-    };
+    let bar = progress_bar(job.quiet, None);
     bar.enable_steady_tick(std::time::Duration::from_millis(120));
     let progress = |stage: &str| bar.set_message(stage.to_string());
-    let model = impasto::prepare_within(scene, budget, &progress)?;
+    let model = impasto::prepare_within(&job.scene, &job.budget, &progress)?;
     let spec = FrameSpec {
-        show,
+        show: job.show,
         ..model.frame_spec()
     };
     impasto::check_frame(&model, &spec)?;
@@ -429,15 +541,9 @@ fn render(
     let mut buffers = FrameBuffers::default();
     let frame = impasto::render_frame(&model, &spec, &mut buffers);
     bar.set_message("writing");
-    impasto::render::write_frame(&model, &frame, target, depth, aovs)?;
+    impasto::render::write_frame(&model, &frame, target, job.depth, &job.aovs, None)?;
     bar.finish_and_clear();
-    if !quiet {
-        let stages: Vec<String> = model
-            .timings
-            .iter()
-            .chain(&frame.timings)
-            .map(|(name, d)| format!("{name} {:.2}s", d.as_secs_f32()))
-            .collect();
+    if !job.quiet {
         let surface = &model.surface;
         let dropped: Vec<String> = [
             (surface.dropped_triangles, "degenerate"),
@@ -460,8 +566,111 @@ fn render(
             frame.strokes_visible,
             model.surface.triangles.len(),
             start.elapsed().as_secs_f32(),
-            stages.join(", ")
+            stage_times(model.timings.iter().chain(&frame.timings))
         );
     }
     Ok(())
+}
+
+/// A turntable's command line beyond the frame options.
+struct SequenceRun<'a> {
+    pattern: impasto::render::FramePattern,
+    output: &'a Path,
+    frames: std::ops::RangeInclusive<u32>,
+    resume: bool,
+    gif: Option<&'a Path>,
+}
+
+fn turntable(job: &Job, run: &SequenceRun) -> Result<(), Error> {
+    use impasto::render::{Turntable, sequence_hash};
+    let start = Instant::now();
+    let spec = &job.scene.file.turntable;
+    let frames = run.frames.clone();
+    let hash = sequence_hash(&job.scene, job.show)?;
+    // With --resume, the frames already done (their image, AOVs and a sidecar of this hash).
+    let todo: Vec<u32> = frames
+        .clone()
+        .filter(|&f| !(run.resume && impasto::render::frame_done(&run.pattern.path(f), &job.aovs, &hash)))
+        .collect();
+    let skipped = frames.clone().count() - todo.len();
+    let mut rendered = 0;
+    let mut timings = String::new();
+    if !todo.is_empty() {
+        let bar = progress_bar(job.quiet, None);
+        bar.enable_steady_tick(std::time::Duration::from_millis(120));
+        let progress = |stage: &str| bar.set_message(stage.to_string());
+        let model = impasto::prepare_within(&job.scene, &job.budget, &progress)?;
+        bar.finish_and_clear();
+        let turntable = Turntable {
+            frames: spec.frames,
+            axis: match spec.axis {
+                Some(Axis::Y) => glam::Vec3::Y,
+                Some(Axis::Z) => glam::Vec3::Z,
+                None => model.up,
+            },
+            orbit_camera: spec.camera,
+        };
+        let base = FrameSpec {
+            show: job.show,
+            ..model.frame_spec()
+        };
+        // Every frame's view is checked before the first is written.
+        let specs: Vec<(u32, FrameSpec)> = todo
+            .iter()
+            .map(|&f| (f, turntable.frame_spec(&model, &base, f)))
+            .collect();
+        for (_, spec) in &specs {
+            impasto::check_frame(&model, spec)?;
+        }
+        let bar = progress_bar(job.quiet, Some(specs.len() as u64));
+        let mut buffers = FrameBuffers::default();
+        for (number, spec) in &specs {
+            let path = run.pattern.path(*number);
+            let info = impasto::render::SequenceFrame {
+                frame: *number,
+                frames: turntable.frames,
+                angle: turntable.angle(*number),
+                scene_hash: hash.clone(),
+            };
+            let clock = Instant::now();
+            let target = output::destination(&path, &[output::Format::Png, output::Format::Exr])?;
+            let frame = impasto::render_frame(&model, spec, &mut buffers);
+            impasto::render::write_frame(&model, &frame, &target, job.depth, &job.aovs, Some(&info))?;
+            rendered += 1;
+            bar.set_message(format!("{:.2}s a frame", clock.elapsed().as_secs_f32()));
+            bar.inc(1);
+        }
+        bar.finish_and_clear();
+        timings = format!(" ({})", stage_times(model.timings.iter()));
+    }
+    if let Some(gif) = run.gif {
+        let paths: Vec<PathBuf> = frames.clone().map(|f| run.pattern.path(f)).collect();
+        output::write_atomic(gif, &output::encode_gif(&paths, spec.fps)?)?;
+    }
+    if !job.quiet {
+        eprintln!(
+            "{}: frames {}..{} of {}, {rendered} rendered, {skipped} already done, {:.1}s{timings}",
+            run.output.display(),
+            frames.start(),
+            frames.end(),
+            spec.frames,
+            start.elapsed().as_secs_f32(),
+        );
+        if which("ffmpeg") {
+            let pattern = run.output.to_string_lossy();
+            let digits = pattern.matches('#').count();
+            let numbered = pattern.replacen(&"#".repeat(digits), &format!("%0{digits}d"), 1);
+            eprintln!(
+                "an MP4 of it: ffmpeg -framerate {} -start_number {} -i '{numbered}' -c:v libx264 -pix_fmt yuv420p -vf 'pad=ceil(iw/2)*2:ceil(ih/2)*2' turntable.mp4",
+                spec.fps,
+                frames.start()
+            );
+        }
+    }
+    Ok(())
+}
+
+/// Whether a program is on the PATH.
+fn which(program: &str) -> bool {
+    std::env::var_os("PATH").is_some_and(|paths| std::env::split_paths(&paths).any(|dir| dir.join(program).is_file()))
 }

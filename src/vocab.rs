@@ -113,6 +113,16 @@ vocabulary! {
 }
 
 vocabulary! {
+    /// A world axis a turntable turns about.
+    Axis, "axis" {
+        /// The world's +Y.
+        Y = "y",
+        /// The world's +Z.
+        Z = "z",
+    }
+}
+
+vocabulary! {
     /// A portrait lighting set-up, placed relative to the camera.
     Preset, "lighting preset" {
         /// Key on the side of the face turned toward the camera, a soft cool fill opposite.

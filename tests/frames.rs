@@ -5,6 +5,7 @@ use std::path::Path;
 
 use glam::{Mat4, Quat, Vec3};
 use impasto::paint::camera::Camera;
+use impasto::render::Lights;
 use impasto::vocab::Show;
 use impasto::{FrameBuffers, FrameSpec, Model, Scene, check_frame, prepare, render_frame};
 
@@ -52,6 +53,7 @@ fn frames_of_one_model_reuse_their_buffers_and_match_fresh_ones() {
             Vec3::new(0.01, 0.0, 0.0),
         ),
         show: Show::Paint,
+        lights: Lights::WithCamera,
     };
     let flow = FrameSpec {
         show: Show::Flow,

@@ -35,6 +35,29 @@ pub fn tone(x: f32) -> f32 {
     }
 }
 
+/// Reads the PNG frames at `paths`, in order, into an animated GIF at `fps` frames a second that
+/// loops forever; each frame's 256 colours are chosen by the `image` crate's NeuQuant quantiser.
+pub fn encode_gif(paths: &[PathBuf], fps: u32) -> Result<Vec<u8>> {
+    use image::codecs::gif::{GifEncoder, Repeat};
+    let mut bytes = Vec::new();
+    {
+        let mut encoder = GifEncoder::new_with_speed(&mut bytes, 10);
+        encoder
+            .set_repeat(Repeat::Infinite)
+            .map_err(|e| Error::Usage(format!("gif: {e}")))?;
+        let delay = image::Delay::from_numer_denom_ms(1000, fps.max(1));
+        for path in paths {
+            let rgba = image::open(path)
+                .map_err(|e| Error::mesh(path, format!("cannot read the frame for the GIF: {e}")))?
+                .to_rgba8();
+            encoder
+                .encode_frame(image::Frame::from_parts(rgba, 0, 0, delay))
+                .map_err(|e| Error::mesh(path, format!("cannot add the frame to the GIF: {e}")))?;
+        }
+    }
+    Ok(bytes)
+}
+
 /// Encodes linear RGB pixels (row-major, top row first) as PNG bytes.
 pub fn encode_png(pixels: &[Vec3], width: u32, height: u32, depth: BitDepth) -> Vec<u8> {
     let mut bytes = Vec::new();
@@ -190,6 +213,8 @@ pub enum Format {
     Exr,
     /// Binary little-endian PLY (particles, flow fields).
     Ply,
+    /// An animated GIF (a sequence's preview).
+    Gif,
 }
 
 impl Format {
@@ -198,6 +223,7 @@ impl Format {
             Format::Png => "png",
             Format::Exr => "exr",
             Format::Ply => "ply",
+            Format::Gif => "gif",
         }
     }
 }

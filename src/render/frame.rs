@@ -34,6 +34,18 @@ pub struct FrameSpec {
     pub object: Mat4,
     /// The painting, or the flow field.
     pub show: Show,
+    /// Where the scene's lights are placed.
+    pub lights: Lights,
+}
+
+/// Where a frame's lights are. The scene places its lights relative to a camera (key to the
+/// right, fill to the left…); that camera is the frame's own, or another fixed in the world.
+#[derive(Debug, Clone, Copy)]
+pub enum Lights {
+    /// Around the frame's camera: they move with it, as a studio's lights do with its camera.
+    WithCamera,
+    /// Around this camera, fixed in the world while the frame's camera moves.
+    Around(Camera),
 }
 
 /// Every image-sized buffer a frame paints into, owned by the caller and kept from frame to
@@ -46,7 +58,6 @@ pub struct FrameBuffers {
     image: Vec<Vec3>,
     base: Vec<Vec3>,
     strokes: Vec<ScreenStroke>,
-    colors: Vec<Vec<Vec3>>,
     scratch: PaintScratch,
     ids: Vec<u32>,
 }
@@ -137,52 +148,18 @@ pub fn render_frame<'a>(model: &Model, spec: &FrameSpec, buffers: &'a mut FrameB
         image,
         base,
         strokes,
-        colors,
         scratch,
         ids,
     } = buffers;
     view.trace(&model.surface, &model.tracer, &camera);
     stages.lap("view");
 
-    let lighting = Lighting::new(&model.lighting, &camera);
+    let light_camera = match &spec.lights {
+        Lights::WithCamera => camera,
+        Lights::Around(fixed) => object_camera(fixed, &spec.object),
+    };
+    let lighting = Lighting::new(&model.lighting, &light_camera);
     let reach = super::occlusion_reach(&model.surface);
-    colors.resize_with(model.layers.len(), Vec::new);
-    colors.truncate(model.layers.len());
-    if spec.show == Show::Paint {
-        for (layer, colors) in model.layers.iter().zip(colors.iter_mut()) {
-            let lit = match layer.spec.color {
-                ColorSource::Base => None,
-                _ => Some(light::shade(
-                    &layer.particles,
-                    &layer.albedo,
-                    &layer.openness,
-                    &lighting,
-                    &model.tracer,
-                    model.seed,
-                    reach,
-                )),
-            };
-            let lit = lit.as_deref().unwrap_or(&layer.albedo);
-            colors.clear();
-            colors.par_extend(
-                layer
-                    .particles
-                    .par_iter()
-                    .zip(lit)
-                    .zip(&layer.albedo)
-                    .map(|((p, &c), &albedo)| {
-                        let mut s = p.stream(model.seed, Purpose::StrokeColor);
-                        let c = model.grade.apply(color::jitter(c, layer.spec.color_jitter, &mut s));
-                        // How far in shadow: lit luminance against the albedo under full light.
-                        let lum = |v: Vec3| v.dot(Vec3::new(0.2126, 0.7152, 0.0722));
-                        let shade = 1.0 - (lum(c) / (1.2 * lum(albedo)).max(1e-4)).min(1.0);
-                        color::accent(c, shade, layer.spec.accents, &mut s)
-                    }),
-            );
-        }
-    }
-    stages.lap("reference");
-
     // The thin underpainting under the figure, a little darker than the strokes that carry the light.
     lit_surface(view, &lighting, &camera, 0.6, 0.15, Vec3::ZERO, under);
     let look = &model.canvas;
@@ -202,14 +179,15 @@ pub fn render_frame<'a>(model: &Model, spec: &FrameSpec, buffers: &'a mut FrameB
     }
     match spec.show {
         Show::Paint => {
-            for (layer, colors) in model.layers.iter().zip(colors.iter()) {
+            for layer in &model.layers {
                 let style = ScreenStyle {
                     size: layer.spec.style.size,
                     opacity: layer.spec.style.opacity,
                     thickness: layer.spec.style.thickness,
                     min_half_width: 0.0,
                 };
-                let color = |k: usize| colors[k];
+                // Reference colours cost shadow rays: they are shaded only for the strokes that show.
+                let color = |k: usize| paint_color(model, layer, k, &lighting, reach);
                 view::project(&layer.particles, &layer.strokes, &color, &style, &camera, view, strokes);
             }
         }
@@ -272,6 +250,24 @@ pub fn render_frame<'a>(model: &Model, spec: &FrameSpec, buffers: &'a mut FrameB
         strokes_visible: ids.len(),
         timings: stages.timings,
     }
+}
+
+/// The paint colour of particle `k` of `layer`: its reference colour (lit, unless the layer paints
+/// the unlit colour), broken by the palette's grade, its own jitter and, in shadow, a
+/// complementary accent.
+fn paint_color(model: &Model, layer: &super::Layer, k: usize, lighting: &Lighting, reach: f32) -> Vec3 {
+    let p = &layer.particles[k];
+    let albedo = layer.albedo[k];
+    let lit = match layer.spec.color {
+        ColorSource::Base => albedo,
+        _ => light::shade(p, albedo, layer.openness[k], lighting, &model.tracer, model.seed, reach),
+    };
+    let mut s = p.stream(model.seed, Purpose::StrokeColor);
+    let c = model.grade.apply(color::jitter(lit, layer.spec.color_jitter, &mut s));
+    // How far in shadow: lit luminance against the albedo under full light.
+    let lum = |v: Vec3| v.dot(Vec3::new(0.2126, 0.7152, 0.0722));
+    let shade = 1.0 - (lum(c) / (1.2 * lum(albedo)).max(1e-4)).min(1.0);
+    color::accent(c, shade, layer.spec.accents, &mut s)
 }
 
 /// The smooth surface lit by the scene's lights (scaled by `direct`) and its sky and ground

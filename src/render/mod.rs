@@ -7,6 +7,7 @@
 mod check;
 mod frame;
 pub mod inspect;
+mod sequence;
 mod sidecar;
 mod write;
 
@@ -16,7 +17,8 @@ use std::time::{Duration, Instant};
 use glam::{Mat4, Vec3};
 
 pub use check::check_frame;
-pub use frame::{Frame, FrameBuffers, FrameSpec, render_frame};
+pub use frame::{Frame, FrameBuffers, FrameSpec, Lights, render_frame};
+pub use sequence::{FramePattern, SequenceFrame, Turntable, frame_done, frame_range, sequence_hash};
 pub use sidecar::sidecar_json;
 pub use write::{aov_suffix, write_frame};
 
@@ -281,6 +283,7 @@ impl Model {
             camera: self.camera(),
             object: Mat4::IDENTITY,
             show: crate::vocab::Show::Paint,
+            lights: Lights::WithCamera,
         }
     }
 

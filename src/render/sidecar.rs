@@ -7,7 +7,7 @@ use glam::Mat4;
 use serde::Serialize;
 use serde::ser::{SerializeMap, Serializer};
 
-use super::{Frame, Model};
+use super::{Frame, Model, SequenceFrame};
 
 /// The sidecar's fields, in the order they are written.
 #[derive(Serialize)]
@@ -25,6 +25,9 @@ struct Sidecar<'a> {
     strokes_drawn: usize,
     strokes_visible: usize,
     timings: Timings<'a>,
+    /// The frame's place in a turntable, for `--resume` and coherence tools.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    sequence: Option<&'a SequenceFrame>,
 }
 
 /// One object of the model: its name and object → world matrix (row-major) in this frame.
@@ -52,10 +55,10 @@ fn row_major(m: &Mat4) -> [f32; 16] {
     m.transpose().to_cols_array()
 }
 
-/// The frame's metadata as pretty JSON: size, camera matrices (`view` world → camera,
+/// The frame's metadata as one line of JSON: size, camera matrices (`view` world → camera,
 /// `projection` camera → clip with the near and far planes bounding the model), objects, seed,
-/// stroke counts, and the one-time and per-frame stage timings.
-pub fn sidecar_json(model: &Model, frame: &Frame) -> String {
+/// stroke counts, the one-time and per-frame stage timings, and its place in a sequence.
+pub fn sidecar_json(model: &Model, frame: &Frame, sequence: Option<&SequenceFrame>) -> String {
     let cam = &frame.camera;
     let (lo, hi) = model.surface.bounds();
     let centre = frame.object.transform_point3(0.5 * (lo + hi));
@@ -83,8 +86,9 @@ pub fn sidecar_json(model: &Model, frame: &Frame) -> String {
         strokes_drawn: frame.strokes_drawn,
         strokes_visible: frame.strokes_visible,
         timings: Timings(model.timings.iter().chain(&frame.timings).collect()),
+        sequence,
     };
-    let mut text = serde_json::to_string_pretty(&sidecar).expect("the sidecar is plain data");
+    let mut text = serde_json::to_string(&sidecar).expect("the sidecar is plain data");
     text.push('\n');
     text
 }

@@ -3,7 +3,7 @@
 
 use std::path::Path;
 
-use super::{Frame, Model, sidecar_json};
+use super::{Frame, Model, SequenceFrame, sidecar_json};
 use crate::error::Result;
 use crate::output::{self, BitDepth, Channel, Destination, Format, encode_exr, vec3_channels};
 use crate::shade::impasto;
@@ -38,8 +38,15 @@ fn encode_aov(aov: Aov, frame: &Frame, depth: BitDepth) -> Vec<u8> {
 }
 
 /// Writes `frame` to `target` (PNG at `depth` bits, or linear OpenEXR); beside a regular file
-/// also the `aovs` and the sidecar `OUT.json`.
-pub fn write_frame(model: &Model, frame: &Frame, target: &Destination, depth: BitDepth, aovs: &[Aov]) -> Result<()> {
+/// also the `aovs` and the sidecar `OUT.json`, which records the frame's place in a `sequence`.
+pub fn write_frame(
+    model: &Model,
+    frame: &Frame,
+    target: &Destination,
+    depth: BitDepth,
+    aovs: &[Aov],
+    sequence: Option<&SequenceFrame>,
+) -> Result<()> {
     let out: &Path = &target.path;
     let (w, h) = (frame.camera.width, frame.camera.height);
     let image = match target.format {
@@ -51,7 +58,8 @@ pub fn write_frame(model: &Model, frame: &Frame, target: &Destination, depth: Bi
         for &aov in aovs {
             output::write_atomic(&output::beside(out, aov_suffix(aov)), &encode_aov(aov, frame, depth))?;
         }
-        output::write_atomic(&output::beside(out, "json"), sidecar_json(model, frame).as_bytes())?;
+        let sidecar = sidecar_json(model, frame, sequence);
+        output::write_atomic(&output::beside(out, "json"), sidecar.as_bytes())?;
     }
     Ok(())
 }

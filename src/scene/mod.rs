@@ -6,7 +6,7 @@ use glam::Vec3;
 use serde::{Deserialize, Serialize};
 
 use crate::error::{Error, Result};
-use crate::vocab::{Builtin, Bulge, Channel, FlowMode, LayerColor, Palette, Preset, Srgb, UpAxis};
+use crate::vocab::{Axis, Builtin, Bulge, Channel, FlowMode, LayerColor, Palette, Preset, Srgb, UpAxis};
 
 /// A whole scene as written in TOML. Lengths are in world units (metres for the built-in head).
 #[derive(Debug, Clone, Serialize, Deserialize)]
@@ -44,11 +44,50 @@ pub struct SceneFile {
     /// Flow guides (`[[guide]]`), steering every layer's flow field.
     #[serde(default, rename = "guide", skip_serializing_if = "Vec::is_empty")]
     pub guides: Vec<GuideSpec>,
+    /// How `impasto turntable` turns the model (`[turntable]`); its flags override these.
+    #[serde(default)]
+    pub turntable: TurntableSpec,
+}
+
+/// A turntable: a full revolution in `frames` frames about a world axis through the model's
+/// centre, of the model (the lights stay with the camera, as in a studio) or of the camera.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TurntableSpec {
+    /// Frames in the revolution.
+    #[serde(default = "default_turntable_frames")]
+    pub frames: u32,
+    /// The world axis turned about (default: the model's up axis).
+    pub axis: Option<Axis>,
+    /// Orbit the camera round the still model and its still lights instead.
+    #[serde(default)]
+    pub camera: bool,
+    /// Frames per second of the `--gif` preview and the printed `ffmpeg` line.
+    #[serde(default = "default_fps")]
+    pub fps: u32,
+}
+
+fn default_turntable_frames() -> u32 {
+    72
+}
+fn default_fps() -> u32 {
+    24
+}
+
+impl Default for TurntableSpec {
+    fn default() -> Self {
+        TurntableSpec {
+            frames: default_turntable_frames(),
+            axis: None,
+            camera: false,
+            fps: default_fps(),
+        }
+    }
 }
 
 impl SceneFile {
     /// The plain tables a `--set SECTION.KEY` can reach.
-    const SECTIONS: [&'static str; 3] = ["camera", "lighting", "canvas"];
+    const SECTIONS: [&'static str; 4] = ["camera", "lighting", "canvas", "turntable"];
 }
 
 /// A flow guide: exactly one of `direction`, `curve`, `around`, `from` or `isolines`, with where it applies.
@@ -540,6 +579,10 @@ pub struct Overrides {
     pub seed: Option<u64>,
     /// `--up`: the camera's `up`.
     pub up: Option<UpAxis>,
+    /// Flags that set a scene key, each as the `KEY=VALUE` it sets and the flag as typed
+    /// (`("turntable.frames=12", "--frames 12")`), applied after the `--set`s; errors at the key
+    /// name the flag.
+    pub flags: Vec<(String, String)>,
 }
 
 impl Overrides {
@@ -606,6 +649,7 @@ impl Scene {
             palette: None,
             layers: default_layers(MESH_FIT_HEIGHT),
             guides: Vec::new(),
+            turntable: TurntableSpec::default(),
         };
         let mut scene = Scene {
             file,
@@ -746,6 +790,12 @@ impl Scene {
             self.file.camera.up = up;
             flag("camera.up", "--up");
         }
+        for (set, name) in &overrides.flags {
+            self.apply_sets(std::slice::from_ref(set))?;
+            if let Some(last) = self.origins.last_mut() {
+                last.1 = name.clone();
+            }
+        }
         Ok(())
     }
 
@@ -821,6 +871,17 @@ impl Scene {
     /// known, the camera able to see. Each error names the key where the value came from.
     fn check(&self) -> Result<()> {
         let f = &self.file;
+        let t = &f.turntable;
+        let at = |k: &'static str| [Seg::Key("turntable"), Seg::Key(k)];
+        if !(1..=MAX_FRAMES).contains(&t.frames) {
+            return Err(self.error(
+                &at("frames"),
+                format!("frames must be 1..{MAX_FRAMES}, not {}", t.frames),
+            ));
+        }
+        if !(1..=100).contains(&t.fps) {
+            return Err(self.error(&at("fps"), format!("fps must be 1..100, not {}", t.fps)));
+        }
         self.at_most(&[Seg::Key("layer")], f.layers.len(), MAX_LAYERS)?;
         self.at_most(
             &[Seg::Key("lighting"), Seg::Key("light")],
@@ -1194,6 +1255,9 @@ const MAX_CURVE_POINTS: usize = 4096;
 /// `[[layer.density]]` and `[[layer.mask]]` entries of one layer, each: every particle and
 /// vertex evaluates all of them; the portrait's busiest layer has 4.
 const MAX_SELECTORS: usize = 64;
+
+/// Frames a turntable may have: ten thousand is a revolution in 0.036° steps, seven minutes at 24 fps.
+pub const MAX_FRAMES: u32 = 10_000;
 
 /// The range a scene number must lie in, ends included.
 #[derive(Debug, Clone, Copy)]

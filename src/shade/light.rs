@@ -169,51 +169,41 @@ pub fn openness(particles: &[Particle], tracer: &Tracer, seed: u64, reach: f32) 
         .collect()
 }
 
-/// The lit colour of each particle (linear RGB, not clamped): albedo × (direct light with soft
-/// shadows + environment darkened by `openness`). `albedo` and `openness` are per particle;
-/// `reach` sets the ray offset. Each light's shadow rays come from a stream of the particle and
-/// that light alone, so a particle's samples are the same in every frame, whichever other
-/// lights reach it.
+/// The lit colour of a particle (linear RGB, not clamped): `albedo` × (direct light with soft
+/// shadows + environment darkened by its `openness`). `reach` sets the ray offset. Each light's
+/// shadow rays come from a stream of the particle and that light alone, so a particle's samples
+/// are the same in every frame, whichever other lights reach it.
 pub fn shade(
-    particles: &[Particle],
-    albedo: &[Vec3],
-    openness: &[f32],
+    p: &Particle,
+    albedo: Vec3,
+    openness: f32,
     lighting: &Lighting,
     tracer: &Tracer,
     seed: u64,
     reach: f32,
-) -> Vec<Vec3> {
-    particles
-        .par_iter()
-        .zip(albedo)
-        .zip(openness)
-        .map(|((p, &a), &open)| {
-            let key = p.stream(seed, Purpose::LightSamples).next_u64();
-            let n = p.normal;
-            let origin = p.position + n * reach * 1e-3;
-            let mut light = Vec3::ZERO;
-            for (k, l) in lighting.lights.iter().enumerate() {
-                let cos = n.dot(l.direction);
-                if cos <= -0.2 {
-                    continue;
-                }
-                let mut s = Stream::new(hash(&[key, k as u64]));
-                let visible = (0..SHADOW_RAYS)
-                    .filter(|_| {
-                        tracer.unoccluded(origin, cone_sample(l.direction, l.radius, &mut s), 0.0, f32::INFINITY)
-                    })
-                    .count() as f32
-                    / SHADOW_RAYS as f32;
-                // A slightly wrapped Lambert term keeps the terminator soft, as paint does.
-                let wrap = ((cos + 0.1) / 1.1).max(0.0);
-                light += l.color * wrap * visible;
-            }
-            let h = 0.5 + 0.5 * n.dot(lighting.up);
-            // Occlusion darkens the environment but never to black: painters keep colour in the shadows.
-            light += (lighting.sky * h + lighting.ground * (1.0 - h)) * (0.6 + 0.4 * open);
-            a * light
-        })
-        .collect()
+) -> Vec3 {
+    let key = p.stream(seed, Purpose::LightSamples).next_u64();
+    let n = p.normal;
+    let origin = p.position + n * reach * 1e-3;
+    let mut light = Vec3::ZERO;
+    for (k, l) in lighting.lights.iter().enumerate() {
+        let cos = n.dot(l.direction);
+        if cos <= -0.2 {
+            continue;
+        }
+        let mut s = Stream::new(hash(&[key, k as u64]));
+        let visible = (0..SHADOW_RAYS)
+            .filter(|_| tracer.unoccluded(origin, cone_sample(l.direction, l.radius, &mut s), 0.0, f32::INFINITY))
+            .count() as f32
+            / SHADOW_RAYS as f32;
+        // A slightly wrapped Lambert term keeps the terminator soft, as paint does.
+        let wrap = ((cos + 0.1) / 1.1).max(0.0);
+        light += l.color * wrap * visible;
+    }
+    let h = 0.5 + 0.5 * n.dot(lighting.up);
+    // Occlusion darkens the environment but never to black: painters keep colour in the shadows.
+    light += (lighting.sky * h + lighting.ground * (1.0 - h)) * (0.6 + 0.4 * openness);
+    albedo * light
 }
 
 /// A direction within `radius` radians of `axis`, uniform over the cap.
