@@ -1,7 +1,8 @@
 //! Stage benchmarks of the default portrait, one-time and per-frame apart: the one-time stages
 //! (`once/…`: resolve, which loads and builds the head; BVH; flow; seeding; stroke paths; and the
-//! whole `prepare`) run once per sequence, the per-frame ones (`frame/…`, at 1280 × 720) once per
-//! frame, with the buffers reused as a sequence does and, for comparison, fresh. Also the BVH
+//! whole `prepare`) run once per sequence, the per-frame ones (`frame-1280x720/…`) once per
+//! frame: the scene's frame with the buffers reused as a sequence does and, for comparison,
+//! fresh, and a turntable's frames 5° apart. Also the BVH
 //! and the flow field on a real head scan (`../shared/meshes/snowden.obj`, skipped when absent).
 
 mod common;
@@ -14,6 +15,7 @@ use impasto::budget::Budget;
 use impasto::field::flow::{self, Topology};
 use impasto::paint::stroke::Walk;
 use impasto::paint::view::{self, PathStyle};
+use impasto::render::Turntable;
 use impasto::surface::trace::Tracer;
 use impasto::vocab::FlowMode;
 use impasto::{FrameBuffers, Scene, prepare, render_frame};
@@ -89,6 +91,20 @@ fn per_frame(c: &mut Criterion) {
     });
     g.bench_function("fresh-buffers", |b| {
         b.iter(|| black_box(render_frame(&model, &spec, &mut FrameBuffers::default()).strokes_visible))
+    });
+    // A turntable's frames after the one-time work: each iteration the next 5° of a revolution.
+    let turntable = Turntable {
+        frames: 72,
+        axis: model.up,
+        orbit_camera: false,
+    };
+    let mut number = 0;
+    g.bench_function("turntable-frame", |b| {
+        b.iter(|| {
+            number = number % 72 + 1;
+            let frame_spec = turntable.frame_spec(&model, &spec, number);
+            black_box(render_frame(&model, &frame_spec, &mut buffers).strokes_visible)
+        })
     });
     g.finish();
 }
