@@ -10,6 +10,7 @@
 pub mod budget;
 pub mod error;
 pub mod field;
+pub mod noise;
 pub mod output;
 pub mod paint;
 pub mod particles;

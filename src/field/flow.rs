@@ -25,6 +25,7 @@ use std::collections::HashMap;
 use glam::{DVec2, Mat3, Vec2, Vec3};
 use rayon::prelude::*;
 
+use crate::noise::smoothstep;
 use crate::surface::geometry::Surface;
 
 /// Which principal direction the strokes follow.
@@ -431,8 +432,7 @@ impl Guide {
         let fade = if distance <= self.radius {
             1.0
         } else if self.falloff > 0.0 {
-            let t = ((distance - self.radius) / self.falloff).clamp(0.0, 1.0);
-            1.0 - t * t * (3.0 - 2.0 * t)
+            1.0 - smoothstep(0.0, 1.0, (distance - self.radius) / self.falloff)
         } else {
             0.0
         };

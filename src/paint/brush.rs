@@ -2,6 +2,7 @@
 
 use image::{DynamicImage, GrayImage, ImageEncoder, Luma};
 
+use crate::noise::{hash2, lerp, smoothstep, unit, value_noise1, value_noise2};
 use crate::paint::lanes::{LANES, Lanes};
 use std::path::{Path, PathBuf};
 
@@ -49,61 +50,6 @@ impl BrushKind {
             BrushKind::Short => 0x5407_dab5,
         }
     }
-}
-
-// ---------------------------------------------------------------------------------------
-// Hash-based noise. Integer hashing keeps generation reproducible bit for bit.
-// ---------------------------------------------------------------------------------------
-
-/// lowbias32 integer hash (good avalanche, cheap).
-fn hash(mut x: u32) -> u32 {
-    x ^= x >> 16;
-    x = x.wrapping_mul(0x7feb_352d);
-    x ^= x >> 15;
-    x = x.wrapping_mul(0x846c_a68b);
-    x ^= x >> 16;
-    x
-}
-
-fn hash2(a: u32, b: u32) -> u32 {
-    hash(a ^ hash(b.wrapping_add(0x9e37_79b9)))
-}
-
-/// Uniform value in [0, 1) from a seed and an index.
-fn unit(seed: u32, i: u32) -> f32 {
-    (hash2(seed, i) >> 8) as f32 * (1.0 / 16_777_216.0)
-}
-
-fn smooth(f: f32) -> f32 {
-    f * f * (3.0 - 2.0 * f)
-}
-
-fn smoothstep(e0: f32, e1: f32, x: f32) -> f32 {
-    smooth(((x - e0) / (e1 - e0)).clamp(0.0, 1.0))
-}
-
-fn lerp(a: f32, b: f32, t: f32) -> f32 {
-    a + (b - a) * t
-}
-
-/// 1-D value noise in [0, 1].
-fn noise1(seed: u32, x: f32) -> f32 {
-    let i = x.floor();
-    let f = smooth(x - i);
-    let i = i as i32 as u32;
-    lerp(unit(seed, i), unit(seed, i.wrapping_add(1)), f)
-}
-
-/// 2-D value noise in [0, 1].
-fn noise2(seed: u32, x: f32, y: f32) -> f32 {
-    let (xi, yi) = (x.floor(), y.floor());
-    let (fx, fy) = (smooth(x - xi), smooth(y - yi));
-    let (xi, yi) = (xi as i32 as u32, yi as i32 as u32);
-    let row = |y: u32| {
-        let s = hash2(seed, y);
-        lerp(unit(s, xi), unit(s, xi.wrapping_add(1)), fx)
-    };
-    lerp(row(yi), row(yi.wrapping_add(1)), fy)
 }
 
 // ---------------------------------------------------------------------------------------
@@ -367,7 +313,7 @@ impl Stroke {
         let env = self.envelope(tc);
         // The two sides wobble independently.
         let side_seed = if x < centre { 11 } else { 23 };
-        let wob = 1.0 + p.edge * (2.0 * noise1(self.seed ^ side_seed, tc * 7.0) - 1.0);
+        let wob = 1.0 + p.edge * (2.0 * value_noise1(self.seed ^ side_seed, tc * 7.0) - 1.0);
         let half = (self.hw * env * wob).max(0.5);
         let s = (x - centre) / half;
         if s.abs() > 1.6 {
@@ -390,7 +336,7 @@ impl Stroke {
             if (s - b.s).abs() - b.wander >= (b.sigma * thin).max(min_sig) {
                 continue;
             }
-            let wander = b.wander * (2.0 * noise1(b.seed, tc * 3.5) - 1.0);
+            let wander = b.wander * (2.0 * value_noise1(b.seed, tc * 3.5) - 1.0);
             let d = s - (b.s + wander);
             // Tip: the bristle narrows to a point over its last `tip` of length.
             let tipf = ((b.t1 - t) / b.tip).clamp(0.0, 1.0).sqrt();
@@ -408,15 +354,16 @@ impl Stroke {
             let qh = (q / 0.65).min(1.0);
             ridge = ridge.max((1.0 - qh * qh) * (1.0 - qh * qh) * land * b.crest);
             // Paint clumps along each bristle make the streaks flicker a little.
-            let clump = 1.0 - 0.2 * p.streak * noise1(b.seed ^ 0x55, tc * 9.0);
+            let clump = 1.0 - 0.2 * p.streak * value_noise1(b.seed ^ 0x55, tc * 9.0);
             tone_sum += k * b.tone * clump;
         }
         // Landing: the paint pushed out as the brush touches down fills the gaps between
         // bristles; its lower outline is a gently irregular curve, not a row of teeth.
-        let rim = 0.03 * noise1(self.seed ^ 0x1a1d, s * 2.2 + 7.0) + 0.012 * noise1(self.seed ^ 0x2b2e, s * 9.0);
+        let rim =
+            0.03 * value_noise1(self.seed ^ 0x1a1d, s * 2.2 + 7.0) + 0.012 * value_noise1(self.seed ^ 0x2b2e, s * 9.0);
         let landed = smoothstep(rim - 0.006, rim + 0.006, t);
         // How far the loaded landing reaches varies across the brush.
-        let lt = tc - 0.07 * noise1(self.seed ^ 0xb10b, s * 3.0 + 3.0);
+        let lt = tc - 0.07 * value_noise1(self.seed ^ 0xb10b, s * 3.0 + 3.0);
         let blob = (1.0 - smoothstep(0.02, p.land_len + 0.08, lt)) * (1.0 - smoothstep(0.85, 1.05, s.abs()));
         if density + blob <= 0.0 {
             return (0.0, 0.0);
@@ -428,9 +375,9 @@ impl Stroke {
         // A ridged noise gives thin dark grooves rather than soft bands.
         // Noise across the stroke only (with a slow sideways drift), so the grooves are
         // continuous lines along the stroke and never close into loops.
-        let drift = 2.0 * noise1(self.seed ^ 0xd71f, tc * 2.5);
-        let fine = noise1(self.seed ^ 0xf1e, s * self.hw * 0.45 + drift + 50.0);
-        let fade = noise2(self.seed ^ 0xfade, s * self.hw * 0.2, tc * 3.0);
+        let drift = 2.0 * value_noise1(self.seed ^ 0xd71f, tc * 2.5);
+        let fine = value_noise1(self.seed ^ 0xf1e, s * self.hw * 0.45 + drift + 50.0);
+        let fade = value_noise2(self.seed ^ 0xfade, s * self.hw * 0.2, tc * 3.0);
         let groove = (1.0 - (2.0 * fine - 1.0).abs()).powi(3) * (0.4 + 0.6 * fade);
         let tone = tone * (1.0 - 0.65 * p.streak * groove);
         // Freshly landed paint is solid; streak contrast develops as the brush drags.
@@ -442,8 +389,8 @@ impl Stroke {
         let load = 1.0 - 0.15 * lift * lift;
         // Dry-brush speckle: canvas tooth shows through where the paint is thin.
         let dryness = p.speckle * (0.45 + 0.5 * lift * lift) + 0.35 * (1.0 - density.min(1.0));
-        let tooth =
-            0.7 * noise2(self.seed ^ 0x7007, x * 0.7, y * 0.07) + 0.3 * noise2(self.seed ^ 0x7008, x * 1.4, y * 0.2);
+        let tooth = 0.7 * value_noise2(self.seed ^ 0x7007, x * 0.7, y * 0.07)
+            + 0.3 * value_noise2(self.seed ^ 0x7008, x * 1.4, y * 0.2);
         let speck = smoothstep(dryness - 0.08, dryness + 0.08, tooth);
         let opacity = cover * tone * load * speck;
         // Height: the bristle ridges, filled in where the landing pushed paint out, scored by the
@@ -529,6 +476,46 @@ pub fn catalogue() -> Vec<(String, BrushImages)> {
     out
 }
 
+/// The committed catalogue, embedded: (kind, variant, opacity PNG, height PNG).
+const EMBEDDED: [(BrushKind, u32, &[u8], &[u8]); 9] = {
+    macro_rules! brush {
+        ($kind:expr, $variant:literal, $name:literal) => {
+            (
+                $kind,
+                $variant,
+                include_bytes!(concat!("../../brushes/", $name, ".png")),
+                include_bytes!(concat!("../../brushes/", $name, ".height.png")),
+            )
+        };
+    }
+    [
+        brush!(BrushKind::General, 1, "general-1"),
+        brush!(BrushKind::General, 2, "general-2"),
+        brush!(BrushKind::General, 3, "general-3"),
+        brush!(BrushKind::Long, 1, "long-1"),
+        brush!(BrushKind::Long, 2, "long-2"),
+        brush!(BrushKind::Long, 3, "long-3"),
+        brush!(BrushKind::Short, 1, "short-1"),
+        brush!(BrushKind::Short, 2, "short-2"),
+        brush!(BrushKind::Short, 3, "short-3"),
+    ]
+};
+
+/// The profiles of a catalogue brush decoded from the embedded PNGs (`None` for a variant the
+/// catalogue does not hold).
+fn embedded(kind: BrushKind, variant: u32) -> Option<BrushImages> {
+    let &(_, _, opacity, height) = EMBEDDED.iter().find(|e| e.0 == kind && e.1 == variant)?;
+    let decode = |png: &[u8]| {
+        image::load_from_memory_with_format(png, image::ImageFormat::Png)
+            .ok()
+            .map(|img| img.into_luma8())
+    };
+    Some(BrushImages {
+        opacity: decode(opacity)?,
+        height: decode(height)?,
+    })
+}
+
 /// Where the height profile of the brush image `path` lives: `NAME.height.EXT` beside `NAME.EXT`.
 pub fn height_path(path: &Path) -> PathBuf {
     let ext = path
@@ -583,9 +570,15 @@ pub struct Brush {
 }
 
 impl Brush {
-    /// A catalogue brush, `<kind>-<variant>`, with its generated height profile.
+    /// The brush [`generate`] makes for `kind` and `variant`, named `<kind>-<variant>`, with its
+    /// height profile.
+    ///
+    /// The nine catalogue brushes (variants 1 to 3) are decoded from the PNGs committed in
+    /// `brushes/`, embedded in the binary: 0.2 ms for all nine against 0.7 s to generate them.
+    /// `tests/brushes.rs` holds those files equal to the generator's output, byte for byte, so the
+    /// two cannot drift apart; other variants are generated.
     pub fn generated(kind: BrushKind, variant: u32) -> Brush {
-        let images = generate(kind, variant);
+        let images = embedded(kind, variant).unwrap_or_else(|| generate(kind, variant));
         let plane = |img: &GrayImage| img.as_raw().iter().map(|&p| p as f32 / 255.0).collect();
         Brush {
             name: format!("{}-{variant}", kind.name()),
@@ -914,6 +907,17 @@ mod tests {
         assert_eq!(BrushKind::General.name(), "general");
         assert_eq!(BrushKind::Long.name(), "long");
         assert_eq!(BrushKind::Short.name(), "short");
+    }
+
+    #[test]
+    fn embedded_catalogue_is_the_generators_output() {
+        for kind in KINDS {
+            for v in 1..=3 {
+                assert!(embedded(kind, v) == Some(generate(kind, v)), "{}-{v}", kind.name());
+            }
+        }
+        assert_eq!(embedded(BrushKind::Long, 4), None);
+        assert_eq!(Brush::generated(BrushKind::Long, 4).name, "long-4");
     }
 
     #[test]

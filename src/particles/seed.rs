@@ -14,6 +14,7 @@ use std::sync::Arc;
 use glam::{Vec2, Vec3};
 use rayon::prelude::*;
 
+use crate::noise::smoothstep;
 use crate::particles::poisson;
 use crate::rng::{Purpose, Stream, hash};
 use crate::surface::geometry::{Surface, Texture};
@@ -108,18 +109,12 @@ impl Region {
         let w = if d <= 0.0 {
             1.0
         } else if self.falloff > 0.0 {
-            1.0 - smoothstep(d / self.falloff)
+            1.0 - smoothstep(0.0, 1.0, d / self.falloff)
         } else {
             0.0
         };
         if self.invert { 1.0 - w } else { w }
     }
-}
-
-/// Cubic smoothstep of t clamped to [0, 1].
-fn smoothstep(t: f32) -> f32 {
-    let t = t.clamp(0.0, 1.0);
-    t * t * (3.0 - 2.0 * t)
 }
 
 /// A spacing multiplier over a region: `scale` 0.5 inside means strokes twice as close (and half the size).
@@ -672,12 +667,12 @@ fn mask_value(
         Mask::Region(r) => r.weight(p),
         Mask::VertexColor(c) => surface.vertex_color(t, bary)[*c].clamp(0.0, 1.0),
         Mask::Texture(tex) => tex.texel(uv)[0] as f32 / 255.0,
-        Mask::Facing { direction, falloff } => smoothstep(0.5 + 0.5 * n.dot(*direction) / falloff.max(1e-6)),
+        Mask::Facing { direction, falloff } => smoothstep(0.0, 1.0, 0.5 + 0.5 * n.dot(*direction) / falloff.max(1e-6)),
         Mask::Curvature { convex, scale } => {
             let Some(h) = curvature else { return 1.0 };
             let [i, j, k] = surface.triangles[t].map(|i| h[i as usize]);
             let h = i * (1.0 - bary.x - bary.y) + j * bary.x + k * bary.y;
-            smoothstep(if *convex { h } else { -h } / scale.max(1e-12))
+            smoothstep(0.0, 1.0, if *convex { h } else { -h } / scale.max(1e-12))
         }
     }
 }

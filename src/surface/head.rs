@@ -2,9 +2,9 @@
 //! separate watertight parts (skin, eyes, hair, beard, eyebrows, and the coat and shirt of
 //! the bust) built from SDFs.
 
+use crate::noise::{fbm, smoothstep};
 use crate::surface::sdf::{
-    TriMesh, capsule, ellipsoid, fbm, polygonise, round_box, smooth_intersection, smooth_subtraction, smooth_union,
-    sphere,
+    TriMesh, capsule, ellipsoid, polygonise, round_box, smooth_intersection, smooth_subtraction, smooth_union, sphere,
 };
 use glam::{Mat3, Vec3};
 
@@ -97,7 +97,7 @@ impl Head {
         // Lower face: a rounded box narrowing toward the chin and the front, its
         // lower edge rising toward the ear, so the jaw reads as a few clear planes.
         let jp = self.jaw * (p - Vec3::new(0.0, -0.066, 0.016));
-        let taper = (1.0 + 0.9 * ramp(-jp.y, 0.01, 0.06)) * (1.0 + 0.35 * ramp(jp.z, 0.0, 0.06));
+        let taper = (1.0 + 0.9 * smoothstep(0.01, 0.06, -jp.y)) * (1.0 + 0.35 * smoothstep(0.0, 0.06, jp.z));
         let jaw = round_box(Vec3::new(jp.x * taper, jp.y, jp.z), Vec3::new(0.054, 0.05, 0.06), 0.028) / taper;
         d = smooth_union(d, jaw, 0.03);
         d = blend_in(d, near(p, Vec3::new(0.0, -0.106, 0.07), 0.025), 0.015, || {
@@ -139,7 +139,7 @@ impl Head {
         // A strong, straight nose: a wedge widening down the bridge, a tip and wings.
         d = blend_in(d, near(p, Vec3::new(0.0, -0.022, 0.094), 0.045), 0.008, || {
             let np = self.nose * (p - Vec3::new(0.0, -0.017, 0.0975));
-            let widen = 1.0 + 0.9 * ramp(-np.y, -0.025, 0.025);
+            let widen = 1.0 + 0.9 * smoothstep(-0.025, 0.025, -np.y);
             let bridge = round_box(
                 Vec3::new(np.x * 1.9 / widen, np.y, np.z + 0.008),
                 Vec3::new(0.0125, 0.028, 0.012),
@@ -211,7 +211,7 @@ impl Head {
         let ridge = 1.0 - 2.0 * locks.abs();
         let thick = 0.008 + 0.005 * ridge + 0.002 * lumps;
         // Fuller at the back and sides, flat over the forehead.
-        let fuller = 0.004 * ramp(-q.z, 0.0, 0.09);
+        let fuller = 0.004 * smoothstep(0.0, 0.09, -q.z);
         let shell = ((base - thick - fuller) / 1.6).max(-(base + 0.004));
         smooth_intersection(smooth_intersection(shell, below, 0.004), front, 0.006)
     }
@@ -237,14 +237,14 @@ impl Head {
         let curls = fbm(Vec3::new(p.x * 80.0, p.y * 25.0, p.z * 80.0), 3, 37) + fbm(p * 35.0, 2, 43);
         // Short on the cheeks, fuller at the chin; around the jaw it fills out to a
         // rounded mass rather than copying the jaw's flat planes.
-        let chin = ramp(-p.y, 0.09, 0.13) * (1.0 - ramp(s.x, 0.0, 0.04));
-        let thick = 0.007 + 0.003 * curls + 0.008 * ramp(-p.y, 0.07, 0.11) + 0.007 * chin;
+        let chin = smoothstep(0.09, 0.13, -p.y) * (1.0 - smoothstep(0.0, 0.04, s.x));
+        let thick = 0.007 + 0.003 * curls + 0.008 * smoothstep(0.07, 0.11, -p.y) + 0.007 * chin;
         let mass = ellipsoid(p - Vec3::new(0.0, -0.062, 0.035), Vec3::new(0.064, 0.068, 0.08)) - 0.003 * curls;
         let fill = (base - mass).min(thick + 0.006);
         let thick = -smooth_union(-thick, -fill, 0.006);
         // A smooth mask instead of a cut: the hair thins to nothing over the last
         // centimetre or so and dives under the skin, so every edge is soft.
-        let t = ramp(-region, -0.005, 0.02);
+        let t = smoothstep(-0.005, 0.02, -region);
         let thick = thick * t - 0.006 * (1.0 - t);
         let shell = ((base - thick) / 1.5).max(-(base + 0.004));
         let lower_lip = ellipsoid(p - Vec3::new(0.0, -0.081, 0.1), Vec3::new(0.017, 0.0065, 0.02));
@@ -301,9 +301,9 @@ impl Head {
         // standing proud of the cloth, easing down at its outer edge like a fold.
         let width = 0.02 + 0.2 * (-0.19 - p.y).max(0.0);
         let lapel = 0.006
-            * (1.0 - ramp(jacket_vee(s), width - 0.012, width))
-            * ramp(-p.y, 0.195, 0.205)
-            * ramp(p.z, NECK_Z, NECK_Z + 0.02);
+            * (1.0 - smoothstep(width - 0.012, width, jacket_vee(s)))
+            * smoothstep(0.195, 0.205, -p.y)
+            * smoothstep(NECK_Z, NECK_Z + 0.02, p.z);
         let mut d = body - lapel;
         // Collar: a band around the neck, standing higher at the back, flaring down
         // into the shoulders; the opening cuts it open at the front.
@@ -370,13 +370,6 @@ fn jacket_vee(s: Vec3) -> f32 {
 /// The same for the narrower V of the waistcoat, showing the shirt.
 fn vest_vee(s: Vec3) -> f32 {
     plane(s, Vec3::new(0.0, -0.3, 0.0), Vec3::new(0.11, -0.045, 0.0))
-}
-
-/// Smoothstep from 0 at `a` to 1 at `b`: shape ramps without the creases a clamp
-/// would print into the shading.
-fn ramp(x: f32, a: f32, b: f32) -> f32 {
-    let t = ((x - a) / (b - a)).clamp(0.0, 1.0);
-    t * t * (3.0 - 2.0 * t)
 }
 
 /// Distance to a bounding sphere: a lower bound on the distance to anything inside.
@@ -453,6 +446,42 @@ fn part_box(name: &str) -> (Vec3, Vec3) {
     }
 }
 
+/// The slope bound each part's field is trusted with inside the polygoniser's narrow band: the
+/// smallest of 1.5, 2, 2.5 and 3 with which the band meshes the part at [`DEFAULT_CELL`] exactly as
+/// evaluating every point near the surface does (test `the_band_leaves_every_part_unchanged`). The
+/// lips' slit, a 1.2 mm ellipsoid whose distance estimate is steep, makes the beard (which embeds
+/// the skin) need 3; the lapels' ramps the coat 2.5; the locks' noise the hair 2.
+fn band_bound(name: &str) -> f32 {
+    match name {
+        "beard" => 3.0,
+        "coat" => 2.5,
+        "hair" => 2.0,
+        _ => 1.5,
+    }
+}
+
+/// One part's mesh on a grid of spacing `cell` (scaled for the clothes), its field trusted with
+/// slope bound `lipschitz` inside the narrow band.
+fn mesh_part(head: &Head, name: &str, cell: f32, lipschitz: f32) -> TriMesh {
+    let sdf: &(dyn Fn(Vec3) -> f32 + Sync) = match name {
+        "skin" => &|p| head.skin(p),
+        "eye_left" => &|p| sphere(p - EYE_L, EYE_R),
+        "eye_right" => &|p| sphere(p - EYE_R_POS, EYE_R),
+        "hair" => &|p| head.hair(p),
+        "beard" => &|p| head.beard(p),
+        "coat" => &|p| head.coat(p),
+        "shirt" => &|p| head.shirt(p),
+        _ => &|p| head.eyebrows(p),
+    };
+    let scale = match name {
+        "coat" => COAT_CELL_SCALE,
+        "shirt" => SHIRT_CELL_SCALE,
+        _ => 1.0,
+    };
+    let (min, max) = part_box(name);
+    polygonise(sdf, min, max, cell * scale, lipschitz)
+}
+
 /// Build every part of the head on a grid of spacing `cell` (metres); smaller is finer.
 /// Parts are meshed one after another, each in parallel inside.
 pub fn build_head(cell: f32) -> Vec<HeadPart> {
@@ -460,32 +489,20 @@ pub fn build_head(cell: f32) -> Vec<HeadPart> {
     NAMES
         .iter()
         .map(|&name| {
-            let (sdf, base_color): (&(dyn Fn(Vec3) -> f32 + Sync), Vec3) = match name {
-                "skin" => (&|p| head.skin(p), Vec3::new(0.69, 0.36, 0.19)),
-                "eye_left" => (&|p| sphere(p - EYE_L, EYE_R), EYE_COLOR),
-                "eye_right" => (&|p| sphere(p - EYE_R_POS, EYE_R), EYE_COLOR),
-                "hair" => (&|p| head.hair(p), HAIR_COLOR),
-                "beard" => (&|p| head.beard(p), HAIR_COLOR),
-                "coat" => (&|p| head.coat(p), Vec3::new(0.08, 0.14, 0.32)),
-                "shirt" => (&|p| head.shirt(p), Vec3::new(0.6, 0.58, 0.5)),
-                _ => (&|p| head.eyebrows(p), Vec3::new(0.27, 0.06, 0.015)),
-            };
-            let (min, max) = part_box(name);
-            let part_cell = match name {
-                "coat" => cell * COAT_CELL_SCALE,
-                "shirt" => cell * SHIRT_CELL_SCALE,
-                _ => cell,
-            };
-            let mesh = polygonise(sdf, min, max, part_cell);
-            let colors = match name {
-                "eye_left" => Some(eye_colors(&mesh, EYE_L)),
-                "eye_right" => Some(eye_colors(&mesh, EYE_R_POS)),
-                _ => None,
+            let mesh = mesh_part(&head, name, cell, band_bound(name));
+            let (base_color, colors) = match name {
+                "skin" => (Vec3::new(0.69, 0.36, 0.19), None),
+                "eye_left" => (Vec3::ONE, Some(eye_colors(&mesh, EYE_L))),
+                "eye_right" => (Vec3::ONE, Some(eye_colors(&mesh, EYE_R_POS))),
+                "hair" | "beard" => (HAIR_COLOR, None),
+                "coat" => (Vec3::new(0.08, 0.14, 0.32), None),
+                "shirt" => (Vec3::new(0.6, 0.58, 0.5), None),
+                _ => (Vec3::new(0.27, 0.06, 0.015), None),
             };
             HeadPart {
                 name,
                 mesh,
-                base_color: if colors.is_some() { Vec3::ONE } else { base_color },
+                base_color,
                 colors,
             }
         })
@@ -581,6 +598,20 @@ mod tests {
         assert!(shirt.1.x < coat.1.x && shirt.0.x > coat.0.x);
         let total: usize = parts.iter().map(|p| p.mesh.triangles.len()).sum();
         assert!(total < 550_000, "{total} triangles");
+    }
+
+    #[test]
+    fn the_band_leaves_every_part_unchanged() {
+        // Evaluating every point of the blocks near the surface is the definition; the band's
+        // bounds must not move a vertex at the default cell.
+        let head = Head::new();
+        for name in NAMES {
+            let banded = mesh_part(&head, name, DEFAULT_CELL, band_bound(name));
+            assert!(
+                banded == mesh_part(&head, name, DEFAULT_CELL, f32::INFINITY),
+                "{name} differs with the band"
+            );
+        }
     }
 
     #[test]

@@ -55,60 +55,8 @@ pub fn smooth_intersection(a: f32, b: f32, k: f32) -> f32 {
     -smooth_union(-a, -b, k)
 }
 
-/// Integer lattice hash (murmur3 finaliser); pure, so noise needs no state.
-fn hash3(x: i32, y: i32, z: i32, seed: u32) -> u32 {
-    let mut h = seed
-        ^ (x as u32).wrapping_mul(0x8da6_b343)
-        ^ (y as u32).wrapping_mul(0xd816_3841)
-        ^ (z as u32).wrapping_mul(0xcb1a_b31f);
-    h ^= h >> 16;
-    h = h.wrapping_mul(0x85eb_ca6b);
-    h ^= h >> 13;
-    h = h.wrapping_mul(0xc2b2_ae35);
-    h ^ (h >> 16)
-}
-
-/// Pseudo-random lattice gradient with components in [-1, 1].
-fn lattice_gradient(x: i32, y: i32, z: i32, seed: u32) -> Vec3 {
-    let h = hash3(x, y, z, seed);
-    let c = |shift: u32| ((h >> shift) & 0x3ff) as f32 / 511.5 - 1.0;
-    Vec3::new(c(0), c(10), c(20))
-}
-
-/// Deterministic 3D gradient noise (Perlin style, quintic fade), roughly in [-1, 1],
-/// zero on lattice points; its gradient magnitude stays below about 3.
-pub fn gradient_noise(p: Vec3, seed: u32) -> f32 {
-    let cell = p.floor();
-    let f = p - cell;
-    let (ix, iy, iz) = (cell.x as i32, cell.y as i32, cell.z as i32);
-    let fade = f * f * f * (f * (f * 6.0 - Vec3::splat(15.0)) + Vec3::splat(10.0));
-    let corner = |dx: i32, dy: i32, dz: i32| {
-        let g = lattice_gradient(ix + dx, iy + dy, iz + dz, seed);
-        g.dot(f - Vec3::new(dx as f32, dy as f32, dz as f32))
-    };
-    let lerp = |a: f32, b: f32, t: f32| a + (b - a) * t;
-    let x00 = lerp(corner(0, 0, 0), corner(1, 0, 0), fade.x);
-    let x10 = lerp(corner(0, 1, 0), corner(1, 1, 0), fade.x);
-    let x01 = lerp(corner(0, 0, 1), corner(1, 0, 1), fade.x);
-    let x11 = lerp(corner(0, 1, 1), corner(1, 1, 1), fade.x);
-    let y0 = lerp(x00, x10, fade.y);
-    let y1 = lerp(x01, x11, fade.y);
-    lerp(y0, y1, fade.z)
-}
-
-/// Fractal sum of `octaves` octaves of [`gradient_noise`], amplitude halving per
-/// octave; the result stays roughly in [-1, 1].
-pub fn fbm(p: Vec3, octaves: u32, seed: u32) -> f32 {
-    let mut sum = 0.0;
-    let mut amp = 0.5;
-    let mut freq = 1.0;
-    for o in 0..octaves {
-        sum += amp * gradient_noise(p * freq, seed.wrapping_add(o.wrapping_mul(0x9e37_79b9)));
-        amp *= 0.5;
-        freq *= 2.0;
-    }
-    sum
-}
+/// The colour field (`shade::color::field`) reads the head's gradient noise from here.
+pub use crate::noise::gradient_noise;
 
 /// An indexed triangle mesh; triangles wind counter-clockwise seen from outside.
 #[derive(Clone, Debug, Default, PartialEq)]
@@ -125,6 +73,11 @@ const BP: usize = BLOCK + 1;
 /// How far beyond the distance bound a block is still evaluated, to tolerate SDFs
 /// that are only approximately 1-Lipschitz (approximate ellipsoids, noise).
 const BOUND_SLACK: f32 = 1.1;
+/// Grid points a block owns: its cells' low corners.
+const OWNED: usize = BLOCK * BLOCK * BLOCK;
+/// Sub-blocks per block side (each 2 cells wide) and their centres per block.
+const SUB: usize = BLOCK / 2;
+const CENTRES: usize = SUB * SUB * SUB;
 /// Key bit marking an extra centre vertex (not on a grid edge).
 const CENTRE_BIT: u64 = 1 << 63;
 
@@ -311,9 +264,17 @@ struct BlockOut {
 
 /// Polygonise the zero set of `sdf` inside the box `min`..`max` on a grid of spacing
 /// `cell`, returning a watertight, outward-wound mesh (the surface is closed off at
-/// the box walls). Blocks far from the surface by the distance bound are skipped, so
-/// `sdf` should be (close to) 1-Lipschitz. Output is identical for any thread count.
-pub fn polygonise(sdf: &(dyn Fn(Vec3) -> f32 + Sync), min: Vec3, max: Vec3, cell: f32) -> TriMesh {
+/// the box walls). Output is identical for any thread count.
+///
+/// The field is evaluated only near its surface, at two levels. Blocks of 8³ cells whose
+/// centre is far by the distance bound take that centre's value, so `sdf` should be
+/// (close to) 1-Lipschitz. Inside the remaining blocks, a point next to the centre of a
+/// 2×2×2-cell sub-block that is far enough, with `lipschitz` bounding the field's slope,
+/// takes the centre's value too: on the head this leaves 2.1M of 6.2M evaluations.
+/// Whatever the bounds, every point has one value whichever block reads it, so the mesh
+/// stays watertight; where they hold, the mesh is the one evaluating every point gives
+/// (`f32::INFINITY` evaluates every point of the near blocks).
+pub fn polygonise(sdf: &(dyn Fn(Vec3) -> f32 + Sync), min: Vec3, max: Vec3, cell: f32, lipschitz: f32) -> TriMesh {
     let ext = (max - min).max(Vec3::splat(cell));
     let cells = |e: f32| (((e / cell).ceil() as usize).div_ceil(BLOCK)).max(1) * BLOCK;
     let n = [cells(ext.x), cells(ext.y), cells(ext.z)];
@@ -346,10 +307,72 @@ pub fn polygonise(sdf: &(dyn Fn(Vec3) -> f32 + Sync), min: Vec3, max: Vec3, cell
         })
         .collect();
 
+    // Inside an active block the field is sampled first at the centres of its 2×2×2-cell
+    // sub-blocks (the points with odd coordinates, 4³ per block); a point whose distance bound
+    // from one of those centres puts it and its axis neighbours on the centre's side of the
+    // surface takes the centre's value, since no edge it ends can cross.
+    let mut slots = vec![u32::MAX; nblocks];
+    let active: Vec<usize> = (0..nblocks)
+        .filter(|&bi| matches!(states[bi], BlockState::Active))
+        .collect();
+    for (k, &bi) in active.iter().enumerate() {
+        slots[bi] = k as u32;
+    }
+    let centres: Vec<[f32; CENTRES]> = active
+        .par_iter()
+        .map(|&bi| {
+            let b = block_of(bi);
+            std::array::from_fn(|k| {
+                let (x, y, z) = (k % SUB, (k / SUB) % SUB, k / (SUB * SUB));
+                sdf(grid.point([
+                    b[0] * BLOCK + 2 * x + 1,
+                    b[1] * BLOCK + 2 * y + 1,
+                    b[2] * BLOCK + 2 * z + 1,
+                ]))
+            })
+        })
+        .collect();
+    // A centre's value, if its block is active; `c` has odd coordinates, so it lies inside
+    // exactly one block.
+    let centre = |c: [usize; 3]| -> Option<f32> {
+        let slot = slots[grid.block_index([c[0] / BLOCK, c[1] / BLOCK, c[2] / BLOCK])];
+        let k = ((c[2] % BLOCK) / 2 * SUB + (c[1] % BLOCK) / 2) * SUB + (c[0] % BLOCK) / 2;
+        (slot != u32::MAX).then(|| centres[slot as usize][k])
+    };
+    // The distance a centre must clear for a point `√m` cells from it (m = 1, 2, 3 of its
+    // coordinates even) and that point's axis neighbours, one cell further; a centre itself
+    // takes its own value.
+    let clear = [0.0, 1.0, 2f32.sqrt(), 3f32.sqrt()].map(|r| lipschitz * cell * (r + 1.0));
+
     // The field as one function of the grid point, whichever block asks: evaluated
-    // if any block holding the point is active, else the far value of its own block;
-    // walls are forced outside so every surface closes.
+    // if any block holding the point is active (unless a centre settles it), else the far
+    // value of its own block; walls are forced outside so every surface closes.
     let wall = cell * 1e-3;
+    let near_value = |i: [usize; 3]| -> f32 {
+        // Next to a wall the forced value can change a sign: always evaluated there.
+        if (0..3).any(|a| i[a] <= 1 || i[a] + 1 >= grid.n[a]) {
+            return sdf(grid.point(i));
+        }
+        // The centres around the point: its own coordinate where that is odd, the two either
+        // side where it is even.
+        let even = i.map(|v| v.is_multiple_of(2));
+        let sides = i.map(|v| [v - 1, v + 1]);
+        let own = i.map(|v| [v]);
+        let around = |a: usize| if even[a] { &sides[a][..] } else { &own[a][..] };
+        let clearance = clear[even.iter().filter(|&&e| e).count()];
+        for &cz in around(2) {
+            for &cy in around(1) {
+                for &cx in around(0) {
+                    if let Some(d) = centre([cx, cy, cz])
+                        && (d.abs() > clearance || [cx, cy, cz] == i)
+                    {
+                        return d;
+                    }
+                }
+            }
+        }
+        sdf(grid.point(i))
+    };
     let value_at = |i: [usize; 3]| -> f32 {
         let mut evaluated = false;
         let mut ranges = [[0usize; 2]; 3];
@@ -373,7 +396,7 @@ pub fn polygonise(sdf: &(dyn Fn(Vec3) -> f32 + Sync), min: Vec3, max: Vec3, cell
             }
         }
         let v = if evaluated {
-            sdf(grid.point(i))
+            near_value(i)
         } else {
             match states[grid.block_index([ranges[0][1], ranges[1][1], ranges[2][1]])] {
                 BlockState::Far(d) => d,
@@ -411,12 +434,46 @@ pub fn polygonise(sdf: &(dyn Fn(Vec3) -> f32 + Sync), min: Vec3, max: Vec3, cell
         false
     };
 
+    // Each grid point is evaluated once, by the block that owns it (the one whose cells it is
+    // the low corner of); a block reads the points on its upper faces from its neighbours. Points
+    // on the grid's upper walls, which no block owns, are evaluated where they are read.
+    let work: Vec<bool> = (0..nblocks).into_par_iter().map(needs_work).collect();
+    let mut owner = vec![u32::MAX; nblocks];
+    for bi in (0..nblocks).filter(|&bi| work[bi]) {
+        let b = block_of(bi);
+        for o in 0..8 {
+            let nb = [b[0] + (o & 1), b[1] + ((o >> 1) & 1), b[2] + ((o >> 2) & 1)];
+            if (0..3).all(|a| nb[a] < grid.nb[a]) {
+                owner[grid.block_index(nb)] = 0;
+            }
+        }
+    }
+    let owners: Vec<usize> = (0..nblocks).filter(|&bi| owner[bi] == 0).collect();
+    for (k, &bi) in owners.iter().enumerate() {
+        owner[bi] = k as u32;
+    }
+    let mut owned = vec![0f32; owners.len() * OWNED];
+    owned.par_chunks_mut(OWNED).zip(&owners).for_each(|(vals, &bi)| {
+        let b = block_of(bi);
+        for (k, v) in vals.iter_mut().enumerate() {
+            let (x, y, z) = (k % BLOCK, (k / BLOCK) % BLOCK, k / (BLOCK * BLOCK));
+            *v = value_at([b[0] * BLOCK + x, b[1] * BLOCK + y, b[2] * BLOCK + z]);
+        }
+    });
+    let read = |i: [usize; 3]| -> f32 {
+        if (0..3).any(|a| i[a] == grid.n[a]) {
+            return value_at(i);
+        }
+        let slot = owner[grid.block_index([i[0] / BLOCK, i[1] / BLOCK, i[2] / BLOCK])] as usize;
+        owned[slot * OWNED + ((i[2] % BLOCK) * BLOCK + i[1] % BLOCK) * BLOCK + i[0] % BLOCK]
+    };
+
     let table = build_table();
     let edges = cube_edges();
     let outs: Vec<BlockOut> = (0..nblocks)
         .into_par_iter()
         .map(|bi| {
-            if !needs_work(bi) {
+            if !work[bi] {
                 return BlockOut::default();
             }
             let b = block_of(bi);
@@ -425,7 +482,7 @@ pub fn polygonise(sdf: &(dyn Fn(Vec3) -> f32 + Sync), min: Vec3, max: Vec3, cell
             for z in 0..BP {
                 for y in 0..BP {
                     for x in 0..BP {
-                        vals[(z * BP + y) * BP + x] = value_at([base[0] + x, base[1] + y, base[2] + z]);
+                        vals[(z * BP + y) * BP + x] = read([base[0] + x, base[1] + y, base[2] + z]);
                     }
                 }
             }
@@ -571,6 +628,7 @@ fn triangulate(ring: &[u32], centre: Option<u32>, pos: &[Vec3], tris: &mut Vec<[
 #[cfg(test)]
 pub(crate) mod tests {
     use super::*;
+    use crate::noise::fbm;
     use std::collections::HashMap;
 
     /// Panics unless every directed edge is matched by exactly one reverse edge.
@@ -630,7 +688,7 @@ pub(crate) mod tests {
         let cell = 0.006;
         let c = Vec3::new(0.013, -0.007, 0.004);
         let f = move |p: Vec3| sphere(p - c, r);
-        let mesh = polygonise(&f, Vec3::splat(-0.15), Vec3::splat(0.15), cell);
+        let mesh = polygonise(&f, Vec3::splat(-0.15), Vec3::splat(0.15), cell, 1.0);
         assert!(mesh.triangles.len() > 1000);
         for (p, n) in mesh.positions.iter().zip(&mesh.normals) {
             let d = *p - c;
@@ -650,9 +708,24 @@ pub(crate) mod tests {
     }
 
     #[test]
+    fn the_band_gives_the_mesh_of_evaluating_every_point() {
+        let evaluations = std::sync::atomic::AtomicUsize::new(0);
+        let f = |p: Vec3| {
+            evaluations.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+            (sphere(p - Vec3::new(0.01, 0.0, -0.02), 0.07) + 0.004 * fbm(p * 60.0, 2, 3)) / 1.2
+        };
+        let every = polygonise(&f, Vec3::splat(-0.1), Vec3::splat(0.1), 0.002, f32::INFINITY);
+        let all = evaluations.swap(0, std::sync::atomic::Ordering::Relaxed);
+        let banded = polygonise(&f, Vec3::splat(-0.1), Vec3::splat(0.1), 0.002, 1.1);
+        let some = evaluations.load(std::sync::atomic::Ordering::Relaxed);
+        assert!(banded == every, "the band moved the surface");
+        assert!(some * 2 < all, "{some} evaluations with the band, {all} without");
+    }
+
+    #[test]
     fn surface_cut_by_the_box_is_closed() {
         let f = |p: Vec3| sphere(p, 0.1);
-        let mesh = polygonise(&f, Vec3::splat(-0.05), Vec3::splat(0.05), 0.005);
+        let mesh = polygonise(&f, Vec3::splat(-0.05), Vec3::splat(0.05), 0.005, 1.0);
         assert_watertight(&mesh);
         assert!(volume(&mesh) > 0.0);
     }
@@ -664,7 +737,7 @@ pub(crate) mod tests {
             let shell = sphere(p, 0.08).abs() - 0.004;
             (shell - 0.006 * fbm(p * 40.0, 3, 7)) / 1.5
         };
-        let mesh = polygonise(&f, Vec3::splat(-0.1), Vec3::splat(0.1), 0.004);
+        let mesh = polygonise(&f, Vec3::splat(-0.1), Vec3::splat(0.1), 0.004, 1.5);
         assert_watertight(&mesh);
         assert_no_degenerate(&mesh);
     }
@@ -677,10 +750,15 @@ pub(crate) mod tests {
             let g = q.x.sin() * q.y.cos() + q.y.sin() * q.z.cos() + q.z.sin() * q.x.cos();
             (g / 150.0).max(sphere(p, 0.06))
         };
-        let mesh = polygonise(&f, Vec3::splat(-0.07), Vec3::splat(0.07), 0.011);
+        let mesh = polygonise(&f, Vec3::splat(-0.07), Vec3::splat(0.07), 0.011, 1.1);
         assert!(!mesh.triangles.is_empty());
         assert_watertight(&mesh);
         assert_no_degenerate(&mesh);
+        // A slope bound far too small culls points whose sign it gets wrong: the mesh
+        // changes, but it still closes.
+        let culled = polygonise(&f, Vec3::splat(-0.07), Vec3::splat(0.07), 0.011, 0.2);
+        assert!(culled != mesh);
+        assert_watertight(&culled);
     }
 
     #[test]
