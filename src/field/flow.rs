@@ -62,23 +62,40 @@ pub struct Topology {
 }
 
 impl Topology {
+    /// Welds `surface` by position bits (welded vertices numbered in order of first
+    /// occurrence) and gathers each welded vertex's sorted one-ring.
     pub fn new(surface: &Surface) -> Topology {
-        let mut index: HashMap<[u32; 3], u32> = HashMap::with_capacity(surface.positions.len());
-        let mut positions = Vec::new();
-        let welded: Vec<u32> = surface
+        // Sorting (position bits, index) pairs groups each position's vertices, its first
+        // vertex leading: 15 ms on the head's 264k vertices where a hash map took 90.
+        let mut keyed: Vec<([u32; 3], u32)> = surface
             .positions
-            .iter()
-            .map(|p| {
-                *index.entry(p.to_array().map(f32::to_bits)).or_insert_with(|| {
-                    positions.push(*p);
-                    (positions.len() - 1) as u32
-                })
-            })
+            .par_iter()
+            .enumerate()
+            .map(|(i, p)| (p.to_array().map(f32::to_bits), i as u32))
             .collect();
+        keyed.par_sort_unstable();
+        let mut first = vec![0u32; surface.positions.len()];
+        for (k, &(key, i)) in keyed.iter().enumerate() {
+            first[i as usize] = if k > 0 && keyed[k - 1].0 == key {
+                first[keyed[k - 1].1 as usize]
+            } else {
+                i
+            };
+        }
+        let mut positions = Vec::new();
+        let mut welded = vec![0u32; first.len()];
+        for v in 0..first.len() {
+            welded[v] = if first[v] as usize == v {
+                positions.push(surface.positions[v]);
+                (positions.len() - 1) as u32
+            } else {
+                welded[first[v] as usize]
+            };
+        }
         let n = positions.len();
         let mut normals = vec![Vec3::ZERO; n];
-        let mut edges: Vec<(u32, u32)> = Vec::with_capacity(surface.triangles.len() * 6);
         let mut triangles = Vec::with_capacity(surface.triangles.len());
+        let mut degree = vec![0u32; n + 1];
         for t in &surface.triangles {
             let w = t.map(|i| welded[i as usize]);
             if w[0] != w[1] && w[1] != w[2] && w[0] != w[2] {
@@ -90,21 +107,44 @@ impl Topology {
                 normals[w[k] as usize] += f;
                 let (i, j) = (w[k], w[(k + 1) % 3]);
                 if i != j {
-                    edges.push((i, j));
-                    edges.push((j, i));
+                    degree[i as usize + 1] += 1;
+                    degree[j as usize + 1] += 1;
                 }
             }
         }
-        edges.sort_unstable();
-        edges.dedup();
-        let mut offsets = vec![0u32; n + 1];
-        for &(i, _) in &edges {
-            offsets[i as usize + 1] += 1;
-        }
+        // Each vertex's edges in a row of its own, then each row sorted and deduplicated: the
+        // sort of all 3.2M directed edges at once took 120 ms.
         for v in 0..n {
-            offsets[v + 1] += offsets[v];
+            degree[v + 1] += degree[v];
         }
-        let neighbours = edges.into_iter().map(|(_, j)| j).collect();
+        let mut fill = degree.clone();
+        let mut rows = vec![0u32; degree[n] as usize];
+        for t in &surface.triangles {
+            let w = t.map(|i| welded[i as usize]);
+            for k in 0..3 {
+                let (i, j) = (w[k], w[(k + 1) % 3]);
+                if i != j {
+                    rows[fill[i as usize] as usize] = j;
+                    fill[i as usize] += 1;
+                    rows[fill[j as usize] as usize] = i;
+                    fill[j as usize] += 1;
+                }
+            }
+        }
+        let mut offsets = vec![0u32; n + 1];
+        let mut neighbours = Vec::with_capacity(rows.len() / 2);
+        for v in 0..n {
+            let row = &mut rows[degree[v] as usize..degree[v + 1] as usize];
+            row.sort_unstable();
+            let mut last = None;
+            for &j in row.iter() {
+                if last != Some(j) {
+                    neighbours.push(j);
+                    last = Some(j);
+                }
+            }
+            offsets[v + 1] = neighbours.len() as u32;
+        }
         let normals = normals
             .into_iter()
             .map(|v| v.try_normalize().unwrap_or(Vec3::Y))
@@ -119,6 +159,7 @@ impl Topology {
         }
     }
 
+    /// The one-ring of welded vertex `v`, ascending.
     pub fn ring(&self, v: usize) -> &[u32] {
         &self.neighbours[self.offsets[v] as usize..self.offsets[v + 1] as usize]
     }
@@ -567,15 +608,23 @@ fn principal(n: Vec3, m: Mat3, mode: FlowMode, mean_edge: f32) -> (Vec3, f32) {
 /// doubled) and q_v is the data line. L + W is Hermitian, and positive definite where data pulls.
 /// Where lines disagree the minimiser shrinks |z|, so uncertain vertices pull their neighbours less.
 pub struct LineSystem {
-    /// Per welded vertex: the diagonal of L + W, its valence plus its data weight (plus 1e-9,
+    /// The welded vertices the system is over, ascending: the whole mesh, or some of its
+    /// connected components. Vertex `i` of the system is welded vertex `vertices[i]`.
+    pub vertices: Vec<u32>,
+    /// The one-rings in the system's numbering (CSR, as `Topology::offsets` and `neighbours`;
+    /// over the whole mesh, those very arrays).
+    pub offsets: Vec<u32>,
+    /// See `offsets`.
+    pub neighbours: Vec<u32>,
+    /// Per vertex: the diagonal of L + W, its valence plus its data weight (plus 1e-9,
     /// which keeps a part without any data definite).
     pub diagonal: Vec<f64>,
-    /// Per entry k of `Topology::neighbours`, of vertex v and neighbour j: r_vj as (re, im); the
+    /// Per entry k of `neighbours`, of vertex v and neighbour j: r_vj as (re, im); the
     /// matrix holds −r_vj there.
     pub transport: Vec<DVec2>,
-    /// W q per welded vertex.
+    /// W q per vertex.
     pub target: Vec<DVec2>,
-    /// q per welded vertex, where the descent starts.
+    /// q per vertex, where the descent starts.
     data: Vec<DVec2>,
 }
 
@@ -607,46 +656,61 @@ fn doubled(u: DVec2) -> DVec2 {
     complex_mul(u, u)
 }
 
-/// Σ re(conj(a) b), summed in fixed chunks.
-fn real_dot(a: &[DVec2], b: &[DVec2]) -> f64 {
-    let partial: Vec<f64> = a
-        .par_chunks(SUM_CHUNK)
-        .zip(b.par_chunks(SUM_CHUNK))
-        .map(|(a, b)| a.iter().zip(b).map(|(x, y)| x.dot(*y)).sum::<f64>())
-        .collect();
-    partial.iter().sum()
-}
-
 impl LineSystem {
-    /// The system for data lines `data` (unit tangents per welded vertex) pulling with `weight`.
+    /// The system over the whole mesh for data lines `data` (unit tangents per welded vertex)
+    /// pulling with `weight`.
     pub fn new(topo: &Topology, data: &[Vec3], weight: &[f32]) -> LineSystem {
-        let n = topo.positions.len();
-        let frames: Vec<(Vec3, Vec3)> = (0..n).into_par_iter().map(|v| frame(topo, v)).collect();
-        let transport = (0..n)
+        let all: Vec<u32> = (0..topo.positions.len() as u32).collect();
+        LineSystem::over(topo, all.clone(), &all, data, weight)
+    }
+
+    /// The system over `vertices` (ascending, closed under the one-rings), where `local[v]` is
+    /// welded vertex v's place in `vertices`; `data` and `weight` are per welded vertex.
+    fn over(topo: &Topology, vertices: Vec<u32>, local: &[u32], data: &[Vec3], weight: &[f32]) -> LineSystem {
+        let frames: Vec<(Vec3, Vec3)> = vertices.par_iter().map(|&v| frame(topo, v as usize)).collect();
+        let mut offsets = Vec::with_capacity(vertices.len() + 1);
+        offsets.push(0u32);
+        for &v in &vertices {
+            offsets.push(offsets[offsets.len() - 1] + topo.ring(v as usize).len() as u32);
+        }
+        let neighbours: Vec<u32> = vertices
+            .iter()
+            .flat_map(|&v| topo.ring(v as usize).iter().map(|&j| local[j as usize]))
+            .collect();
+        let transport = (0..vertices.len())
             .into_par_iter()
-            .flat_map_iter(|v| {
-                let p = topo.positions[v];
-                let frames = &frames;
-                topo.ring(v).iter().map(move |&j| {
-                    let edge = topo.positions[j as usize] - p;
+            .flat_map_iter(|i| {
+                let p = topo.positions[vertices[i] as usize];
+                let (frames, neighbours, vertices) = (&frames, &neighbours, &vertices);
+                (offsets[i]..offsets[i + 1]).map(move |k| {
+                    let j = neighbours[k as usize] as usize;
+                    let edge = topo.positions[vertices[j] as usize] - p;
                     // e^{i(α_v − α_j)}: the edge's angle in v's frame less its angle in j's.
                     let turn = complex_mul(
-                        unit_in(frames[v], edge),
-                        unit_in(frames[j as usize], edge) * DVec2::new(1.0, -1.0),
+                        unit_in(frames[i], edge),
+                        unit_in(frames[j], edge) * DVec2::new(1.0, -1.0),
                     );
                     doubled(turn)
                 })
             })
             .collect();
-        let diagonal = (0..n)
-            .map(|v| topo.ring(v).len() as f64 + weight[v] as f64 + 1e-9)
+        let diagonal = vertices
+            .iter()
+            .map(|&v| topo.ring(v as usize).len() as f64 + weight[v as usize] as f64 + 1e-9)
             .collect();
-        let data: Vec<DVec2> = (0..n)
+        let data: Vec<DVec2> = (0..vertices.len())
             .into_par_iter()
-            .map(|v| doubled(unit_in(frames[v], data[v])))
+            .map(|i| doubled(unit_in(frames[i], data[vertices[i] as usize])))
             .collect();
-        let target = data.iter().zip(weight).map(|(q, &w)| *q * w as f64).collect();
+        let target = data
+            .iter()
+            .zip(&vertices)
+            .map(|(q, &v)| *q * weight[v as usize] as f64)
+            .collect();
         LineSystem {
+            vertices,
+            offsets,
+            neighbours,
             diagonal,
             transport,
             target,
@@ -654,67 +718,91 @@ impl LineSystem {
         }
     }
 
-    /// out = (L + W) x.
-    fn apply(&self, topo: &Topology, x: &[DVec2], out: &mut [DVec2]) {
-        out.par_iter_mut().enumerate().for_each(|(v, out)| {
-            let entries = topo.offsets[v] as usize..topo.offsets[v + 1] as usize;
-            *out = entries.fold(x[v] * self.diagonal[v], |sum, k| {
-                sum - complex_mul(self.transport[k], x[topo.neighbours[k] as usize])
-            });
-        });
+    /// `out = (L + W) x`, and Σ re(conj(x) out), summed in fixed chunks.
+    fn apply(&self, x: &[DVec2], out: &mut [DVec2]) -> f64 {
+        let partial: Vec<f64> = out
+            .par_chunks_mut(SUM_CHUNK)
+            .zip(x.par_chunks(SUM_CHUNK))
+            .enumerate()
+            .map(|(c, (out, xs))| {
+                for (i, out) in out.iter_mut().enumerate() {
+                    let v = c * SUM_CHUNK + i;
+                    let entries = self.offsets[v] as usize..self.offsets[v + 1] as usize;
+                    *out = entries.fold(x[v] * self.diagonal[v], |sum, k| {
+                        sum - complex_mul(self.transport[k], x[self.neighbours[k] as usize])
+                    });
+                }
+                xs.iter().zip(out.iter()).map(|(x, y)| x.dot(*y)).sum::<f64>()
+            })
+            .collect();
+        partial.iter().sum()
     }
 
-    /// The minimiser z by conjugate gradients from the data, preconditioned by the diagonal.
-    pub fn solve(&self, topo: &Topology) -> Vec<DVec2> {
+    /// The minimiser z by conjugate gradients from the data, preconditioned by the diagonal,
+    /// in the system's numbering. Each round makes three passes over the vectors: the product
+    /// with its dot, the steps of z and r with the next dot, and the new direction.
+    pub fn solve(&self) -> Vec<DVec2> {
         let n = self.data.len();
         let mut z = self.data.clone();
         let mut ap = vec![DVec2::ZERO; n];
-        self.apply(topo, &z, &mut ap);
+        self.apply(&z, &mut ap);
         let mut r: Vec<DVec2> = self.target.iter().zip(&ap).map(|(b, a)| *b - *a).collect();
-        let mut y = vec![DVec2::ZERO; n];
-        let precondition = |r: &[DVec2], y: &mut [DVec2]| {
-            y.par_iter_mut()
-                .zip(r)
-                .zip(&self.diagonal)
-                .for_each(|((y, r), d)| *y = *r / *d)
-        };
-        precondition(&r, &mut y);
-        let mut p = y.clone();
-        let mut rho = real_dot(&r, &y);
+        let mut p: Vec<DVec2> = r.iter().zip(&self.diagonal).map(|(r, d)| *r / *d).collect();
+        let preconditioned_dot = |r: &[DVec2], d: &[f64]| r.iter().zip(d).map(|(r, d)| r.dot(*r / *d)).sum::<f64>();
+        let mut rho = r
+            .par_chunks(SUM_CHUNK)
+            .zip(self.diagonal.par_chunks(SUM_CHUNK))
+            .map(|(r, d)| preconditioned_dot(r, d))
+            .collect::<Vec<f64>>()
+            .iter()
+            .sum::<f64>();
         let stop = rho * GRADIENT_TOLERANCE * GRADIENT_TOLERANCE;
         for _ in 0..GRADIENT_ROUNDS {
             if rho <= stop || rho <= 0.0 {
                 break;
             }
-            self.apply(topo, &p, &mut ap);
-            let alpha = rho / real_dot(&p, &ap);
-            z.par_iter_mut().zip(&p).for_each(|(z, p)| *z += *p * alpha);
-            r.par_iter_mut().zip(&ap).for_each(|(r, ap)| *r -= *ap * alpha);
-            precondition(&r, &mut y);
-            let next = real_dot(&r, &y);
+            let alpha = rho / self.apply(&p, &mut ap);
+            let next = z
+                .par_chunks_mut(SUM_CHUNK)
+                .zip(r.par_chunks_mut(SUM_CHUNK))
+                .zip(p.par_chunks(SUM_CHUNK).zip(ap.par_chunks(SUM_CHUNK)))
+                .zip(self.diagonal.par_chunks(SUM_CHUNK))
+                .map(|(((z, r), (p, ap)), d)| {
+                    for ((z, r), (p, ap)) in z.iter_mut().zip(r.iter_mut()).zip(p.iter().zip(ap)) {
+                        *z += *p * alpha;
+                        *r -= *ap * alpha;
+                    }
+                    preconditioned_dot(r, d)
+                })
+                .collect::<Vec<f64>>()
+                .iter()
+                .sum::<f64>();
             let beta = next / rho;
             rho = next;
-            p.par_iter_mut().zip(&y).for_each(|(p, y)| *p = *y + *p * beta);
+            p.par_iter_mut()
+                .zip(&r)
+                .zip(&self.diagonal)
+                .for_each(|((p, r), d)| *p = *r / *d + *p * beta);
         }
         z
     }
 
-    /// The unit tangent of each welded vertex's line z (its data line where z vanishes).
+    fn field(&self, topo: &Topology) -> Vec<Vec3> {
+        self.lines(topo, &self.solve())
+    }
+
+    /// The unit tangent of each vertex's line z (its data line where z vanishes), in the
+    /// system's numbering.
     pub fn lines(&self, topo: &Topology, z: &[DVec2]) -> Vec<Vec3> {
         (0..z.len())
             .into_par_iter()
-            .map(|v| {
-                let z = if z[v].length() > 1e-12 { z[v] } else { self.data[v] };
-                let (t1, t2) = frame(topo, v);
+            .map(|i| {
+                let z = if z[i].length() > 1e-12 { z[i] } else { self.data[i] };
+                let (t1, t2) = frame(topo, self.vertices[i] as usize);
                 let half = 0.5 * z.to_angle();
                 (t1 * half.cos() as f32 + t2 * half.sin() as f32).normalize()
             })
             .collect()
-    }
-
-    /// The solved field as unit tangents per welded vertex.
-    fn field(&self, topo: &Topology) -> Vec<Vec3> {
-        self.lines(topo, &self.solve(topo))
     }
 }
 
@@ -920,7 +1008,7 @@ mod tests {
             .collect();
         let weight: Vec<f32> = (0..data.len()).map(|v| if rim(v) { 1.0 } else { 0.0 }).collect();
         let system = LineSystem::new(&topo, &data, &weight);
-        let lines = system.lines(&topo, &system.solve(&topo));
+        let lines = system.lines(&topo, &system.solve());
         let worst = lines.iter().map(|t| t.dot(Vec3::Y).abs()).fold(1.0f32, f32::min);
         assert!(worst > 0.999, "a line strays from the axis: |t·axis| = {worst}");
     }
