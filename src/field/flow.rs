@@ -20,8 +20,6 @@
 //! | 3.5M, Jacobi | 11.3 s | 8.79° | 4.59° | 7.7° |
 //! | 3.5M, sparse Cholesky | 47.5 s (one solve), 8 GB | 6.99° | 2.80° | 0 |
 
-use std::collections::HashMap;
-
 use glam::{DVec2, Mat3, Vec2, Vec3};
 use rayon::prelude::*;
 
@@ -185,16 +183,105 @@ pub fn compute(topo: &Topology, mode: FlowMode) -> FlowField {
 /// The curvature field steered by guides: each guide adds its direction as data with a weight
 /// that beats the curvature's where it applies, then the smoothing blends guided and free
 /// regions into one line field.
+///
+/// The line system falls apart into one system per connected piece of the mesh (the head's
+/// parts), each solved to its own tolerance. The pieces a guide steers are solved first; the
+/// others then borrow their neighbours' field (`borrow_across_parts`) and are solved with that
+/// data, so each piece is solved once: on the portrait 0.50 s where two solves of the whole
+/// mesh took 1.0 s.
 pub fn compute_guided(topo: &Topology, mode: FlowMode, guides: &Guides) -> FlowField {
     let terms = DataTerms::new(topo, mode, guides);
-    let mut field = LineSystem::new(topo, &terms.direction, &terms.weight).field(topo);
-    if let Some(parts) = &guides.vertex_parts {
-        let (data, weight) = borrow_across_parts(topo, parts, guides, &field, &terms, mean_edge(topo));
-        field = LineSystem::new(topo, &data, &weight).field(topo);
+    let pieces = Pieces::new(topo);
+    let mut field = vec![Vec3::ZERO; topo.positions.len()];
+    match &guides.vertex_parts {
+        None => pieces.solve(topo, |_| true, (&terms.direction, &terms.weight), &mut field),
+        Some(parts) => {
+            let steered: Vec<bool> = pieces
+                .members
+                .iter()
+                .map(|m| m.iter().any(|&v| guides.steer(parts[v as usize])))
+                .collect();
+            pieces.solve(topo, |c| steered[c], (&terms.direction, &terms.weight), &mut field);
+            let (data, weight) = borrow_across_parts(topo, parts, guides, &field, &terms, mean_edge(topo));
+            let same = |v: usize| {
+                data[v].to_array().map(f32::to_bits) == terms.direction[v].to_array().map(f32::to_bits)
+                    && weight[v].to_bits() == terms.weight[v].to_bits()
+            };
+            let unsolved = |c: usize| !steered[c] || !pieces.members[c].iter().all(|&v| same(v as usize));
+            pieces.solve(topo, unsolved, (&data, &weight), &mut field);
+        }
     }
     let tangent = topo.welded.iter().map(|&w| field[w as usize]).collect();
     let confidence = topo.welded.iter().map(|&w| terms.confidence[w as usize]).collect();
     FlowField { tangent, confidence }
+}
+
+/// The connected pieces of the welded mesh.
+struct Pieces {
+    /// The welded vertices of each piece, ascending; pieces in the order of their first vertex.
+    members: Vec<Vec<u32>>,
+    /// Per welded vertex: its place in its piece's `members`.
+    local: Vec<u32>,
+}
+
+impl Pieces {
+    fn new(topo: &Topology) -> Pieces {
+        let n = topo.positions.len();
+        let mut piece = vec![u32::MAX; n];
+        let mut count = 0;
+        let mut stack = Vec::new();
+        for start in 0..n {
+            if piece[start] != u32::MAX {
+                continue;
+            }
+            piece[start] = count;
+            stack.push(start as u32);
+            while let Some(v) = stack.pop() {
+                for &j in topo.ring(v as usize) {
+                    if piece[j as usize] == u32::MAX {
+                        piece[j as usize] = count;
+                        stack.push(j);
+                    }
+                }
+            }
+            count += 1;
+        }
+        let mut members = vec![Vec::new(); count as usize];
+        let local = piece
+            .iter()
+            .enumerate()
+            .map(|(v, &c)| {
+                let m: &mut Vec<u32> = &mut members[c as usize];
+                m.push(v as u32);
+                (m.len() - 1) as u32
+            })
+            .collect();
+        Pieces { members, local }
+    }
+
+    /// Solves the pieces `which` picks for data lines pulling with their weights (both per
+    /// welded vertex), writing their unit lines into `field`.
+    fn solve(
+        &self,
+        topo: &Topology,
+        which: impl Fn(usize) -> bool + Sync,
+        (data, weight): (&[Vec3], &[f32]),
+        field: &mut [Vec3],
+    ) {
+        let solved: Vec<(usize, Vec<Vec3>)> = (0..self.members.len())
+            .into_par_iter()
+            .filter(|&c| which(c))
+            .map(|c| {
+                let system = LineSystem::over(topo, self.members[c].clone(), &self.local, data, weight);
+                (c, system.lines(topo, &system.solve()))
+            })
+            .collect();
+        for (c, lines) in solved {
+            for (&v, line) in self.members[c].iter().zip(lines) {
+                field[v as usize] = line;
+            }
+        }
+    }
 }
 
 /// What the field follows at each welded vertex, and how strongly: the chosen principal
@@ -224,13 +311,14 @@ impl DataTerms {
         };
         let (direction, weight) = (0..topo.positions.len())
             .into_par_iter()
-            .map(|v| {
+            .map_init(Vec::new, |terms, v| {
                 let nv = topo.normals[v];
-                let mut terms = vec![(dir[v], (confidence[v] / scale).min(CURVATURE_WEIGHT))];
+                terms.clear();
+                terms.push((dir[v], (confidence[v] / scale).min(CURVATURE_WEIGHT)));
                 if let Some(parts) = &guides.vertex_parts {
                     terms.extend(guides.list.iter().filter_map(|g| g.at(topo.positions[v], nv, parts[v])));
                 }
-                line_mean(nv, &terms)
+                line_mean(nv, terms)
             })
             .unzip();
         DataTerms {
@@ -272,40 +360,21 @@ fn borrow_across_parts(
     mean_edge: f32,
 ) -> (Vec<Vec3>, Vec<f32>) {
     let (data, weight) = (&terms.direction, &terms.weight);
-    let all = guides.list.iter().any(|g| g.parts.is_empty());
-    let guided = |p: u32| all || guides.list.iter().any(|g| g.parts.contains(&p));
+    let guided = |p: u32| guides.steer(p);
     let reach = mean_edge * BORROW_REACH_EDGES;
-    let key = |p: Vec3| (p / reach).floor().as_ivec3();
-    let mut grid: HashMap<glam::IVec3, Vec<u32>> = HashMap::new();
-    for (v, p) in topo.positions.iter().enumerate() {
-        if guided(parts[v]) {
-            grid.entry(key(*p)).or_default().push(v as u32);
-        }
-    }
+    let steered: Vec<u32> = (0..topo.positions.len() as u32)
+        .filter(|&v| guided(parts[v as usize]))
+        .collect();
+    let grid = NearestGrid::new(&topo.positions, steered, reach);
     (0..topo.positions.len())
         .into_par_iter()
         .map(|v| {
-            if guided(parts[v]) || grid.is_empty() {
+            if guided(parts[v]) {
                 return (data[v], weight[v]);
             }
-            let p = topo.positions[v];
-            let c = key(p);
-            let mut best = (f32::INFINITY, 0usize);
-            for dz in -1..=1 {
-                for dy in -1..=1 {
-                    for dx in -1..=1 {
-                        for &j in grid
-                            .get(&(c + glam::IVec3::new(dx, dy, dz)))
-                            .map_or(&[][..], |v| &v[..])
-                        {
-                            let d = topo.positions[j as usize].distance(p);
-                            if d < best.0 || (d == best.0 && (j as usize) < best.1) {
-                                best = (d, j as usize);
-                            }
-                        }
-                    }
-                }
-            }
+            let Some(best) = grid.nearest(&topo.positions, topo.positions[v]) else {
+                return (data[v], weight[v]);
+            };
             if best.0 >= reach {
                 return (data[v], weight[v]);
             }
@@ -316,6 +385,136 @@ fn borrow_across_parts(
             )
         })
         .unzip()
+}
+
+/// Points in a dense grid of cells a quarter of `reach` wide, for the nearest point within
+/// `reach`: the search goes ring by ring outward and stops where a ring (or a cell) is farther
+/// than the nearest found. 20 ms for the portrait's borrowing where 27 reach-wide cells searched
+/// whole took 250 ms.
+struct NearestGrid {
+    origin: Vec3,
+    cell: f32,
+    reach: f32,
+    dims: glam::IVec3,
+    /// CSR over the cells (x fastest): the points of cell c are `points[start[c]..start[c + 1]]`,
+    /// ascending.
+    start: Vec<u32>,
+    points: Vec<u32>,
+    /// Per block of 4³ cells (a reach wide): whether it holds a point.
+    occupied: Vec<bool>,
+    blocks: glam::IVec3,
+}
+
+/// Cells per occupancy block side: a block is `reach` wide.
+const NEAREST_BLOCK: i32 = 4;
+
+impl NearestGrid {
+    fn new(positions: &[Vec3], points: Vec<u32>, reach: f32) -> NearestGrid {
+        let (lo, hi) = points.iter().fold((Vec3::MAX, Vec3::MIN), |(lo, hi), &v| {
+            (lo.min(positions[v as usize]), hi.max(positions[v as usize]))
+        });
+        // At most 2^24 cells: a mesh with a tiny part far from a huge one gets coarser cells.
+        let extent = (hi - lo).max(Vec3::ZERO);
+        let cell = (reach / NEAREST_BLOCK as f32)
+            .max(extent.max_element() / 256.0)
+            .max(1e-12);
+        let dims = if points.is_empty() {
+            glam::IVec3::ZERO
+        } else {
+            (extent / cell).floor().as_ivec3() + 1
+        };
+        let index = |c: glam::IVec3| ((c.z * dims.y + c.y) * dims.x + c.x) as usize;
+        let cell_of = |p: Vec3| ((p - lo) / cell).floor().as_ivec3().clamp(glam::IVec3::ZERO, dims - 1);
+        let cells = (dims.x * dims.y * dims.z).max(0) as usize;
+        let mut start = vec![0u32; cells + 1];
+        for &v in &points {
+            start[index(cell_of(positions[v as usize])) + 1] += 1;
+        }
+        for c in 0..cells {
+            start[c + 1] += start[c];
+        }
+        let mut fill = start.clone();
+        let mut sorted = vec![0u32; points.len()];
+        for &v in &points {
+            let c = index(cell_of(positions[v as usize]));
+            sorted[fill[c] as usize] = v;
+            fill[c] += 1;
+        }
+        let blocks = (dims + NEAREST_BLOCK - 1) / NEAREST_BLOCK;
+        let mut occupied = vec![false; (blocks.x * blocks.y * blocks.z).max(0) as usize];
+        for &v in &points {
+            let b = cell_of(positions[v as usize]) / NEAREST_BLOCK;
+            occupied[((b.z * blocks.y + b.y) * blocks.x + b.x) as usize] = true;
+        }
+        NearestGrid {
+            origin: lo,
+            cell,
+            reach: reach.max(cell * NEAREST_BLOCK as f32),
+            dims,
+            start,
+            points: sorted,
+            occupied,
+            blocks,
+        }
+    }
+
+    /// The point nearest to `p` closer than `reach`, ties to the lower index, with its distance.
+    fn nearest(&self, positions: &[Vec3], p: Vec3) -> Option<(f32, usize)> {
+        let c = ((p - self.origin) / self.cell).floor().as_ivec3();
+        // A point within reach lies in one of the 27 blocks round p's.
+        let b = c.div_euclid(glam::IVec3::splat(NEAREST_BLOCK));
+        let near = (-1..=1).any(|dz| {
+            (-1..=1).any(|dy| {
+                (-1..=1).any(|dx| {
+                    let k = b + glam::IVec3::new(dx, dy, dz);
+                    k.cmpge(glam::IVec3::ZERO).all()
+                        && k.cmplt(self.blocks).all()
+                        && self.occupied[((k.z * self.blocks.y + k.y) * self.blocks.x + k.x) as usize]
+                })
+            })
+        });
+        if !near {
+            return None;
+        }
+        let mut best = (f32::INFINITY, usize::MAX);
+        // The bounds below are short of the true ones by this much, for rounding in the cells.
+        let slack = self.cell * 1e-3;
+        for r in 0i32.. {
+            // Cells r rings out lie at least r − 1 cells away.
+            let ring_bound = (r - 1).max(0) as f32 * self.cell - slack;
+            if ring_bound > best.0 || ring_bound >= self.reach {
+                break;
+            }
+            for dz in -r..=r {
+                for dy in -r..=r {
+                    let step = if dz.abs() == r || dy.abs() == r {
+                        1
+                    } else {
+                        2 * r.max(1)
+                    };
+                    for dx in (-r..=r).step_by(step as usize) {
+                        let k = c + glam::IVec3::new(dx, dy, dz);
+                        if k.cmplt(glam::IVec3::ZERO).any() || k.cmpge(self.dims).any() {
+                            continue;
+                        }
+                        let box_lo = self.origin + k.as_vec3() * self.cell;
+                        let gap = (box_lo - p).max(p - box_lo - self.cell).max(Vec3::ZERO).length() - slack;
+                        if gap > best.0 || gap >= self.reach {
+                            continue;
+                        }
+                        let cell = ((k.z * self.dims.y + k.y) * self.dims.x + k.x) as usize;
+                        for &j in &self.points[self.start[cell] as usize..self.start[cell + 1] as usize] {
+                            let d = positions[j as usize].distance(p);
+                            if d < best.0 || (d == best.0 && (j as usize) < best.1) {
+                                best = (d, j as usize);
+                            }
+                        }
+                    }
+                }
+            }
+        }
+        (best.0 < self.reach).then_some(best)
+    }
 }
 
 /// Weight of a confident curvature direction in the smoothing (relative to one neighbour).
@@ -366,9 +565,12 @@ pub struct FeaturePoints {
     cell: f32,
     /// Sorted (cell key, point index) pairs.
     index: Vec<([i32; 3], u32)>,
+    /// The least and greatest cell key on each axis.
+    keys: (glam::IVec3, glam::IVec3),
 }
 
 impl FeaturePoints {
+    /// The points of a feature, gridded for queries within `reach` of them.
     pub fn new(points: Vec<Vec3>, reach: f32) -> FeaturePoints {
         let cell = reach.max(1e-9);
         let mut index: Vec<([i32; 3], u32)> = points
@@ -377,12 +579,28 @@ impl FeaturePoints {
             .map(|(i, p)| ((*p / cell).floor().as_ivec3().to_array(), i as u32))
             .collect();
         index.sort_unstable();
-        FeaturePoints { points, cell, index }
+        let keys = index
+            .iter()
+            .fold((glam::IVec3::MAX, glam::IVec3::MIN), |(lo, hi), (k, _)| {
+                let k = glam::IVec3::from_array(*k);
+                (lo.min(k), hi.max(k))
+            });
+        FeaturePoints {
+            points,
+            cell,
+            index,
+            keys,
+        }
     }
 
     /// The nearest feature point within one cell's reach, if any.
     fn nearest(&self, p: Vec3) -> Option<Vec3> {
         let c = (p / self.cell).floor().as_ivec3();
+        // Most of a part lies more than a cell from the feature's cells: no search there (on
+        // the portrait, 200k of the 27-cell searches round the eyes).
+        if c.cmplt(self.keys.0 - 1).any() || c.cmpgt(self.keys.1 + 1).any() {
+            return None;
+        }
         let mut best: Option<(f32, Vec3)> = None;
         for dz in -1..=1 {
             for dy in -1..=1 {
@@ -426,6 +644,11 @@ pub struct Guides {
 }
 
 impl Guides {
+    /// Whether some guide applies to part `part`.
+    fn steer(&self, part: u32) -> bool {
+        self.list.iter().any(|g| g.parts.is_empty() || g.parts.contains(&part))
+    }
+
     pub fn new(list: Vec<Guide>, surface: &Surface, topo: &Topology) -> Guides {
         if list.is_empty() {
             return Guides::default();
@@ -785,10 +1008,6 @@ impl LineSystem {
                 .for_each(|((p, r), d)| *p = *r / *d + *p * beta);
         }
         z
-    }
-
-    fn field(&self, topo: &Topology) -> Vec<Vec3> {
-        self.lines(topo, &self.solve())
     }
 
     /// The unit tangent of each vertex's line z (its data line where z vanishes), in the
