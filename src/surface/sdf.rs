@@ -457,7 +457,13 @@ pub fn polygonise(sdf: &(dyn Fn(Vec3) -> f32 + Sync), min: Vec3, max: Vec3, cell
         let b = block_of(bi);
         for (k, v) in vals.iter_mut().enumerate() {
             let (x, y, z) = (k % BLOCK, (k / BLOCK) % BLOCK, k / (BLOCK * BLOCK));
-            *v = value_at([b[0] * BLOCK + x, b[1] * BLOCK + y, b[2] * BLOCK + z]);
+            let i = [b[0] * BLOCK + x, b[1] * BLOCK + y, b[2] * BLOCK + z];
+            // Off its low faces a point of a far block lies in no other block: it takes the
+            // block's value without the search.
+            *v = match states[bi] {
+                BlockState::Far(d) if x > 0 && y > 0 && z > 0 && !grid.on_boundary(i) => d,
+                _ => value_at(i),
+            };
         }
     });
     let read = |i: [usize; 3]| -> f32 {
@@ -478,7 +484,7 @@ pub fn polygonise(sdf: &(dyn Fn(Vec3) -> f32 + Sync), min: Vec3, max: Vec3, cell
             }
             let b = block_of(bi);
             let base = [b[0] * BLOCK, b[1] * BLOCK, b[2] * BLOCK];
-            let mut vals = vec![0f32; BP * BP * BP];
+            let mut vals = [0f32; BP * BP * BP];
             for z in 0..BP {
                 for y in 0..BP {
                     for x in 0..BP {
@@ -487,6 +493,11 @@ pub fn polygonise(sdf: &(dyn Fn(Vec3) -> f32 + Sync), min: Vec3, max: Vec3, cell
                 }
             }
             let mut out = BlockOut::default();
+            // Most blocks next to the surface do not reach it.
+            let inside = vals.iter().filter(|v| **v < 0.0).count();
+            if inside == 0 || inside == vals.len() {
+                return out;
+            }
             for z in 0..BLOCK {
                 for y in 0..BLOCK {
                     for x in 0..BLOCK {
