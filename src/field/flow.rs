@@ -20,11 +20,10 @@
 //! | 3.5M, Jacobi | 11.3 s | 8.79° | 4.59° | 7.7° |
 //! | 3.5M, sparse Cholesky | 47.5 s (one solve), 8 GB | 6.99° | 2.80° | 0 |
 
-use std::collections::HashMap;
-
 use glam::{DVec2, Mat3, Vec2, Vec3};
 use rayon::prelude::*;
 
+use crate::noise::smoothstep;
 use crate::surface::geometry::Surface;
 /// Which principal direction a field follows: the scene file's `flow` vocabulary.
 pub use crate::vocab::FlowMode;
@@ -44,23 +43,40 @@ pub struct Topology {
 }
 
 impl Topology {
+    /// Welds `surface` by position bits (welded vertices numbered in order of first
+    /// occurrence) and gathers each welded vertex's sorted one-ring.
     pub fn new(surface: &Surface) -> Topology {
-        let mut index: HashMap<[u32; 3], u32> = HashMap::with_capacity(surface.positions.len());
-        let mut positions = Vec::new();
-        let welded: Vec<u32> = surface
+        // Sorting (position bits, index) pairs groups each position's vertices, its first
+        // vertex leading: 15 ms on the head's 264k vertices where a hash map took 90.
+        let mut keyed: Vec<([u32; 3], u32)> = surface
             .positions
-            .iter()
-            .map(|p| {
-                *index.entry(p.to_array().map(f32::to_bits)).or_insert_with(|| {
-                    positions.push(*p);
-                    (positions.len() - 1) as u32
-                })
-            })
+            .par_iter()
+            .enumerate()
+            .map(|(i, p)| (p.to_array().map(f32::to_bits), i as u32))
             .collect();
+        keyed.par_sort_unstable();
+        let mut first = vec![0u32; surface.positions.len()];
+        for (k, &(key, i)) in keyed.iter().enumerate() {
+            first[i as usize] = if k > 0 && keyed[k - 1].0 == key {
+                first[keyed[k - 1].1 as usize]
+            } else {
+                i
+            };
+        }
+        let mut positions = Vec::new();
+        let mut welded = vec![0u32; first.len()];
+        for v in 0..first.len() {
+            welded[v] = if first[v] as usize == v {
+                positions.push(surface.positions[v]);
+                (positions.len() - 1) as u32
+            } else {
+                welded[first[v] as usize]
+            };
+        }
         let n = positions.len();
         let mut normals = vec![Vec3::ZERO; n];
-        let mut edges: Vec<(u32, u32)> = Vec::with_capacity(surface.triangles.len() * 6);
         let mut triangles = Vec::with_capacity(surface.triangles.len());
+        let mut degree = vec![0u32; n + 1];
         for t in &surface.triangles {
             let w = t.map(|i| welded[i as usize]);
             if w[0] != w[1] && w[1] != w[2] && w[0] != w[2] {
@@ -72,21 +88,44 @@ impl Topology {
                 normals[w[k] as usize] += f;
                 let (i, j) = (w[k], w[(k + 1) % 3]);
                 if i != j {
-                    edges.push((i, j));
-                    edges.push((j, i));
+                    degree[i as usize + 1] += 1;
+                    degree[j as usize + 1] += 1;
                 }
             }
         }
-        edges.sort_unstable();
-        edges.dedup();
-        let mut offsets = vec![0u32; n + 1];
-        for &(i, _) in &edges {
-            offsets[i as usize + 1] += 1;
-        }
+        // Each vertex's edges in a row of its own, then each row sorted and deduplicated: the
+        // sort of all 3.2M directed edges at once took 120 ms.
         for v in 0..n {
-            offsets[v + 1] += offsets[v];
+            degree[v + 1] += degree[v];
         }
-        let neighbours = edges.into_iter().map(|(_, j)| j).collect();
+        let mut fill = degree.clone();
+        let mut rows = vec![0u32; degree[n] as usize];
+        for t in &surface.triangles {
+            let w = t.map(|i| welded[i as usize]);
+            for k in 0..3 {
+                let (i, j) = (w[k], w[(k + 1) % 3]);
+                if i != j {
+                    rows[fill[i as usize] as usize] = j;
+                    fill[i as usize] += 1;
+                    rows[fill[j as usize] as usize] = i;
+                    fill[j as usize] += 1;
+                }
+            }
+        }
+        let mut offsets = vec![0u32; n + 1];
+        let mut neighbours = Vec::with_capacity(rows.len() / 2);
+        for v in 0..n {
+            let row = &mut rows[degree[v] as usize..degree[v + 1] as usize];
+            row.sort_unstable();
+            let mut last = None;
+            for &j in row.iter() {
+                if last != Some(j) {
+                    neighbours.push(j);
+                    last = Some(j);
+                }
+            }
+            offsets[v + 1] = neighbours.len() as u32;
+        }
         let normals = normals
             .into_iter()
             .map(|v| v.try_normalize().unwrap_or(Vec3::Y))
@@ -101,6 +140,7 @@ impl Topology {
         }
     }
 
+    /// The one-ring of welded vertex `v`, ascending.
     pub fn ring(&self, v: usize) -> &[u32] {
         &self.neighbours[self.offsets[v] as usize..self.offsets[v + 1] as usize]
     }
@@ -126,16 +166,105 @@ pub fn compute(topo: &Topology, mode: FlowMode) -> FlowField {
 /// The curvature field steered by guides: each guide adds its direction as data with a weight
 /// that beats the curvature's where it applies, then the smoothing blends guided and free
 /// regions into one line field.
+///
+/// The line system falls apart into one system per connected piece of the mesh (the head's
+/// parts), each solved to its own tolerance. The pieces a guide steers are solved first; the
+/// others then borrow their neighbours' field (`borrow_across_parts`) and are solved with that
+/// data, so each piece is solved once: on the portrait 0.50 s where two solves of the whole
+/// mesh took 1.0 s.
 pub fn compute_guided(topo: &Topology, mode: FlowMode, guides: &Guides) -> FlowField {
     let terms = DataTerms::new(topo, mode, guides);
-    let mut field = LineSystem::new(topo, &terms.direction, &terms.weight).field(topo);
-    if let Some(parts) = &guides.vertex_parts {
-        let (data, weight) = borrow_across_parts(topo, parts, guides, &field, &terms, mean_edge(topo));
-        field = LineSystem::new(topo, &data, &weight).field(topo);
+    let pieces = Pieces::new(topo);
+    let mut field = vec![Vec3::ZERO; topo.positions.len()];
+    match &guides.vertex_parts {
+        None => pieces.solve(topo, |_| true, (&terms.direction, &terms.weight), &mut field),
+        Some(parts) => {
+            let steered: Vec<bool> = pieces
+                .members
+                .iter()
+                .map(|m| m.iter().any(|&v| guides.steer(parts[v as usize])))
+                .collect();
+            pieces.solve(topo, |c| steered[c], (&terms.direction, &terms.weight), &mut field);
+            let (data, weight) = borrow_across_parts(topo, parts, guides, &field, &terms, mean_edge(topo));
+            let same = |v: usize| {
+                data[v].to_array().map(f32::to_bits) == terms.direction[v].to_array().map(f32::to_bits)
+                    && weight[v].to_bits() == terms.weight[v].to_bits()
+            };
+            let unsolved = |c: usize| !steered[c] || !pieces.members[c].iter().all(|&v| same(v as usize));
+            pieces.solve(topo, unsolved, (&data, &weight), &mut field);
+        }
     }
     let tangent = topo.welded.iter().map(|&w| field[w as usize]).collect();
     let confidence = topo.welded.iter().map(|&w| terms.confidence[w as usize]).collect();
     FlowField { tangent, confidence }
+}
+
+/// The connected pieces of the welded mesh.
+struct Pieces {
+    /// The welded vertices of each piece, ascending; pieces in the order of their first vertex.
+    members: Vec<Vec<u32>>,
+    /// Per welded vertex: its place in its piece's `members`.
+    local: Vec<u32>,
+}
+
+impl Pieces {
+    fn new(topo: &Topology) -> Pieces {
+        let n = topo.positions.len();
+        let mut piece = vec![u32::MAX; n];
+        let mut count = 0;
+        let mut stack = Vec::new();
+        for start in 0..n {
+            if piece[start] != u32::MAX {
+                continue;
+            }
+            piece[start] = count;
+            stack.push(start as u32);
+            while let Some(v) = stack.pop() {
+                for &j in topo.ring(v as usize) {
+                    if piece[j as usize] == u32::MAX {
+                        piece[j as usize] = count;
+                        stack.push(j);
+                    }
+                }
+            }
+            count += 1;
+        }
+        let mut members = vec![Vec::new(); count as usize];
+        let local = piece
+            .iter()
+            .enumerate()
+            .map(|(v, &c)| {
+                let m: &mut Vec<u32> = &mut members[c as usize];
+                m.push(v as u32);
+                (m.len() - 1) as u32
+            })
+            .collect();
+        Pieces { members, local }
+    }
+
+    /// Solves the pieces `which` picks for data lines pulling with their weights (both per
+    /// welded vertex), writing their unit lines into `field`.
+    fn solve(
+        &self,
+        topo: &Topology,
+        which: impl Fn(usize) -> bool + Sync,
+        (data, weight): (&[Vec3], &[f32]),
+        field: &mut [Vec3],
+    ) {
+        let solved: Vec<(usize, Vec<Vec3>)> = (0..self.members.len())
+            .into_par_iter()
+            .filter(|&c| which(c))
+            .map(|c| {
+                let system = LineSystem::over(topo, self.members[c].clone(), &self.local, data, weight);
+                (c, system.lines(topo, &system.solve()))
+            })
+            .collect();
+        for (c, lines) in solved {
+            for (&v, line) in self.members[c].iter().zip(lines) {
+                field[v as usize] = line;
+            }
+        }
+    }
 }
 
 /// What the field follows at each welded vertex, and how strongly: the chosen principal
@@ -165,13 +294,14 @@ impl DataTerms {
         };
         let (direction, weight) = (0..topo.positions.len())
             .into_par_iter()
-            .map(|v| {
+            .map_init(Vec::new, |terms, v| {
                 let nv = topo.normals[v];
-                let mut terms = vec![(dir[v], (confidence[v] / scale).min(CURVATURE_WEIGHT))];
+                terms.clear();
+                terms.push((dir[v], (confidence[v] / scale).min(CURVATURE_WEIGHT)));
                 if let Some(parts) = &guides.vertex_parts {
                     terms.extend(guides.list.iter().filter_map(|g| g.at(topo.positions[v], nv, parts[v])));
                 }
-                line_mean(nv, &terms)
+                line_mean(nv, terms)
             })
             .unzip();
         DataTerms {
@@ -213,40 +343,21 @@ fn borrow_across_parts(
     mean_edge: f32,
 ) -> (Vec<Vec3>, Vec<f32>) {
     let (data, weight) = (&terms.direction, &terms.weight);
-    let all = guides.list.iter().any(|g| g.parts.is_empty());
-    let guided = |p: u32| all || guides.list.iter().any(|g| g.parts.contains(&p));
+    let guided = |p: u32| guides.steer(p);
     let reach = mean_edge * BORROW_REACH_EDGES;
-    let key = |p: Vec3| (p / reach).floor().as_ivec3();
-    let mut grid: HashMap<glam::IVec3, Vec<u32>> = HashMap::new();
-    for (v, p) in topo.positions.iter().enumerate() {
-        if guided(parts[v]) {
-            grid.entry(key(*p)).or_default().push(v as u32);
-        }
-    }
+    let steered: Vec<u32> = (0..topo.positions.len() as u32)
+        .filter(|&v| guided(parts[v as usize]))
+        .collect();
+    let grid = NearestGrid::new(&topo.positions, steered, reach);
     (0..topo.positions.len())
         .into_par_iter()
         .map(|v| {
-            if guided(parts[v]) || grid.is_empty() {
+            if guided(parts[v]) {
                 return (data[v], weight[v]);
             }
-            let p = topo.positions[v];
-            let c = key(p);
-            let mut best = (f32::INFINITY, 0usize);
-            for dz in -1..=1 {
-                for dy in -1..=1 {
-                    for dx in -1..=1 {
-                        for &j in grid
-                            .get(&(c + glam::IVec3::new(dx, dy, dz)))
-                            .map_or(&[][..], |v| &v[..])
-                        {
-                            let d = topo.positions[j as usize].distance(p);
-                            if d < best.0 || (d == best.0 && (j as usize) < best.1) {
-                                best = (d, j as usize);
-                            }
-                        }
-                    }
-                }
-            }
+            let Some(best) = grid.nearest(&topo.positions, topo.positions[v]) else {
+                return (data[v], weight[v]);
+            };
             if best.0 >= reach {
                 return (data[v], weight[v]);
             }
@@ -257,6 +368,136 @@ fn borrow_across_parts(
             )
         })
         .unzip()
+}
+
+/// Points in a dense grid of cells a quarter of `reach` wide, for the nearest point within
+/// `reach`: the search goes ring by ring outward and stops where a ring (or a cell) is farther
+/// than the nearest found. 20 ms for the portrait's borrowing where 27 reach-wide cells searched
+/// whole took 250 ms.
+struct NearestGrid {
+    origin: Vec3,
+    cell: f32,
+    reach: f32,
+    dims: glam::IVec3,
+    /// CSR over the cells (x fastest): the points of cell c are `points[start[c]..start[c + 1]]`,
+    /// ascending.
+    start: Vec<u32>,
+    points: Vec<u32>,
+    /// Per block of 4³ cells (a reach wide): whether it holds a point.
+    occupied: Vec<bool>,
+    blocks: glam::IVec3,
+}
+
+/// Cells per occupancy block side: a block is `reach` wide.
+const NEAREST_BLOCK: i32 = 4;
+
+impl NearestGrid {
+    fn new(positions: &[Vec3], points: Vec<u32>, reach: f32) -> NearestGrid {
+        let (lo, hi) = points.iter().fold((Vec3::MAX, Vec3::MIN), |(lo, hi), &v| {
+            (lo.min(positions[v as usize]), hi.max(positions[v as usize]))
+        });
+        // At most 2^24 cells: a mesh with a tiny part far from a huge one gets coarser cells.
+        let extent = (hi - lo).max(Vec3::ZERO);
+        let cell = (reach / NEAREST_BLOCK as f32)
+            .max(extent.max_element() / 256.0)
+            .max(1e-12);
+        let dims = if points.is_empty() {
+            glam::IVec3::ZERO
+        } else {
+            (extent / cell).floor().as_ivec3() + 1
+        };
+        let index = |c: glam::IVec3| ((c.z * dims.y + c.y) * dims.x + c.x) as usize;
+        let cell_of = |p: Vec3| ((p - lo) / cell).floor().as_ivec3().clamp(glam::IVec3::ZERO, dims - 1);
+        let cells = (dims.x * dims.y * dims.z).max(0) as usize;
+        let mut start = vec![0u32; cells + 1];
+        for &v in &points {
+            start[index(cell_of(positions[v as usize])) + 1] += 1;
+        }
+        for c in 0..cells {
+            start[c + 1] += start[c];
+        }
+        let mut fill = start.clone();
+        let mut sorted = vec![0u32; points.len()];
+        for &v in &points {
+            let c = index(cell_of(positions[v as usize]));
+            sorted[fill[c] as usize] = v;
+            fill[c] += 1;
+        }
+        let blocks = (dims + NEAREST_BLOCK - 1) / NEAREST_BLOCK;
+        let mut occupied = vec![false; (blocks.x * blocks.y * blocks.z).max(0) as usize];
+        for &v in &points {
+            let b = cell_of(positions[v as usize]) / NEAREST_BLOCK;
+            occupied[((b.z * blocks.y + b.y) * blocks.x + b.x) as usize] = true;
+        }
+        NearestGrid {
+            origin: lo,
+            cell,
+            reach: reach.max(cell * NEAREST_BLOCK as f32),
+            dims,
+            start,
+            points: sorted,
+            occupied,
+            blocks,
+        }
+    }
+
+    /// The point nearest to `p` closer than `reach`, ties to the lower index, with its distance.
+    fn nearest(&self, positions: &[Vec3], p: Vec3) -> Option<(f32, usize)> {
+        let c = ((p - self.origin) / self.cell).floor().as_ivec3();
+        // A point within reach lies in one of the 27 blocks round p's.
+        let b = c.div_euclid(glam::IVec3::splat(NEAREST_BLOCK));
+        let near = (-1..=1).any(|dz| {
+            (-1..=1).any(|dy| {
+                (-1..=1).any(|dx| {
+                    let k = b + glam::IVec3::new(dx, dy, dz);
+                    k.cmpge(glam::IVec3::ZERO).all()
+                        && k.cmplt(self.blocks).all()
+                        && self.occupied[((k.z * self.blocks.y + k.y) * self.blocks.x + k.x) as usize]
+                })
+            })
+        });
+        if !near {
+            return None;
+        }
+        let mut best = (f32::INFINITY, usize::MAX);
+        // The bounds below are short of the true ones by this much, for rounding in the cells.
+        let slack = self.cell * 1e-3;
+        for r in 0i32.. {
+            // Cells r rings out lie at least r − 1 cells away.
+            let ring_bound = (r - 1).max(0) as f32 * self.cell - slack;
+            if ring_bound > best.0 || ring_bound >= self.reach {
+                break;
+            }
+            for dz in -r..=r {
+                for dy in -r..=r {
+                    let step = if dz.abs() == r || dy.abs() == r {
+                        1
+                    } else {
+                        2 * r.max(1)
+                    };
+                    for dx in (-r..=r).step_by(step as usize) {
+                        let k = c + glam::IVec3::new(dx, dy, dz);
+                        if k.cmplt(glam::IVec3::ZERO).any() || k.cmpge(self.dims).any() {
+                            continue;
+                        }
+                        let box_lo = self.origin + k.as_vec3() * self.cell;
+                        let gap = (box_lo - p).max(p - box_lo - self.cell).max(Vec3::ZERO).length() - slack;
+                        if gap > best.0 || gap >= self.reach {
+                            continue;
+                        }
+                        let cell = ((k.z * self.dims.y + k.y) * self.dims.x + k.x) as usize;
+                        for &j in &self.points[self.start[cell] as usize..self.start[cell + 1] as usize] {
+                            let d = positions[j as usize].distance(p);
+                            if d < best.0 || (d == best.0 && (j as usize) < best.1) {
+                                best = (d, j as usize);
+                            }
+                        }
+                    }
+                }
+            }
+        }
+        (best.0 < self.reach).then_some(best)
+    }
 }
 
 /// Weight of a confident curvature direction in the smoothing (relative to one neighbour).
@@ -307,9 +548,12 @@ pub struct FeaturePoints {
     cell: f32,
     /// Sorted (cell key, point index) pairs.
     index: Vec<([i32; 3], u32)>,
+    /// The least and greatest cell key on each axis.
+    keys: (glam::IVec3, glam::IVec3),
 }
 
 impl FeaturePoints {
+    /// The points of a feature, gridded for queries within `reach` of them.
     pub fn new(points: Vec<Vec3>, reach: f32) -> FeaturePoints {
         let cell = reach.max(1e-9);
         let mut index: Vec<([i32; 3], u32)> = points
@@ -318,12 +562,28 @@ impl FeaturePoints {
             .map(|(i, p)| ((*p / cell).floor().as_ivec3().to_array(), i as u32))
             .collect();
         index.sort_unstable();
-        FeaturePoints { points, cell, index }
+        let keys = index
+            .iter()
+            .fold((glam::IVec3::MAX, glam::IVec3::MIN), |(lo, hi), (k, _)| {
+                let k = glam::IVec3::from_array(*k);
+                (lo.min(k), hi.max(k))
+            });
+        FeaturePoints {
+            points,
+            cell,
+            index,
+            keys,
+        }
     }
 
     /// The nearest feature point within one cell's reach, if any.
     fn nearest(&self, p: Vec3) -> Option<Vec3> {
         let c = (p / self.cell).floor().as_ivec3();
+        // Most of a part lies more than a cell from the feature's cells: no search there (on
+        // the portrait, 200k of the 27-cell searches round the eyes).
+        if c.cmplt(self.keys.0 - 1).any() || c.cmpgt(self.keys.1 + 1).any() {
+            return None;
+        }
         let mut best: Option<(f32, Vec3)> = None;
         for dz in -1..=1 {
             for dy in -1..=1 {
@@ -367,6 +627,11 @@ pub struct Guides {
 }
 
 impl Guides {
+    /// Whether some guide applies to part `part`.
+    fn steer(&self, part: u32) -> bool {
+        self.list.iter().any(|g| g.parts.is_empty() || g.parts.contains(&part))
+    }
+
     pub fn new(list: Vec<Guide>, surface: &Surface, topo: &Topology) -> Guides {
         if list.is_empty() {
             return Guides::default();
@@ -414,8 +679,7 @@ impl Guide {
         let fade = if distance <= self.radius {
             1.0
         } else if self.falloff > 0.0 {
-            let t = ((distance - self.radius) / self.falloff).clamp(0.0, 1.0);
-            1.0 - t * t * (3.0 - 2.0 * t)
+            1.0 - smoothstep(0.0, 1.0, (distance - self.radius) / self.falloff)
         } else {
             0.0
         };
@@ -550,15 +814,23 @@ fn principal(n: Vec3, m: Mat3, mode: FlowMode, mean_edge: f32) -> (Vec3, f32) {
 /// doubled) and q_v is the data line. L + W is Hermitian, and positive definite where data pulls.
 /// Where lines disagree the minimiser shrinks |z|, so uncertain vertices pull their neighbours less.
 pub struct LineSystem {
-    /// Per welded vertex: the diagonal of L + W, its valence plus its data weight (plus 1e-9,
+    /// The welded vertices the system is over, ascending: the whole mesh, or some of its
+    /// connected components. Vertex `i` of the system is welded vertex `vertices[i]`.
+    pub vertices: Vec<u32>,
+    /// The one-rings in the system's numbering (CSR, as `Topology::offsets` and `neighbours`;
+    /// over the whole mesh, those very arrays).
+    pub offsets: Vec<u32>,
+    /// See `offsets`.
+    pub neighbours: Vec<u32>,
+    /// Per vertex: the diagonal of L + W, its valence plus its data weight (plus 1e-9,
     /// which keeps a part without any data definite).
     pub diagonal: Vec<f64>,
-    /// Per entry k of `Topology::neighbours`, of vertex v and neighbour j: r_vj as (re, im); the
+    /// Per entry k of `neighbours`, of vertex v and neighbour j: r_vj as (re, im); the
     /// matrix holds −r_vj there.
     pub transport: Vec<DVec2>,
-    /// W q per welded vertex.
+    /// W q per vertex.
     pub target: Vec<DVec2>,
-    /// q per welded vertex, where the descent starts.
+    /// q per vertex, where the descent starts.
     data: Vec<DVec2>,
 }
 
@@ -590,46 +862,61 @@ fn doubled(u: DVec2) -> DVec2 {
     complex_mul(u, u)
 }
 
-/// Σ re(conj(a) b), summed in fixed chunks.
-fn real_dot(a: &[DVec2], b: &[DVec2]) -> f64 {
-    let partial: Vec<f64> = a
-        .par_chunks(SUM_CHUNK)
-        .zip(b.par_chunks(SUM_CHUNK))
-        .map(|(a, b)| a.iter().zip(b).map(|(x, y)| x.dot(*y)).sum::<f64>())
-        .collect();
-    partial.iter().sum()
-}
-
 impl LineSystem {
-    /// The system for data lines `data` (unit tangents per welded vertex) pulling with `weight`.
+    /// The system over the whole mesh for data lines `data` (unit tangents per welded vertex)
+    /// pulling with `weight`.
     pub fn new(topo: &Topology, data: &[Vec3], weight: &[f32]) -> LineSystem {
-        let n = topo.positions.len();
-        let frames: Vec<(Vec3, Vec3)> = (0..n).into_par_iter().map(|v| frame(topo, v)).collect();
-        let transport = (0..n)
+        let all: Vec<u32> = (0..topo.positions.len() as u32).collect();
+        LineSystem::over(topo, all.clone(), &all, data, weight)
+    }
+
+    /// The system over `vertices` (ascending, closed under the one-rings), where `local[v]` is
+    /// welded vertex v's place in `vertices`; `data` and `weight` are per welded vertex.
+    fn over(topo: &Topology, vertices: Vec<u32>, local: &[u32], data: &[Vec3], weight: &[f32]) -> LineSystem {
+        let frames: Vec<(Vec3, Vec3)> = vertices.par_iter().map(|&v| frame(topo, v as usize)).collect();
+        let mut offsets = Vec::with_capacity(vertices.len() + 1);
+        offsets.push(0u32);
+        for &v in &vertices {
+            offsets.push(offsets[offsets.len() - 1] + topo.ring(v as usize).len() as u32);
+        }
+        let neighbours: Vec<u32> = vertices
+            .iter()
+            .flat_map(|&v| topo.ring(v as usize).iter().map(|&j| local[j as usize]))
+            .collect();
+        let transport = (0..vertices.len())
             .into_par_iter()
-            .flat_map_iter(|v| {
-                let p = topo.positions[v];
-                let frames = &frames;
-                topo.ring(v).iter().map(move |&j| {
-                    let edge = topo.positions[j as usize] - p;
+            .flat_map_iter(|i| {
+                let p = topo.positions[vertices[i] as usize];
+                let (frames, neighbours, vertices) = (&frames, &neighbours, &vertices);
+                (offsets[i]..offsets[i + 1]).map(move |k| {
+                    let j = neighbours[k as usize] as usize;
+                    let edge = topo.positions[vertices[j] as usize] - p;
                     // e^{i(α_v − α_j)}: the edge's angle in v's frame less its angle in j's.
                     let turn = complex_mul(
-                        unit_in(frames[v], edge),
-                        unit_in(frames[j as usize], edge) * DVec2::new(1.0, -1.0),
+                        unit_in(frames[i], edge),
+                        unit_in(frames[j], edge) * DVec2::new(1.0, -1.0),
                     );
                     doubled(turn)
                 })
             })
             .collect();
-        let diagonal = (0..n)
-            .map(|v| topo.ring(v).len() as f64 + weight[v] as f64 + 1e-9)
+        let diagonal = vertices
+            .iter()
+            .map(|&v| topo.ring(v as usize).len() as f64 + weight[v as usize] as f64 + 1e-9)
             .collect();
-        let data: Vec<DVec2> = (0..n)
+        let data: Vec<DVec2> = (0..vertices.len())
             .into_par_iter()
-            .map(|v| doubled(unit_in(frames[v], data[v])))
+            .map(|i| doubled(unit_in(frames[i], data[vertices[i] as usize])))
             .collect();
-        let target = data.iter().zip(weight).map(|(q, &w)| *q * w as f64).collect();
+        let target = data
+            .iter()
+            .zip(&vertices)
+            .map(|(q, &v)| *q * weight[v as usize] as f64)
+            .collect();
         LineSystem {
+            vertices,
+            offsets,
+            neighbours,
             diagonal,
             transport,
             target,
@@ -637,67 +924,87 @@ impl LineSystem {
         }
     }
 
-    /// out = (L + W) x.
-    fn apply(&self, topo: &Topology, x: &[DVec2], out: &mut [DVec2]) {
-        out.par_iter_mut().enumerate().for_each(|(v, out)| {
-            let entries = topo.offsets[v] as usize..topo.offsets[v + 1] as usize;
-            *out = entries.fold(x[v] * self.diagonal[v], |sum, k| {
-                sum - complex_mul(self.transport[k], x[topo.neighbours[k] as usize])
-            });
-        });
+    /// `out = (L + W) x`, and Σ re(conj(x) out), summed in fixed chunks.
+    fn apply(&self, x: &[DVec2], out: &mut [DVec2]) -> f64 {
+        let partial: Vec<f64> = out
+            .par_chunks_mut(SUM_CHUNK)
+            .zip(x.par_chunks(SUM_CHUNK))
+            .enumerate()
+            .map(|(c, (out, xs))| {
+                for (i, out) in out.iter_mut().enumerate() {
+                    let v = c * SUM_CHUNK + i;
+                    let entries = self.offsets[v] as usize..self.offsets[v + 1] as usize;
+                    *out = entries.fold(x[v] * self.diagonal[v], |sum, k| {
+                        sum - complex_mul(self.transport[k], x[self.neighbours[k] as usize])
+                    });
+                }
+                xs.iter().zip(out.iter()).map(|(x, y)| x.dot(*y)).sum::<f64>()
+            })
+            .collect();
+        partial.iter().sum()
     }
 
-    /// The minimiser z by conjugate gradients from the data, preconditioned by the diagonal.
-    pub fn solve(&self, topo: &Topology) -> Vec<DVec2> {
+    /// The minimiser z by conjugate gradients from the data, preconditioned by the diagonal,
+    /// in the system's numbering. Each round makes three passes over the vectors: the product
+    /// with its dot, the steps of z and r with the next dot, and the new direction.
+    pub fn solve(&self) -> Vec<DVec2> {
         let n = self.data.len();
         let mut z = self.data.clone();
         let mut ap = vec![DVec2::ZERO; n];
-        self.apply(topo, &z, &mut ap);
+        self.apply(&z, &mut ap);
         let mut r: Vec<DVec2> = self.target.iter().zip(&ap).map(|(b, a)| *b - *a).collect();
-        let mut y = vec![DVec2::ZERO; n];
-        let precondition = |r: &[DVec2], y: &mut [DVec2]| {
-            y.par_iter_mut()
-                .zip(r)
-                .zip(&self.diagonal)
-                .for_each(|((y, r), d)| *y = *r / *d)
-        };
-        precondition(&r, &mut y);
-        let mut p = y.clone();
-        let mut rho = real_dot(&r, &y);
+        let mut p: Vec<DVec2> = r.iter().zip(&self.diagonal).map(|(r, d)| *r / *d).collect();
+        let preconditioned_dot = |r: &[DVec2], d: &[f64]| r.iter().zip(d).map(|(r, d)| r.dot(*r / *d)).sum::<f64>();
+        let mut rho = r
+            .par_chunks(SUM_CHUNK)
+            .zip(self.diagonal.par_chunks(SUM_CHUNK))
+            .map(|(r, d)| preconditioned_dot(r, d))
+            .collect::<Vec<f64>>()
+            .iter()
+            .sum::<f64>();
         let stop = rho * GRADIENT_TOLERANCE * GRADIENT_TOLERANCE;
         for _ in 0..GRADIENT_ROUNDS {
             if rho <= stop || rho <= 0.0 {
                 break;
             }
-            self.apply(topo, &p, &mut ap);
-            let alpha = rho / real_dot(&p, &ap);
-            z.par_iter_mut().zip(&p).for_each(|(z, p)| *z += *p * alpha);
-            r.par_iter_mut().zip(&ap).for_each(|(r, ap)| *r -= *ap * alpha);
-            precondition(&r, &mut y);
-            let next = real_dot(&r, &y);
+            let alpha = rho / self.apply(&p, &mut ap);
+            let next = z
+                .par_chunks_mut(SUM_CHUNK)
+                .zip(r.par_chunks_mut(SUM_CHUNK))
+                .zip(p.par_chunks(SUM_CHUNK).zip(ap.par_chunks(SUM_CHUNK)))
+                .zip(self.diagonal.par_chunks(SUM_CHUNK))
+                .map(|(((z, r), (p, ap)), d)| {
+                    for ((z, r), (p, ap)) in z.iter_mut().zip(r.iter_mut()).zip(p.iter().zip(ap)) {
+                        *z += *p * alpha;
+                        *r -= *ap * alpha;
+                    }
+                    preconditioned_dot(r, d)
+                })
+                .collect::<Vec<f64>>()
+                .iter()
+                .sum::<f64>();
             let beta = next / rho;
             rho = next;
-            p.par_iter_mut().zip(&y).for_each(|(p, y)| *p = *y + *p * beta);
+            p.par_iter_mut()
+                .zip(&r)
+                .zip(&self.diagonal)
+                .for_each(|((p, r), d)| *p = *r / *d + *p * beta);
         }
         z
     }
 
-    /// The unit tangent of each welded vertex's line z (its data line where z vanishes).
+    /// The unit tangent of each vertex's line z (its data line where z vanishes), in the
+    /// system's numbering.
     pub fn lines(&self, topo: &Topology, z: &[DVec2]) -> Vec<Vec3> {
         (0..z.len())
             .into_par_iter()
-            .map(|v| {
-                let z = if z[v].length() > 1e-12 { z[v] } else { self.data[v] };
-                let (t1, t2) = frame(topo, v);
+            .map(|i| {
+                let z = if z[i].length() > 1e-12 { z[i] } else { self.data[i] };
+                let (t1, t2) = frame(topo, self.vertices[i] as usize);
                 let half = 0.5 * z.to_angle();
                 (t1 * half.cos() as f32 + t2 * half.sin() as f32).normalize()
             })
             .collect()
-    }
-
-    /// The solved field as unit tangents per welded vertex.
-    fn field(&self, topo: &Topology) -> Vec<Vec3> {
-        self.lines(topo, &self.solve(topo))
     }
 }
 
@@ -903,7 +1210,7 @@ mod tests {
             .collect();
         let weight: Vec<f32> = (0..data.len()).map(|v| if rim(v) { 1.0 } else { 0.0 }).collect();
         let system = LineSystem::new(&topo, &data, &weight);
-        let lines = system.lines(&topo, &system.solve(&topo));
+        let lines = system.lines(&topo, &system.solve());
         let worst = lines.iter().map(|t| t.dot(Vec3::Y).abs()).fold(1.0f32, f32::min);
         assert!(worst > 0.999, "a line strays from the axis: |t·axis| = {worst}");
     }
