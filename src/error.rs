@@ -30,6 +30,14 @@ pub enum Error {
         /// What is wrong, naming the line, accessor, node, material, buffer or image.
         message: String,
     },
+    /// A frame of a rendered sequence read back (its image, an AOV or its sidecar) is missing or
+    /// does not hold what a render writes.
+    Sequence {
+        /// The file.
+        path: PathBuf,
+        /// What is wrong and what was expected.
+        message: String,
+    },
     /// A command-line value is wrong.
     Usage(String),
     /// The work asked for exceeds a limit (particles, memory); the message names the source and both figures.
@@ -52,6 +60,14 @@ impl Error {
             message: message.into(),
         }
     }
+
+    /// A problem with `path`, a frame of a rendered sequence or a file beside it.
+    pub fn sequence(path: &Path, message: impl Into<String>) -> Self {
+        Error::Sequence {
+            path: path.to_path_buf(),
+            message: message.into(),
+        }
+    }
 }
 
 impl fmt::Display for Error {
@@ -59,7 +75,9 @@ impl fmt::Display for Error {
         match self {
             Error::Io { path, source } => write!(f, "{}: {source}", path.display()),
             Error::Scene { location, message } => write!(f, "{location}: {message}"),
-            Error::Mesh { path, message } => write!(f, "{}: {message}", path.display()),
+            Error::Mesh { path, message } | Error::Sequence { path, message } => {
+                write!(f, "{}: {message}", path.display())
+            }
             Error::Usage(message) | Error::Budget(message) => f.write_str(message),
         }
     }

@@ -8,6 +8,7 @@
 //! sequence, then a frame per camera.
 
 pub mod budget;
+pub mod coherence;
 pub mod error;
 pub mod field;
 pub mod output;

@@ -124,6 +124,18 @@ enum Command {
         #[arg(long = "set", value_name = "KEY=VALUE")]
         sets: Vec<String>,
     },
+    /// Measure how coherent a rendered sequence is: each pair of consecutive frames compared through the known motion.
+    #[command(
+        after_help = "Every frame needs the AOVs depth, stroke-id and base and its sidecar (render with --aov depth,stroke-id,base).\nPer pair: the share of surface pixels seen in both frames, the motion-compensated luma difference of the painting\nand of the base render, their ratio, the share of pixels that keep their stroke, the share of strokes (20 px or more)\nthat stay visible; then medians, means and the worst pair. The README's \"Measuring coherence\" says how to read them.\n\nExamples:\n  impasto coherence frames/head.####.png\n  impasto coherence a.png b.png --json"
+    )]
+    Coherence {
+        /// DIR/NAME.####.png (every frame of the pattern on disk, `#`s for the frame number), or two or more frame PNGs in order.
+        #[arg(required = true, value_name = "FRAMES")]
+        frames: Vec<PathBuf>,
+        /// Print the report as JSON.
+        #[arg(long)]
+        json: bool,
+    },
     /// Write the built-in brush catalogue (9 brushes: an opacity and a height PNG profile each) into a folder.
     Brushes {
         #[arg(long, default_value = "brushes")]
@@ -167,6 +179,11 @@ fn parse_error(e: clap::Error) -> ExitCode {
 
 fn run(cli: Cli) -> Result<(), Error> {
     match cli.command {
+        Command::Coherence { frames, json } => {
+            let report = impasto::coherence::measure(&impasto::coherence::Frames::from_args(&frames))?;
+            print!("{}", if json { report.json() } else { report.table() });
+            Ok(())
+        }
         Command::Brushes { out } => {
             let written = impasto::paint::brush::write_catalogue(&out)?;
             for p in written {
