@@ -178,6 +178,41 @@ fn views_a_quarter_turn_apart_share_little() {
     );
 }
 
+#[test]
+fn sixteen_bit_frames_measure_as_their_eight_bit_values() {
+    let dir = common::scratch("coherence-16-bit");
+    let deep: Vec<PathBuf> = ["turn.0000", "turn.0001"]
+        .iter()
+        .map(|name| {
+            let png = copy_frame(name, &dir, name);
+            for file in [png.clone(), output::beside(&png, "base.png")] {
+                let eight = image::open(&file).unwrap().into_rgb8();
+                let sixteen =
+                    image::ImageBuffer::<image::Rgb<u16>, _>::from_fn(eight.width(), eight.height(), |x, y| {
+                        image::Rgb(eight.get_pixel(x, y).0.map(|v| v as u16 * 257))
+                    });
+                sixteen.save(&file).unwrap();
+            }
+            png
+        })
+        .collect();
+    assert_eq!(image::open(&deep[0]).unwrap().color(), image::ColorType::Rgb16);
+    let (a, b) = (pair(&frame("turn.0000"), &frame("turn.0001")), pair(&deep[0], &deep[1]));
+    assert!(
+        (a.painting.unwrap() - b.painting.unwrap()).abs() < 1e-6,
+        "{} vs {}",
+        show(&a),
+        show(&b)
+    );
+    assert!(
+        (a.base.unwrap() - b.base.unwrap()).abs() < 1e-6,
+        "{} vs {}",
+        show(&a),
+        show(&b)
+    );
+    assert_eq!((a.covisible, a.same_stroke), (b.covisible, b.same_stroke));
+}
+
 /// Rewrites the sidecar of frame `path` to carry the object matrices of frame `from`.
 fn set_model(path: &Path, from: &Path) {
     let read = |p: &Path| -> serde_json::Value {
