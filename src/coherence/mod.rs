@@ -27,8 +27,8 @@
 //! of a pixel reads as changing: the default portrait at 480 × 600 with the camera moved 0.25,
 //! 0.5 and 1 pixel sideways, nothing else changing, reads `painting` 0.028, 0.030 and 0.012 and
 //! `same stroke` 75%, 66% and 93%. Most visible pieces of stroke there cover under 20 pixels, so
-//! many pixels lie within half a pixel of another stroke's edge. That is the floor these two
-//! numbers have at that size; larger images or strokes lower it.
+//! many pixels lie within half a pixel of another stroke's edge: the floor of these two numbers
+//! at that size.
 
 mod compare;
 pub mod pattern;
