@@ -62,6 +62,7 @@ fn frames() -> &'static Path {
                 &target,
                 BitDepth::Eight,
                 &[Aov::Depth, Aov::StrokeId, Aov::Base],
+                None,
             )
             .unwrap();
         }
