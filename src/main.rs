@@ -341,7 +341,7 @@ fn run(cli: Cli) -> Result<(), Error> {
             if let Some(f) = fps {
                 sets.push((format!("turntable.fps={f}"), format!("--fps {f}")));
             }
-            let pattern = impasto::render::FramePattern::parse(&output)?;
+            let pattern = impasto::output::FramePattern::parse(&output)?;
             if let Some(g) = &gif {
                 output::destination(g, &[output::Format::Gif])?;
             }
@@ -591,7 +591,7 @@ fn render(job: &Job, target: &output::Destination) -> Result<(), Error> {
 
 /// A turntable's command line beyond the frame options.
 struct SequenceRun<'a> {
-    pattern: impasto::render::FramePattern,
+    pattern: impasto::output::FramePattern,
     output: &'a Path,
     frames: std::ops::RangeInclusive<u32>,
     resume: bool,
@@ -607,7 +607,7 @@ fn turntable(job: &Job, run: &SequenceRun) -> Result<(), Error> {
     // With --resume, the frames already done (their image, AOVs and a sidecar of this hash).
     let todo: Vec<u32> = frames
         .clone()
-        .filter(|&f| !(run.resume && impasto::render::frame_done(&run.pattern.path(f), &job.aovs, &hash)))
+        .filter(|&f| !(run.resume && impasto::render::frame_done(&run.pattern.path(f.into()), &job.aovs, &hash)))
         .collect();
     let skipped = frames.clone().count() - todo.len();
     let mut rendered = 0;
@@ -642,7 +642,7 @@ fn turntable(job: &Job, run: &SequenceRun) -> Result<(), Error> {
         let bar = progress_bar(job.quiet, Some(specs.len() as u64));
         let mut buffers = FrameBuffers::default();
         for (number, spec) in &specs {
-            let path = run.pattern.path(*number);
+            let path = run.pattern.path(u64::from(*number));
             let info = impasto::render::SequenceFrame {
                 frame: *number,
                 frames: turntable.frames,
@@ -661,7 +661,7 @@ fn turntable(job: &Job, run: &SequenceRun) -> Result<(), Error> {
         timings = format!(" ({})", stage_times(model.timings.iter()));
     }
     if let Some(gif) = run.gif {
-        let paths: Vec<PathBuf> = frames.clone().map(|f| run.pattern.path(f)).collect();
+        let paths: Vec<PathBuf> = frames.clone().map(|f| run.pattern.path(f.into())).collect();
         output::write_atomic(gif, &output::encode_gif(&paths, spec.fps)?)?;
     }
     if !job.quiet {

@@ -132,7 +132,7 @@ fn the_gif_preview_holds_every_frame_rendered() {
 fn bad_patterns_ranges_and_counts_are_clear_errors() {
     let dir = common::scratch("turntable-errors");
     let cases: [(&str, &[&str], &str); 7] = [
-        ("t.png", &[], "one run of `#`"),
+        ("t.png", &[], "no `#` to stand for the frame number"),
         (
             "none/t.##.png",
             &["--frames", "6", "--set", "camera.fov=500"],

@@ -31,7 +31,6 @@
 //! at that size.
 
 mod compare;
-pub mod pattern;
 mod read;
 pub mod warp;
 
@@ -40,8 +39,8 @@ use std::path::{Path, PathBuf};
 
 use serde::Serialize;
 
+use crate::output::FramePattern;
 pub use compare::{DEPTH_TOLERANCE, MIN_BASE_FOR_RATIO, MIN_STROKE_PIXELS, PairMeasures, compare};
-pub use pattern::FramePattern;
 pub use read::RenderedFrame;
 
 use crate::error::{Error, Result};

@@ -1,6 +1,8 @@
 //! Writing outputs: linear RGB → display-referred sRGB PNG (8 or 16 bit) or linear OpenEXR, PLY and
 //! JSON, each through one writer that never leaves a partial file and never replaces what it must not
-//! (a device, a FIFO, a read-only file, a symlink).
+//! (a device, a FIFO, a read-only file, a symlink); and the numbered file names of a sequence.
+
+mod pattern;
 
 use std::io::{ErrorKind, Write};
 use std::os::unix::fs::{FileTypeExt, PermissionsExt};
@@ -14,7 +16,9 @@ use image::codecs::png::PngEncoder;
 use crate::error::{Error, Result};
 use crate::field::flow::FlowField;
 use crate::srgb;
+
 use crate::surface::geometry::Surface;
+pub use pattern::FramePattern;
 
 /// Bits per channel of PNG output.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]

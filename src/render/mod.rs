@@ -18,7 +18,7 @@ use glam::{Mat4, Vec3};
 
 pub use check::check_frame;
 pub use frame::{Frame, FrameBuffers, FrameSpec, Lights, render_frame};
-pub use sequence::{FramePattern, SequenceFrame, Turntable, frame_done, frame_range, sequence_hash};
+pub use sequence::{SequenceFrame, Turntable, frame_done, frame_range, sequence_hash};
 pub use sidecar::sidecar_json;
 pub use write::{aov_suffix, write_frame};
 

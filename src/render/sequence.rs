@@ -1,11 +1,11 @@
 //! Turntable sequences: which frame shows what (a full revolution of the model or of the camera),
-//! where each frame's files go (`NAME.####.png`), which frames a task renders (`--range A..B`),
+//! which frames a task renders (`--range A..B`),
 //! and the hash in each sidecar that lets `--resume` trust a frame already on disk. A frame
 //! depends on nothing but the model and its number, so any range rendered alone gives the same
 //! bytes as the same frames of a whole run.
 
 use std::ops::RangeInclusive;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 use glam::{Mat4, Quat, Vec3};
 
@@ -61,61 +61,6 @@ impl Turntable {
                 ..*base
             }
         }
-    }
-}
-
-/// A numbered file name: `DIR/NAME.####.png`, the run of `#` replaced by the zero-padded frame
-/// number.
-#[derive(Debug, Clone, PartialEq, Eq)]
-pub struct FramePattern {
-    before: String,
-    digits: usize,
-    after: String,
-}
-
-impl FramePattern {
-    /// Parses a pattern: its file name must hold exactly one run of `#` (any length).
-    pub fn parse(path: &Path) -> Result<FramePattern> {
-        let text = path.to_string_lossy();
-        let name_start = text.rfind('/').map_or(0, |i| i + 1);
-        let name = &text[name_start..];
-        let runs = name.split(|c| c != '#').filter(|r| !r.is_empty()).count();
-        let usage = |why: &str| Error::Usage(format!("{}: {why}", path.display()));
-        if runs != 1 || text[..name_start].contains('#') {
-            return Err(usage(
-                "expected a frame pattern whose file name has one run of `#` for the frame number, e.g. frames/head.####.png",
-            ));
-        }
-        let start = name_start + name.find('#').unwrap_or(0);
-        let digits = text[start..].chars().take_while(|&c| c == '#').count();
-        Ok(FramePattern {
-            before: text[..start].to_string(),
-            digits,
-            after: text[start + digits..].to_string(),
-        })
-    }
-
-    /// The path of frame `frame`.
-    pub fn path(&self, frame: u32) -> PathBuf {
-        PathBuf::from(format!(
-            "{}{frame:0width$}{}",
-            self.before,
-            self.after,
-            width = self.digits
-        ))
-    }
-
-    /// Refuses a sequence whose last frame number needs more digits than the pattern has.
-    pub fn check_fits(&self, frames: u32, pattern: &Path) -> Result<()> {
-        let needed = frames.to_string().len();
-        if needed > self.digits {
-            return Err(Error::Usage(format!(
-                "{}: {frames} frames need {needed} digits, the pattern has {} `#`",
-                pattern.display(),
-                self.digits
-            )));
-        }
-        Ok(())
     }
 }
 
@@ -217,22 +162,6 @@ pub fn frame_done(path: &Path, aovs: &[crate::vocab::Aov], hash: &str) -> bool {
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn patterns_number_frames_and_refuse_what_they_cannot_hold() {
-        let p = FramePattern::parse(Path::new("out/head.####.png")).unwrap();
-        assert_eq!(p.path(7), Path::new("out/head.0007.png"));
-        assert_eq!(p.path(72), Path::new("out/head.0072.png"));
-        let short = FramePattern::parse(Path::new("a#.png")).unwrap();
-        assert_eq!(short.path(3), Path::new("a3.png"));
-        assert!(short.check_fits(9, Path::new("a#.png")).is_ok());
-        let e = short.check_fits(10, Path::new("a#.png")).unwrap_err().to_string();
-        assert!(e.contains("10 frames need 2 digits"), "{e}");
-        for bad in ["out/head.png", "out/h##a##.png", "out#/head.##.png"] {
-            let e = FramePattern::parse(Path::new(bad)).unwrap_err().to_string();
-            assert!(e.starts_with(bad) && e.contains("one run of `#`"), "{e}");
-        }
-    }
 
     #[test]
     fn ranges_are_inclusive_and_checked() {

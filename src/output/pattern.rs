@@ -73,6 +73,20 @@ impl FramePattern {
         digits.parse().ok()
     }
 
+    /// Refuses a sequence of `frames` whose last number needs more digits than the pattern has,
+    /// so that every frame's file sorts in order.
+    pub fn check_fits(&self, frames: u32, pattern: &Path) -> Result<()> {
+        let needed = frames.to_string().len();
+        if needed > self.digits {
+            return Err(Error::Usage(format!(
+                "{}: {frames} frames need {needed} digits, the pattern has {} `#`",
+                pattern.display(),
+                self.digits
+            )));
+        }
+        Ok(())
+    }
+
     /// The frames of this pattern in its folder, by frame number.
     pub fn on_disk(&self) -> Result<Vec<(u64, PathBuf)>> {
         let entries = std::fs::read_dir(&self.dir).map_err(|e| Error::io(&self.dir, e))?;
@@ -115,6 +129,14 @@ mod tests {
             (bare.dir.as_path(), bare.digits, bare.path(3)),
             (Path::new("."), 1, "./t3.png".into())
         );
+    }
+
+    #[test]
+    fn a_pattern_refuses_more_frames_than_its_digits_hold() {
+        let p = FramePattern::parse(Path::new("a#.png")).unwrap();
+        assert!(p.check_fits(9, Path::new("a#.png")).is_ok());
+        let e = p.check_fits(10, Path::new("a#.png")).unwrap_err().to_string();
+        assert!(e.contains("10 frames need 2 digits, the pattern has 1 `#`"), "{e}");
     }
 
     #[test]
