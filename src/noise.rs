@@ -83,20 +83,15 @@ static GRADIENT_COMPONENT: [f32; 1024] = {
     table
 };
 
-/// `x.floor()` without the libm call baseline x86-64 makes for it: for |x| < 2²³ truncation and a
-/// correction; larger magnitudes (and NaN) are already their own floor.
+/// `x.floor()` without the libm call baseline x86-64 makes for it, and without branches (the
+/// head's coordinates change sign at random, which cost a misprediction a call): truncation,
+/// less one where that rounded up; magnitudes of 2²³ and more (and NaN) are their own floor,
+/// and an integral `x` (−0 included) is returned as it is.
 fn floor(x: f32) -> f32 {
-    if x.is_nan() || x.abs() >= 8_388_608.0 {
-        return x;
-    }
-    let t = x as i32 as f32;
-    if t == x {
-        x
-    } else if t > x {
-        t - 1.0
-    } else {
-        t
-    }
+    let small = x.abs() < 8_388_608.0;
+    let t = if small { x as i32 as f32 } else { x };
+    let below = t - f32::from(u8::from(t > x));
+    if t == x || !small { x } else { below }
 }
 
 /// Deterministic 3-D gradient noise (Perlin style, quintic fade), roughly in [-1, 1], zero on
@@ -109,16 +104,25 @@ pub fn gradient_noise(p: Vec3, seed: u32) -> f32 {
     let hx = [ix, ix.wrapping_add(1)].map(|x| (x as u32).wrapping_mul(0x8da6_b343));
     let hy = [iy, iy.wrapping_add(1)].map(|y| (y as u32).wrapping_mul(0xd816_3841));
     let hz = [iz, iz.wrapping_add(1)].map(|z| (z as u32).wrapping_mul(0xcb1a_b31f));
-    let corner = |dx: usize, dy: usize, dz: usize| {
-        let h = lattice_hash(seed, hx[dx], hy[dy], hz[dz]);
-        let c = |shift: u32| GRADIENT_COMPONENT[((h >> shift) & 0x3ff) as usize];
-        let g = Vec3::new(c(0), c(10), c(20));
-        g.dot(f - Vec3::new(dx as f32, dy as f32, dz as f32))
-    };
-    let x00 = lerp(corner(0, 0, 0), corner(1, 0, 0), fade.x);
-    let x10 = lerp(corner(0, 1, 0), corner(1, 1, 0), fade.x);
-    let x01 = lerp(corner(0, 0, 1), corner(1, 0, 1), fade.x);
-    let x11 = lerp(corner(0, 1, 1), corner(1, 1, 1), fade.x);
+    // The eight corners as arrays (corner c at offset (c & 1, c >> 1 & 1, c >> 2)), so the
+    // hashes and the dot products run four lanes at a time.
+    let mut h = [0u32; 8];
+    for (c, h) in h.iter_mut().enumerate() {
+        *h = lattice_hash(seed, hx[c & 1], hy[(c >> 1) & 1], hz[c >> 2]);
+    }
+    let component = |c: usize, shift: u32| GRADIENT_COMPONENT[((h[c] >> shift) & 0x3ff) as usize];
+    let gx: [f32; 8] = std::array::from_fn(|c| component(c, 0));
+    let gy: [f32; 8] = std::array::from_fn(|c| component(c, 10));
+    let gz: [f32; 8] = std::array::from_fn(|c| component(c, 20));
+    let mut d = [0f32; 8];
+    for c in 0..8 {
+        let o = [f.x - (c & 1) as f32, f.y - ((c >> 1) & 1) as f32, f.z - (c >> 2) as f32];
+        d[c] = gx[c] * o[0] + gy[c] * o[1] + gz[c] * o[2];
+    }
+    let x00 = lerp(d[0], d[1], fade.x);
+    let x10 = lerp(d[2], d[3], fade.x);
+    let x01 = lerp(d[4], d[5], fade.x);
+    let x11 = lerp(d[6], d[7], fade.x);
     let y0 = lerp(x00, x10, fade.y);
     let y1 = lerp(x01, x11, fade.y);
     lerp(y0, y1, fade.z)

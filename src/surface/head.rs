@@ -7,6 +7,7 @@ use crate::surface::sdf::{
     TriMesh, capsule, ellipsoid, polygonise, round_box, smooth_intersection, smooth_subtraction, smooth_union, sphere,
 };
 use glam::{Mat3, Vec3};
+use rayon::prelude::*;
 
 /// One separately meshed part of the head with its flat base colour (linear RGB) and, for the
 /// eyes, vertex colours (white, iris, pupil) multiplying it.
@@ -483,11 +484,12 @@ fn mesh_part(head: &Head, name: &str, cell: f32, lipschitz: f32) -> TriMesh {
 }
 
 /// Build every part of the head on a grid of spacing `cell` (metres); smaller is finer.
-/// Parts are meshed one after another, each in parallel inside.
+/// Parts are meshed side by side, each in parallel inside, so the small ones and the serial
+/// steps of the large ones fill the cores.
 pub fn build_head(cell: f32) -> Vec<HeadPart> {
     let head = Head::new();
     NAMES
-        .iter()
+        .par_iter()
         .map(|&name| {
             let mesh = mesh_part(&head, name, cell, band_bound(name));
             let (base_color, colors) = match name {
