@@ -1,3 +1,4 @@
+#![warn(missing_docs)]
 //! impasto: paints 3D heads in the impasto manner of Van Gogh's self-portraits.
 //!
 //! The folders are the pipeline, each stage taking the previous one's typed output:

@@ -33,10 +33,13 @@ pub use crate::vocab::FlowMode;
 pub struct Topology {
     /// Surface vertex → welded vertex.
     pub welded: Vec<u32>,
+    /// Welded vertex positions.
     pub positions: Vec<Vec3>,
+    /// Welded vertex normals, unit.
     pub normals: Vec<Vec3>,
     /// CSR adjacency: neighbours of welded vertex v are `neighbours[offsets[v]..offsets[v + 1]]`.
     pub offsets: Vec<u32>,
+    /// The neighbours of every welded vertex, in CSR order (see `offsets`).
     pub neighbours: Vec<u32>,
     /// Triangles in welded indices (degenerate after welding dropped).
     pub triangles: Vec<[u32; 3]>,
@@ -150,6 +153,7 @@ impl Topology {
 ///
 /// Invariant: `tangent[v]` is unit and perpendicular to the welded vertex normal; `t` and `−t` mean the same.
 pub struct FlowField {
+    /// Unit tangent per vertex, perpendicular to its normal.
     pub tangent: Vec<Vec3>,
     /// |k1 − k2| times the mean edge length: how strongly the curvature picks a direction (0 = umbilic).
     pub confidence: Vec<f32>,
@@ -280,6 +284,7 @@ pub struct DataTerms {
 }
 
 impl DataTerms {
+    /// The data term of every welded vertex: its principal direction along `mode`, blended with the guides that reach it.
     pub fn new(topo: &Topology, mode: FlowMode, guides: &Guides) -> DataTerms {
         let mean_edge = mean_edge(topo);
         let tensors = curvature_tensors(topo);
@@ -611,16 +616,22 @@ impl FeaturePoints {
 /// feature, fading to nothing over `falloff` beyond (a `Direction` has no feature: everywhere).
 #[derive(Debug, Clone, PartialEq)]
 pub struct Guide {
+    /// What the strokes follow.
     pub shape: GuideShape,
+    /// Parts it steers (indices; empty = all).
     pub parts: Vec<u32>,
+    /// Full strength within this distance of its feature (infinite for a direction).
     pub radius: f32,
+    /// Fades to nothing over this distance beyond `radius`.
     pub falloff: f32,
+    /// Strength relative to the other guides and the curvature.
     pub weight: f32,
 }
 
 /// The guides of a scene and the part of each welded vertex they need.
 #[derive(Debug, Clone, Default)]
 pub struct Guides {
+    /// The guides, in scene order.
     pub list: Vec<Guide>,
     /// Part of each welded vertex (`None` when there are no guides).
     pub vertex_parts: Option<Vec<u32>>,
@@ -632,6 +643,7 @@ impl Guides {
         self.list.iter().any(|g| g.parts.is_empty() || g.parts.contains(&part))
     }
 
+    /// Guides for a model: `list` with the part of each welded vertex they need.
     pub fn new(list: Vec<Guide>, surface: &Surface, topo: &Topology) -> Guides {
         if list.is_empty() {
             return Guides::default();

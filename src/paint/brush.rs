@@ -561,9 +561,13 @@ fn encode_png(img: &GrayImage) -> Vec<u8> {
 /// units) profiles, each row-major, row 0 = top of image, `width × height` values.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Brush {
+    /// The brush's name (a catalogue name like `long-2`, or the file stem).
     pub name: String,
+    /// Width in pixels (across the stroke).
     pub width: u32,
+    /// Height in pixels (along the stroke).
     pub height: u32,
+    /// Opacity per pixel, 0..1.
     pub opacity: Vec<f32>,
     /// Height of the paint the brush lays down where it is opaque; a dry stroke lays less.
     pub relief: Vec<f32>,

@@ -77,7 +77,7 @@ pub fn field(colors: &[Vec3], p: Vec3, seed: u32) -> Vec3 {
         1 => colors[0],
         n => {
             // Gradient noise mostly stays within ±0.5: stretch it so the end colours get their share.
-            let t = (0.5 + 1.3 * crate::surface::sdf::gradient_noise(p, seed)).clamp(0.0, 0.9999) * (n - 1) as f32;
+            let t = (0.5 + 1.3 * crate::noise::gradient_noise(p, seed)).clamp(0.0, 0.9999) * (n - 1) as f32;
             let k = t.floor() as usize;
             colors[k].lerp(colors[(k + 1).min(n - 1)], t - k as f32)
         }

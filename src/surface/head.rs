@@ -13,9 +13,13 @@ use rayon::prelude::*;
 /// eyes, vertex colours (white, iris, pupil) multiplying it.
 #[derive(Clone, Debug, PartialEq)]
 pub struct HeadPart {
+    /// The part's name, as layers select it.
     pub name: &'static str,
+    /// Its mesh, in metres.
     pub mesh: TriMesh,
+    /// Flat base colour, linear RGB.
     pub base_color: Vec3,
+    /// Vertex colours multiplying the base colour (the eyes), if any.
     pub colors: Option<Vec<Vec3>>,
 }
 

@@ -55,14 +55,14 @@ pub fn smooth_intersection(a: f32, b: f32, k: f32) -> f32 {
     -smooth_union(-a, -b, k)
 }
 
-/// The colour field (`shade::color::field`) reads the head's gradient noise from here.
-pub use crate::noise::gradient_noise;
-
 /// An indexed triangle mesh; triangles wind counter-clockwise seen from outside.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct TriMesh {
+    /// Vertex positions.
     pub positions: Vec<Vec3>,
+    /// Unit vertex normals.
     pub normals: Vec<Vec3>,
+    /// Triangles as vertex indices, counter-clockwise from outside.
     pub triangles: Vec<[u32; 3]>,
 }
 
@@ -639,7 +639,7 @@ fn triangulate(ring: &[u32], centre: Option<u32>, pos: &[Vec3], tris: &mut Vec<[
 #[cfg(test)]
 pub(crate) mod tests {
     use super::*;
-    use crate::noise::fbm;
+    use crate::noise::{fbm, gradient_noise};
     use std::collections::HashMap;
 
     /// Panics unless every directed edge is matched by exactly one reverse edge.

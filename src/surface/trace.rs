@@ -25,12 +25,16 @@ pub struct Tracer {
 /// A closest hit: the triangle (index into `Surface::triangles`), barycentrics (u, v) and distance.
 #[derive(Clone, Copy, Debug)]
 pub struct Hit {
+    /// The triangle hit (index into `Surface::triangles`).
     pub triangle: u32,
+    /// Barycentric (u, v) of the hit in it.
     pub bary: Vec2,
+    /// Distance along the ray.
     pub t: f32,
 }
 
 impl Tracer {
+    /// Builds the BVH over every triangle of `surface`.
     pub fn new(surface: &Surface) -> Tracer {
         let tris: Vec<Triangle> = surface
             .triangles
