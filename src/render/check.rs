@@ -94,7 +94,7 @@ pub fn check_frame(model: &Model, spec: &FrameSpec) -> Result<()> {
     if let Some((width, name)) = widest
         && width < 0.5
     {
-        let (lo, hi) = model.surface.bounds();
+        let (lo, hi) = model.bounds;
         return Err(error(
             &model.camera_source,
             format!(

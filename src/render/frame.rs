@@ -112,14 +112,9 @@ pub struct Frame<'a> {
 impl Frame<'_> {
     /// Depth along the camera's view axis per pixel, in world units; +inf where no surface.
     pub fn depth(&self) -> Vec<f32> {
-        let scale = uniform_scale(&self.object);
+        let scale = super::uniform_scale(&self.object);
         self.view.depth.iter().map(|d| d * scale).collect()
     }
-}
-
-/// The uniform scale of an object matrix (1 for a rigid motion).
-fn uniform_scale(object: &Mat4) -> f32 {
-    object.determinant().abs().cbrt()
 }
 
 /// The frame's camera in the model's own frame: seeing the model moved by `object` from
@@ -159,9 +154,9 @@ pub fn render_frame<'a>(model: &Model, spec: &FrameSpec, buffers: &'a mut FrameB
         Lights::Around(fixed) => object_camera(fixed, &spec.object),
     };
     let lighting = Lighting::new(&model.lighting, &light_camera);
-    let reach = super::occlusion_reach(&model.surface);
+    let reach = super::occlusion_reach(model.bounds);
     // The thin underpainting under the figure, a little darker than the strokes that carry the light.
-    lit_surface(view, &lighting, &camera, 0.6, 0.15, Vec3::ZERO, under);
+    lit_surface(view, &lighting, &camera, model.canvas.ground, under, base);
     let look = &model.canvas;
     strokes.clear();
     if spec.show == Show::Paint {
@@ -233,7 +228,6 @@ pub fn render_frame<'a>(model: &Model, spec: &FrameSpec, buffers: &'a mut FrameB
         }
     }
     stages.lap("impasto");
-    lit_surface(view, &lighting, &camera, 1.0, 0.0, look.ground, base);
     ids.clear();
     ids.extend(canvas.stroke_id.iter().copied().filter(|&i| i != 0));
     ids.par_sort_unstable();
@@ -270,38 +264,42 @@ fn paint_color(model: &Model, layer: &super::Layer, k: usize, lighting: &Lightin
     color::accent(c, shade, layer.spec.accents, &mut s)
 }
 
-/// The smooth surface lit by the scene's lights (scaled by `direct`) and its sky and ground
-/// bounce, plus a flat `floor`, into `out`; two-sided, so the inside of a shell seen past its
-/// rim is not black; `background` where there is no surface. No shadows: it is a quick, smooth
-/// picture.
+/// The smooth surface lit by the scene's lights and its sky and ground bounce, two-sided (the
+/// inside of a shell seen past its rim is not black), in one pass into both pictures a frame
+/// needs: `under`, the underpainting (direct light × 0.6 plus a flat 0.15, black off the
+/// figure), and `base`, the `base` AOV (full light, the bare `ground` off the figure). No
+/// shadows: they are quick, smooth pictures.
 fn lit_surface(
     view: &SurfaceView,
     lighting: &Lighting,
     camera: &Camera,
-    direct: f32,
-    floor: f32,
-    background: Vec3,
-    out: &mut Vec<Vec3>,
+    ground: Vec3,
+    under: &mut Vec<Vec3>,
+    base: &mut Vec<Vec3>,
 ) {
     let (_, _, back) = camera.basis();
-    out.clear();
-    out.par_extend(
-        view.part
-            .par_iter()
-            .zip(&view.normal)
-            .zip(&view.albedo)
-            .map(|((&part, &n), &albedo)| {
-                if part == 0 {
-                    return background;
-                }
-                let n = if n.dot(back) < 0.0 { -n } else { n };
-                let key: Vec3 = lighting
-                    .lights
-                    .iter()
-                    .map(|l| l.color * n.dot(l.direction).max(0.0))
-                    .sum();
-                let h = 0.5 + 0.5 * n.dot(lighting.up);
+    let n = view.part.len();
+    under.resize(n, Vec3::ZERO);
+    base.resize(n, Vec3::ZERO);
+    under
+        .par_iter_mut()
+        .zip(base.par_iter_mut())
+        .zip(view.part.par_iter().zip(&view.normal).zip(&view.albedo))
+        .for_each(|((under, base), ((&part, &n), &albedo))| {
+            if part == 0 {
+                (*under, *base) = (Vec3::ZERO, ground);
+                return;
+            }
+            let n = if n.dot(back) < 0.0 { -n } else { n };
+            let key: Vec3 = lighting
+                .lights
+                .iter()
+                .map(|l| l.color * n.dot(l.direction).max(0.0))
+                .sum();
+            let h = 0.5 + 0.5 * n.dot(lighting.up);
+            let lit = |direct: f32, floor: f32| {
                 albedo * (key * direct + lighting.sky * h + lighting.ground * (1.0 - h) + Vec3::splat(floor))
-            }),
-    );
+            };
+            (*under, *base) = (lit(0.6, 0.15), lit(1.0, 0.0));
+        });
 }

@@ -66,6 +66,8 @@ pub struct Model {
     pub height: u32,
     /// The model's surface, in object space (a frame's `object` matrix places it in the world).
     pub surface: Surface,
+    /// The surface's bounding box (lower and upper corners), object space.
+    pub bounds: (Vec3, Vec3),
     /// The BVH over `surface`.
     pub tracer: Tracer,
     /// Triangle neighbours, for tracing stroke paths across triangles.
@@ -186,6 +188,8 @@ fn build(
         adjacency: &spec.adjacency,
         tracer: &tracer,
     };
+    let bounds = spec.surface.bounds();
+    let reach = occlusion_reach(bounds);
     let mut layers = Vec::new();
     for (i, (layer, particles)) in spec.layers.iter().zip(seeded).enumerate() {
         let flow = flows
@@ -211,7 +215,7 @@ fn build(
         let strokes = view::surface_strokes(&particles, &style, &flows[flow].1, &walk, spec.seed);
         let openness = match layer.color {
             ColorSource::Base => Vec::new(),
-            _ => light::openness(&particles, &tracer, spec.seed, occlusion_reach(&spec.surface)),
+            _ => light::openness(&particles, &tracer, spec.seed, reach),
         };
         layers.push(Layer {
             spec: layer.clone(),
@@ -227,6 +231,7 @@ fn build(
         seed: spec.seed,
         width,
         height,
+        bounds,
         tracer,
         adjacency: spec.adjacency,
         flows,
@@ -316,10 +321,14 @@ impl Model {
     }
 }
 
-/// How far occlusion rays reach: a quarter of the model's diagonal.
-pub(crate) fn occlusion_reach(surface: &Surface) -> f32 {
-    let (lo, hi) = surface.bounds();
+/// How far occlusion rays reach: a quarter of the diagonal of the model's `bounds`.
+pub(crate) fn occlusion_reach((lo, hi): (Vec3, Vec3)) -> f32 {
     0.25 * (hi - lo).length()
+}
+
+/// The uniform scale of an object matrix (1 for a rigid motion).
+pub(crate) fn uniform_scale(object: &Mat4) -> f32 {
+    object.determinant().abs().cbrt()
 }
 
 /// Width of a flow streak as a fraction of its layer's stroke width.

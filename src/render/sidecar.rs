@@ -60,9 +60,9 @@ fn row_major(m: &Mat4) -> [f32; 16] {
 /// stroke counts, the one-time and per-frame stage timings, and its place in a sequence.
 pub fn sidecar_json(model: &Model, frame: &Frame, sequence: Option<&SequenceFrame>) -> String {
     let cam = &frame.camera;
-    let (lo, hi) = model.surface.bounds();
+    let (lo, hi) = model.bounds;
     let centre = frame.object.transform_point3(0.5 * (lo + hi));
-    let scale = frame.object.determinant().abs().cbrt();
+    let scale = super::uniform_scale(&frame.object);
     let dist = (cam.eye - centre).length();
     let radius = 0.5 * (hi - lo).length() * scale;
     let (near, far) = ((dist - radius).max(dist * 1e-3), dist + radius);
