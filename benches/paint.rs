@@ -30,7 +30,8 @@ use std::time::{Duration, Instant};
 use criterion::{Criterion, SamplingMode, criterion_group, criterion_main};
 use glam::{Vec2, Vec3};
 use impasto::paint::brush::{Brush, BrushKind};
-use impasto::paint::compositor::{Canvas, PaintScratch, Painter};
+use impasto::paint::compositor::{Canvas, OFF_FIGURE, PaintScratch, Painter};
+use impasto::paint::stroke::MAX_POINTS;
 use impasto::paint::view::ScreenStroke;
 use impasto::rng::{Stream, hash};
 use tiny_skia::{BlendMode, FilterQuality, Pixmap, PixmapPaint, Transform};
@@ -65,7 +66,11 @@ fn workload() -> (Vec<ScreenStroke>, Vec<Brush>) {
                 brush: s.below(3) as u16,
                 id: i as u32 + 1,
                 layer: 0,
-                depth: 0.0,
+                rank: i as u32,
+                depths: [1.0; MAX_POINTS],
+                part: 1,
+                margin: 1.0,
+                part_margin: 1.0,
             }
         })
         .collect();
@@ -148,6 +153,10 @@ fn fresh_canvas() -> Canvas {
         color: vec![Vec3::new(0.55, 0.5, 0.42); n],
         height_map: vec![0.0; n],
         stroke_id: vec![0; n],
+        surface_depth: vec![OFF_FIGURE; n],
+        surface_part: vec![0.0; n],
+        paint_depth: vec![OFF_FIGURE; n],
+        paint_part: vec![0.0; n],
     }
 }
 

@@ -13,6 +13,11 @@
 //! 3.6 s on one core for the bench's 300k strokes, about 30 ns per covered pixel; lane by lane
 //! they take 1.35 s. Brushes are packed once per model (`Painter`), and the tiles and their stroke
 //! lists are kept from frame to frame (`PaintScratch`).
+//!
+//! Occlusion is a soft depth test per pixel against the surface seen and the paint on top
+//! (`Canvas::surface_depth`, `Canvas::paint_depth`), so the painting order within a layer can be
+//! fixed for a whole turntable: with it the default portrait's turntable at 480 × 600 keeps 73%
+//! of its pixels on the same stroke from frame to frame, against 67% painted far to near.
 
 use glam::{Vec2, Vec3};
 use rayon::prelude::*;
@@ -33,7 +38,7 @@ const LANE_OFFSETS: [f32; LANES] = [0.0, 1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0];
 ///
 /// Height is in paint units: an opaque stroke of thickness 1 raises a flat spot by about 1;
 /// the impasto pass turns units into relief with its `relief` factor.
-#[derive(Debug, Default)]
+#[derive(Clone, Debug, Default)]
 pub struct Canvas {
     /// Width in pixels.
     pub width: u32,
@@ -45,7 +50,23 @@ pub struct Canvas {
     pub height_map: Vec<f32>,
     /// 1 + id of the topmost stroke covering the pixel (α > 0.5), 0 where none.
     pub stroke_id: Vec<u32>,
+    /// Camera depth of the surface seen, [`OFF_FIGURE`] where none: a stroke farther back than
+    /// its margin does not paint there.
+    pub surface_depth: Vec<f32>,
+    /// The part seen, numbered as the view's (0: none), as an f32 for the lanes.
+    pub surface_part: Vec<f32>,
+    /// Camera depth of the paint on top: the surface's until a stroke covers the pixel
+    /// (α > 0.5), then that stroke's. A stroke of the same part farther back than its margin does
+    /// not paint over it, so a nearer form's strokes stay over a farther one's, brush edges
+    /// and all, in any order; another part's paint is layered by the painting order.
+    pub paint_depth: Vec<f32>,
+    /// The part of the paint on top, as `surface_part`.
+    pub paint_part: Vec<f32>,
 }
+
+/// The depth of the bare ground and of the backdrop's strokes: finite, so depth differences stay
+/// numbers, and behind every surface.
+pub const OFF_FIGURE: f32 = f32::MAX;
 
 impl Canvas {
     /// Primes the canvas for a frame of `view`'s size: the bare ground with its weave where
@@ -60,6 +81,16 @@ impl Canvas {
         self.color.resize(n, Vec3::ZERO);
         self.height_map.resize(n, 0.0);
         self.stroke_id.resize(n, 0);
+        self.surface_depth.clear();
+        self.surface_depth.par_extend(
+            view.depth
+                .par_iter()
+                .map(|&d| if d.is_finite() { d } else { OFF_FIGURE }),
+        );
+        self.surface_part.clear();
+        self.surface_part.par_extend(view.part.par_iter().map(|&p| p as f32));
+        self.paint_depth.clone_from(&self.surface_depth);
+        self.paint_part.clone_from(&self.surface_part);
         let w = width as usize;
         self.color
             .par_chunks_mut(w)
@@ -166,7 +197,12 @@ pub fn background_strokes(
                 brush: brushes[s.below(brushes.len() as u32) as usize],
                 id: (layer as u32) << crate::particles::seed::ID_RANK_BITS | k,
                 layer,
-                depth: f32::INFINITY,
+                rank: k,
+                depths: [OFF_FIGURE; MAX_POINTS],
+                part: 0,
+                // The backdrop lies under everything: figure strokes cover where it runs over.
+                margin: f32::INFINITY,
+                part_margin: f32::INFINITY,
             });
         }
     }
@@ -286,6 +322,10 @@ struct TileBuf {
     blue: Vec<f32>,
     height: Vec<f32>,
     id: Vec<u32>,
+    surface_depth: Vec<f32>,
+    surface_part: Vec<f32>,
+    paint_depth: Vec<f32>,
+    paint_part: Vec<f32>,
 }
 
 /// A stroke ready to sweep across a tile: its centre line as segments, and its constants per pixel.
@@ -303,10 +343,12 @@ struct Sweep {
     /// Paint units of a white pixel of the brush's height profile: the stroke's thickness times
     /// [`HEIGHT_RANGE`].
     height_scale: f32,
+    inv_margin: f32,
+    inv_part_margin: f32,
 }
 
 /// One segment of a centre line: ends, unit direction and its reciprocals, length and arc length
-/// at its start, pixels.
+/// at its start, pixels; camera depth at `a` and its change per pixel along.
 #[derive(Clone, Copy, Default)]
 struct Segment {
     a: Vec2,
@@ -315,6 +357,8 @@ struct Segment {
     inv_dir: Vec2,
     len: f32,
     start: f32,
+    depth: f32,
+    depth_slope: f32,
 }
 
 impl Sweep {
@@ -328,6 +372,7 @@ impl Sweep {
             let d = pts[k + 1] - pts[k];
             let len = d.length();
             let dir = if len > 0.0 { d / len } else { Vec2::X };
+            let (da, db) = (s.depths[k], s.depths[k + 1]);
             *seg = Segment {
                 a: pts[k],
                 b: pts[k + 1],
@@ -335,6 +380,8 @@ impl Sweep {
                 inv_dir: dir.recip(),
                 len,
                 start: total,
+                depth: da,
+                depth_slope: if len > 0.0 { (db - da) / len } else { 0.0 },
             };
             total += len;
         }
@@ -349,6 +396,8 @@ impl Sweep {
             dry_floor,
             dry_gain: 1.0 / (1.0 - dry_floor),
             height_scale: s.thickness * HEIGHT_RANGE,
+            inv_margin: 1.0 / s.margin,
+            inv_part_margin: 1.0 / s.part_margin,
         })
     }
 
@@ -407,12 +456,14 @@ impl Sweep {
     }
 
     /// For the pixel centres `(x + lane, y)`: squared distance to the nearest point of the centre
-    /// line, arc length there, and signed distance across. The end segments extend past their ends
-    /// so the brush's own ends shape the stroke's.
+    /// line, arc length there, signed distance across, and the stroke's depth there. The end
+    /// segments extend past their ends so the brush's own ends shape the stroke's; the depth
+    /// stays at theirs.
     #[inline(always)]
-    fn nearest<V: Lanes>(&self, x: f32, y: f32) -> (V, V, V) {
+    fn nearest<V: Lanes>(&self, x: f32, y: f32) -> (V, V, V, V) {
         let px = V::splat(x) + V::load(&LANE_OFFSETS);
         let (mut best, mut along, mut across) = (V::splat(f32::MAX), V::splat(0.0), V::splat(0.0));
+        let mut depth = V::splat(0.0);
         for (k, seg) in self.segments[..self.n].iter().enumerate() {
             let (dx, dy) = (V::splat(seg.dir.x), V::splat(seg.dir.y));
             let (qx, qy) = (px - V::splat(seg.a.x), V::splat(y - seg.a.y));
@@ -429,8 +480,14 @@ impl Sweep {
             best = V::select(nearer, d2, best);
             along = V::select(nearer, V::splat(seg.start) + t, along);
             across = V::select(nearer, dx * qy - dy * qx, across);
+            let on_segment = t.max(V::splat(0.0)).min(V::splat(seg.len));
+            depth = V::select(
+                nearer,
+                V::splat(seg.depth) + on_segment * V::splat(seg.depth_slope),
+                depth,
+            );
         }
-        (best, along, across)
+        (best, along, across, depth)
     }
 }
 
@@ -454,6 +511,10 @@ impl TileBuf {
             blue: vec![0.0; n],
             height: vec![0.0; n],
             id: vec![0; n],
+            surface_depth: vec![0.0; n],
+            surface_part: vec![0.0; n],
+            paint_depth: vec![0.0; n],
+            paint_part: vec![0.0; n],
         }
     }
 
@@ -465,6 +526,14 @@ impl TileBuf {
         self.blue.fill(0.0);
         self.height.fill(0.0);
         self.id.fill(0);
+        for plane in [
+            &mut self.surface_depth,
+            &mut self.surface_part,
+            &mut self.paint_depth,
+            &mut self.paint_part,
+        ] {
+            plane.fill(0.0);
+        }
         let t = self;
         for y in 0..h {
             let (row, at) = ((y0 + y) * c.width as usize + x0, y * TILE);
@@ -473,6 +542,10 @@ impl TileBuf {
                 (t.red[at + x], t.green[at + x], t.blue[at + x]) = (color.x, color.y, color.z);
                 t.height[at + x] = c.height_map[row + x];
                 t.id[at + x] = c.stroke_id[row + x];
+                t.surface_depth[at + x] = c.surface_depth[row + x];
+                t.surface_part[at + x] = c.surface_part[row + x];
+                t.paint_depth[at + x] = c.paint_depth[row + x];
+                t.paint_part[at + x] = c.paint_part[row + x];
             }
         }
     }
@@ -485,6 +558,8 @@ impl TileBuf {
                 c.color[row + x] = Vec3::new(self.red[i], self.green[i], self.blue[i]);
                 c.height_map[row + x] = self.height[i];
                 c.stroke_id[row + x] = self.id[i];
+                c.paint_depth[row + x] = self.paint_depth[i];
+                c.paint_part[row + x] = self.paint_part[i];
             }
         }
     }
@@ -549,7 +624,7 @@ impl TileBuf {
         y: usize,
         end: usize,
     ) {
-        let (best, along, across) = sweep.nearest::<V>(x as f32 + 0.5, y as f32 + 0.5);
+        let (best, along, across, depth) = sweep.nearest::<V>(x as f32 + 0.5, y as f32 + 0.5);
         let (zero, one) = (V::splat(0.0), V::splat(1.0));
         let v = along * V::splat(sweep.inv_len);
         let u = V::splat(0.5) + across * V::splat(sweep.inv_wid);
@@ -561,7 +636,29 @@ impl TileBuf {
             & v.compare(Order::Le, one);
         let (opacity, relief) = brush.sample_lanes(u, v);
         let paint = ((opacity - V::splat(sweep.dry_floor)) * V::splat(sweep.dry_gain)).max(zero);
-        let a = paint * V::splat(s.opacity);
+        let i = (y - self.y0) * TILE + (x - self.x0);
+        // Full paint up to one margin behind the surface seen (and behind the paint on top, if it
+        // is of the stroke's part), none past two: a stroke sliding behind a form fades over the
+        // margin instead of popping.
+        let part = V::splat(s.part as f32);
+        let same = |other: V| ((other - part) * (other - part)).compare(Order::Lt, V::splat(0.25));
+        let within = |over: V, inv_margin: V| ((over - depth) * inv_margin + V::splat(2.0)).max(zero).min(one);
+        let surface_part = V::load(lanes(&mut self.surface_part, i));
+        let surface = within(
+            V::load(lanes(&mut self.surface_depth, i)),
+            V::select(
+                same(surface_part),
+                V::splat(sweep.inv_margin),
+                V::splat(sweep.inv_part_margin),
+            ),
+        );
+        let (paint_depth, paint_part) = (
+            V::load(lanes(&mut self.paint_depth, i)),
+            V::load(lanes(&mut self.paint_part, i)),
+        );
+        let under_paint = V::select(same(paint_part), within(paint_depth, V::splat(sweep.inv_margin)), one);
+        let seen = surface * under_paint;
+        let a = paint * V::splat(s.opacity) * seen;
         let on = inside & a.compare(Order::Gt, V::splat(1e-3));
         let keep = one - a;
         // The brush's height where it lays all its paint; a dry stroke, laying the fraction
@@ -569,7 +666,6 @@ impl TileBuf {
         let dried = (paint / opacity.max(V::splat(1e-6))).sqrt();
         // Paint sits half on the paint below: old relief shows through, thick strokes build up.
         let top = V::splat(sweep.height_scale) * relief * dried;
-        let i = (y - self.y0) * TILE + (x - self.x0);
         for (plane, paint) in [
             (&mut self.red, s.color.x),
             (&mut self.green, s.color.y),
@@ -580,8 +676,11 @@ impl TileBuf {
         }
         let old = V::load(lanes(&mut self.height, i));
         V::select(on, old * keep + a * (top + V::splat(0.5) * old), old).store(lanes(&mut self.height, i));
+        let covers = on & a.compare(Order::Gt, V::splat(0.5));
+        V::select(covers, depth, paint_depth).store(lanes(&mut self.paint_depth, i));
+        V::select(covers, part, paint_part).store(lanes(&mut self.paint_part, i));
         let id = lanes(&mut self.id, i);
-        *id = V::select_u32(on & a.compare(Order::Gt, V::splat(0.5)), s.id, id);
+        *id = V::select_u32(covers, s.id, id);
     }
 }
 
@@ -605,7 +704,11 @@ mod tests {
             brush: 0,
             id,
             layer: 0,
-            depth: 0.0,
+            rank: id,
+            depths: [1.0; MAX_POINTS],
+            part: 1,
+            margin: 1.0,
+            part_margin: 1.0,
         }
     }
 
@@ -634,7 +737,7 @@ mod tests {
                 let yc = y as f32 + 0.5;
                 let span = sweep.row_span(yc);
                 for x0 in (0..100).step_by(LANES) {
-                    let (d2, along, _) = sweep.nearest::<Portable>(x0 as f32 + 0.5, yc);
+                    let (d2, along, _, _) = sweep.nearest::<Portable>(x0 as f32 + 0.5, yc);
                     let (d2, along) = (d2.to_array(), along.to_array());
                     for l in 0..LANES {
                         let v = along[l] * sweep.inv_len;
@@ -664,6 +767,10 @@ mod tests {
             color: vec![Vec3::splat(0.5); n],
             height_map: vec![0.0; n],
             stroke_id: vec![0; n],
+            surface_depth: vec![OFF_FIGURE; n],
+            surface_part: vec![0.0; n],
+            paint_depth: vec![OFF_FIGURE; n],
+            paint_part: vec![0.0; n],
         }
     }
 
@@ -741,6 +848,80 @@ mod tests {
         assert!(landing > 1.25 * body_height, "landing {landing}, body {body_height}");
     }
 
+    /// A horizontal stroke across a 60 × 20 canvas at row 10, at `depth` on `part`.
+    fn across(depth: f32, part: u32, color: Vec3, id: u32) -> ScreenStroke {
+        ScreenStroke {
+            depths: [depth; MAX_POINTS],
+            part,
+            margin: 0.1,
+            part_margin: 0.1,
+            ..stroke(&[Vec2::new(2.0, 10.0), Vec2::new(58.0, 10.0)], 6.0, color, 0.0, id)
+        }
+    }
+
+    fn paint_all(strokes: &[ScreenStroke], canvas: &mut Canvas) {
+        let flat = Brush::from_opacity("flat", 8, 8, vec![1.0; 64]);
+        Painter::new(&[flat]).paint(strokes, canvas, &mut PaintScratch::default());
+    }
+
+    #[test]
+    fn nearer_paint_of_the_same_part_stays_on_top_in_either_order() {
+        let (near, far) = (across(1.0, 1, Vec3::X, 1), across(1.5, 1, Vec3::Y, 2));
+        for order in [[near, far], [far, near]] {
+            let mut c = blank(60, 20);
+            paint_all(&order, &mut c);
+            assert_eq!(c.stroke_id[10 * 60 + 30], 1);
+            assert!(c.color[10 * 60 + 30].x > 0.9, "{}", c.color[10 * 60 + 30]);
+        }
+        // Another part's paint is layered by the painting order: the later stroke is on top.
+        let other = across(1.5, 2, Vec3::Y, 2);
+        let mut c = blank(60, 20);
+        paint_all(&[near, other], &mut c);
+        assert_eq!(c.stroke_id[10 * 60 + 30], 2);
+    }
+
+    #[test]
+    fn a_stroke_behind_paint_fades_over_its_margin() {
+        // Full up to one margin (0.1) behind, none past two, linear between.
+        let coverage = |behind: f32| {
+            let mut c = blank(60, 20);
+            paint_all(
+                &[across(1.0, 1, Vec3::X, 1), across(1.0 + behind, 1, Vec3::Y, 2)],
+                &mut c,
+            );
+            // Green at opacity 0.9 × coverage over red (0.95, 0.05, 0.05).
+            (c.color[10 * 60 + 30].y - 0.05) / (0.95 * 0.9)
+        };
+        let near = |a: f32, b: f32| (a - b).abs() < 1e-3;
+        assert!(
+            near(coverage(0.05), 1.0) && near(coverage(0.1), 1.0),
+            "{}",
+            coverage(0.1)
+        );
+        assert!(near(coverage(0.15), 0.5), "{}", coverage(0.15));
+        assert!(near(coverage(0.25), 0.0), "{}", coverage(0.25));
+    }
+
+    #[test]
+    fn a_stroke_behind_the_surface_seen_paints_only_where_it_is_in_front() {
+        // The left half of the canvas sees a surface of part 1 at depth 1, the right half none.
+        let mut c = blank(60, 20);
+        for (i, (d, p)) in c.surface_depth.iter_mut().zip(&mut c.surface_part).enumerate() {
+            if i % 60 < 30 {
+                (*d, *p) = (1.0, 1.0);
+            }
+        }
+        c.paint_depth.clone_from(&c.surface_depth);
+        c.paint_part.clone_from(&c.surface_part);
+        for part in [1, 2] {
+            let mut c = c.clone();
+            paint_all(&[across(2.0, part, Vec3::Y, 1)], &mut c);
+            let row = &c.stroke_id[10 * 60..11 * 60];
+            assert!(row[5..29].iter().all(|&i| i == 0), "part {part}: {row:?}");
+            assert!(row[31..55].iter().all(|&i| i == 1), "part {part}: {row:?}");
+        }
+    }
+
     #[cfg(target_arch = "x86_64")]
     #[test]
     fn portable_and_avx2_builds_paint_the_same_bytes() {
@@ -756,16 +937,31 @@ mod tests {
             .map(|i| {
                 let pts: Vec<Vec2> = polyline(&mut s).iter().map(|p| *p * 1.3).collect();
                 let color = Vec3::new(s.f32(), s.f32(), s.f32());
-                stroke(
+                let mut painted = stroke(
                     &pts,
                     1.0 + 7.0 * s.f32(),
                     color,
                     if i % 3 == 0 { s.f32() } else { 0.0 },
                     i + 1,
-                )
+                );
+                // Depths, parts and margins that make the depth test cut and fade.
+                painted.depths = std::array::from_fn(|_| 1.0 + 0.2 * s.f32());
+                (painted.part, painted.margin, painted.part_margin) = (1 + i % 2, 0.05, 0.02);
+                painted
             })
             .collect();
-        let (mut plain, mut avx2) = (blank(150, 130), blank(150, 130));
+        let mut surface = blank(150, 130);
+        for (k, (d, p)) in surface
+            .surface_depth
+            .iter_mut()
+            .zip(&mut surface.surface_part)
+            .enumerate()
+        {
+            (*d, *p) = (1.0 + 0.001 * (k % 150) as f32, (1 + k / 150 % 2) as f32);
+        }
+        surface.paint_depth.clone_from(&surface.surface_depth);
+        surface.paint_part.clone_from(&surface.surface_part);
+        let (mut plain, mut avx2) = (surface.clone(), surface);
         paint_with(
             Isa::Portable,
             &strokes,
@@ -777,8 +973,10 @@ mod tests {
         let bits = |c: &Canvas| {
             let colors = c.color.iter().flat_map(|v| v.to_array()).map(f32::to_bits);
             let heights = c.height_map.iter().map(|h| h.to_bits());
+            let tops = c.paint_depth.iter().chain(&c.paint_part).map(|d| d.to_bits());
             colors
                 .chain(heights)
+                .chain(tops)
                 .chain(c.stroke_id.iter().copied())
                 .collect::<Vec<u32>>()
         };

@@ -1,7 +1,8 @@
 //! The camera's view of the model: per frame, the smooth surface it sees (depth, normal, part,
-//! colour per pixel) and the particles' strokes projected to the screen: tested for visibility,
-//! cut where they turn away or go behind something, faded at silhouettes. The strokes' paths on
-//! the surface do not depend on the camera: `surface_strokes` traces them once per model.
+//! colour per pixel) and the particles' strokes projected to the screen: cut where their surface
+//! turns away, faded at silhouettes, dropped when hidden at every point (the compositor's depth
+//! test hides the rest pixel by pixel). The strokes' paths on the surface and their painting order
+//! do not depend on the camera: `surface_strokes` traces them once per model.
 
 use glam::{Vec2, Vec3};
 use rayon::prelude::*;
@@ -66,12 +67,13 @@ impl SurfaceView {
             });
     }
 
-    /// Depth at a pixel position (nearest pixel), +inf outside the image.
-    pub fn depth_at(&self, px: Vec2) -> f32 {
+    /// Depth and part at a pixel position (nearest pixel); `None` outside the image.
+    pub fn at(&self, px: Vec2) -> Option<(f32, u32)> {
         if px.x < 0.0 || px.y < 0.0 || px.x >= self.width as f32 || px.y >= self.height as f32 {
-            return f32::INFINITY;
+            return None;
         }
-        self.depth[px.y as usize * self.width as usize + px.x as usize]
+        let i = px.y as usize * self.width as usize + px.x as usize;
+        Some((self.depth[i], self.part[i]))
     }
 }
 
@@ -98,12 +100,23 @@ pub struct ScreenStroke {
     pub id: u32,
     /// The layer the stroke belongs to (the backdrop's after all of the figure's).
     pub layer: u16,
-    /// Camera depth of the stroke centre, for ordering.
-    pub depth: f32,
+    /// Its place in the layer's painting order, the same in every frame.
+    pub rank: u32,
+    /// Camera depth of each point of `path`, in the units of the surface view's depth.
+    pub depths: [f32; MAX_POINTS],
+    /// The part it lies on, numbered as [`SurfaceView::part`] (0 for the backdrop).
+    pub part: u32,
+    /// How far behind the paint (or bare surface) on top of its own part a pixel of the stroke
+    /// may lie and still take its paint in full; it fades out over one more margin. The surface
+    /// slopes across the stroke's width, so this grows as the surface turns away.
+    pub margin: f32,
+    /// The same behind another part's paint or surface: smaller, since eyebrows, hair and beard
+    /// are shells a millimetre or two over the skin.
+    pub part_margin: f32,
 }
 
 impl ScreenStroke {
-    /// A straight stroke from `a` to `b`.
+    /// The centre line of a straight stroke from `a` to `b`.
     pub fn straight(a: Vec2, b: Vec2) -> ([Vec2; MAX_POINTS], u8) {
         let mut path = [Vec2::ZERO; MAX_POINTS];
         path[0] = a;
@@ -149,6 +162,8 @@ pub struct SurfaceStroke {
     pub dry: f32,
     /// Paint load: the share of the layer's thickness this stroke deposits.
     pub load: f32,
+    /// Its place in the layer's painting order.
+    pub rank: u32,
 }
 
 /// Traces each particle's stroke along `flow` on the surface and draws its brush and paint from
@@ -179,6 +194,7 @@ pub fn surface_strokes(
                 brush,
                 dry,
                 load,
+                rank: s.next_u64() as u32,
             }
         })
         .collect()
@@ -196,8 +212,11 @@ pub struct ScreenStyle {
     pub min_half_width: f32,
 }
 
-/// Projects one layer's strokes into `out`, keeping the run of each path around its particle that
-/// faces the camera and is not hidden. `color(k)` is particle `k`'s paint colour.
+/// Projects one layer's strokes into `out`: the run of each path around its particle that faces
+/// the camera, cut where the surface turns away at the interpolated crossing so a stroke shortens
+/// smoothly as the model turns. Occlusion is left to the compositor's depth test, pixel by pixel,
+/// so a stroke going behind a nearer form slides under it instead of popping; only strokes hidden
+/// at every point of their path are dropped. `color(k)` is particle `k`'s paint colour.
 pub fn project(
     particles: &[Particle],
     strokes: &[SurfaceStroke],
@@ -208,7 +227,6 @@ pub fn project(
     out: &mut Vec<ScreenStroke>,
 ) {
     let focal = camera.focal();
-    let in_frame = |c: Vec2| c.x >= 0.0 && c.y >= 0.0 && c.x < camera.width as f32 && c.y < camera.height as f32;
     let projected = particles
         .par_iter()
         .zip(strokes)
@@ -223,58 +241,86 @@ pub fn project(
                 return None;
             }
             let width = style.size * p.size;
-            // Visible when nothing nearer than the stroke's own footprint covers its centre.
-            let visible = |q: Vec3, d: f32| {
-                let (px, _) = camera.project(q);
-                let scene = view.depth_at(px);
-                if scene.is_finite() {
-                    d <= scene + width * 0.75
-                } else {
-                    in_frame(px)
-                }
-            };
-            if !visible(p.position, depth) {
-                return None;
-            }
+            // On a surface seen at a slant its depth across half the stroke's width runs ahead of
+            // the centre line's by half the width times the slope; bumps (locks of the beard, the
+            // lips) add as much again.
+            let slope = (1.0 - facing * facing).sqrt() / facing.max(0.25);
+            let margin = width * (1.0 + slope);
+            let part_margin = 0.25 * width;
+            let part = p.part + 1;
             let traced = &surface.path;
-            let ok = |k: usize| {
-                let q = traced.points[k];
-                let d = camera.project(q).1;
-                d > 0.0 && traced.normals[k].dot(camera.eye - q) > 0.0 && visible(q, d)
+            // How squarely path point `i` faces the camera; the path is kept where it is positive.
+            let faces = |i: usize| {
+                let q = traced.points[i];
+                if camera.project(q).1 <= 0.0 {
+                    return -1.0;
+                }
+                traced.normals[i].dot((camera.eye - q).normalize())
             };
             let mut lo = traced.centre;
-            while lo > 0 && ok(lo - 1) {
+            while lo > 0 && faces(lo - 1) > 0.0 {
                 lo -= 1;
             }
             let mut hi = traced.centre;
-            while hi + 1 < traced.len && ok(hi + 1) {
+            while hi + 1 < traced.len && faces(hi + 1) > 0.0 {
                 hi += 1;
             }
-            let (mut path, mut len) = ([Vec2::ZERO; MAX_POINTS], 0u8);
-            for q in &traced.points[lo..=hi] {
-                path[len as usize] = camera.project(*q).0;
+            // Where the surface turns away between a kept point and the next, linearly.
+            let crossing = |kept: usize, lost: usize| {
+                let (a, b) = (faces(kept), faces(lost));
+                let t = (a / (a - b)).clamp(0.0, 1.0);
+                traced.points[kept].lerp(traced.points[lost], t)
+            };
+            let mut points = [Vec3::ZERO; MAX_POINTS];
+            let mut len = 0;
+            if lo > 0 {
+                points[len] = crossing(lo, lo - 1);
                 len += 1;
             }
+            for q in &traced.points[lo..=hi] {
+                points[len] = *q;
+                len += 1;
+            }
+            if hi + 1 < traced.len {
+                points[len] = crossing(hi, hi + 1);
+                len += 1;
+            }
+            let (mut path, mut depths) = ([Vec2::ZERO; MAX_POINTS], [0.0; MAX_POINTS]);
+            for (i, q) in points[..len].iter().enumerate() {
+                (path[i], depths[i]) = camera.project(*q);
+            }
+            let hidden = |i: usize| match view.at(path[i]) {
+                Some((d, seen)) => depths[i] > d + 2.0 * if seen == part { margin } else { part_margin },
+                None => false,
+            };
+            if (0..len).all(hidden) {
+                return None;
+            }
             let width_px = width * focal / depth;
-            if len < 2
-                || path[..len as usize]
-                    .windows(2)
-                    .map(|w| w[0].distance(w[1]))
-                    .sum::<f32>()
-                    < width_px
-            {
-                // Too short on screen (edge-on or cut): a dab as long as it is wide, along the flow.
+            let length: f32 = path[..len].windows(2).map(|w| w[0].distance(w[1])).sum();
+            if len < 2 || length <= 0.0 {
+                // No path to follow: a dab as long as it is wide, along the flow.
                 let t = surface.tangent;
                 let (a, _) = camera.project(p.position - t * width * 0.5);
                 let (b, _) = camera.project(p.position + t * width * 0.5);
                 let dir = (b - a).try_normalize().unwrap_or(Vec2::X);
-                (path, len) = ScreenStroke::straight(centre - dir * width_px * 0.5, centre + dir * width_px * 0.5);
+                let (dab, n) = ScreenStroke::straight(centre - dir * width_px * 0.5, centre + dir * width_px * 0.5);
+                (path, len) = (dab, n as usize);
+                depths = [depth; MAX_POINTS];
+            } else if length < width_px {
+                // Foreshortened: stretched about its middle to be as long as it is wide, so a
+                // stroke turning edge-on keeps its direction and shrinks to a dab continuously.
+                let middle = path[..len].iter().sum::<Vec2>() / len as f32;
+                let stretch = width_px / length;
+                for q in &mut path[..len] {
+                    *q = middle + (*q - middle) * stretch;
+                }
             }
             // Fade at silhouettes so strokes do not stick out edge-on.
             let fade = ((facing - 0.02) / 0.25).clamp(0.0, 1.0);
             Some(ScreenStroke {
                 path,
-                len,
+                len: len as u8,
                 half_width: (0.5 * width_px).max(style.min_half_width),
                 color: color(k),
                 opacity: style.opacity * fade,
@@ -283,7 +329,11 @@ pub fn project(
                 brush: surface.brush,
                 id: p.id + 1,
                 layer: p.layer,
-                depth,
+                rank: surface.rank,
+                depths,
+                part,
+                margin,
+                part_margin,
             })
             .filter(|s| s.half_width >= 0.3)
         });
@@ -291,13 +341,15 @@ pub fn project(
 }
 
 /// Painter's order: the backdrop (`background_layer`) first, then the figure layer by layer;
-/// within a layer far to near, ties by id.
+/// within a layer by each stroke's fixed rank, ties by id. The order never depends on the view,
+/// so overlapping strokes keep their order as the model turns; the compositor's depth test keeps
+/// a nearer form's strokes over a farther one's whatever their order.
 pub fn order(strokes: &mut [ScreenStroke], background_layer: u16) {
     strokes.par_sort_unstable_by(|a, b| {
         (a.layer != background_layer)
             .cmp(&(b.layer != background_layer))
             .then(a.layer.cmp(&b.layer))
-            .then(b.depth.total_cmp(&a.depth))
+            .then(a.rank.cmp(&b.rank))
             .then(a.id.cmp(&b.id))
     });
 }

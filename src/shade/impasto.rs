@@ -93,6 +93,7 @@ pub fn shade(canvas: &Canvas, light: &PaintLight, image: &mut Vec<Vec3>) {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::paint::compositor::OFF_FIGURE;
 
     #[test]
     fn flat_paint_keeps_its_colour_and_ridges_are_modelled() {
@@ -104,6 +105,10 @@ mod tests {
             color: vec![Vec3::splat(0.5); n],
             height_map: vec![0.0; n],
             stroke_id: vec![0; n],
+            surface_depth: vec![OFF_FIGURE; n],
+            surface_part: vec![0.0; n],
+            paint_depth: vec![OFF_FIGURE; n],
+            paint_part: vec![0.0; n],
         };
         let light = PaintLight {
             specular: 0.0,
