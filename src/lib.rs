@@ -12,6 +12,7 @@ pub mod budget;
 pub mod coherence;
 pub mod error;
 pub mod field;
+pub mod measure;
 pub mod noise;
 pub mod output;
 pub mod paint;

@@ -30,7 +30,7 @@ use crate::paint::camera::Camera;
 use crate::paint::compositor::Painter;
 use crate::paint::stroke::Walk;
 use crate::paint::view::{self, PathStyle, SurfaceStroke};
-use crate::particles::seed::Particle;
+use crate::particles::seed::{ID_RANK_BITS, Particle};
 use crate::resolve::{self, CameraRig, CanvasLook, ColorSource, PaintLayer, Spec};
 use crate::scene::{Scene, Seg};
 use crate::shade::color::{self, Grade};
@@ -290,6 +290,13 @@ impl Model {
             show: crate::vocab::Show::Paint,
             lights: Lights::WithCamera,
         }
+    }
+
+    /// The particle of id `id` (`Particle::id`), if a layer of the model seeded it.
+    pub fn particle(&self, id: u32) -> Option<&Particle> {
+        let layer = self.layers.get((id >> ID_RANK_BITS) as usize)?;
+        let k = layer.particles.binary_search_by_key(&id, |p| p.id).ok()?;
+        Some(&layer.particles[k])
     }
 
     /// The flow streaks of every layer, traced once.

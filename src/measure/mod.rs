@@ -1,0 +1,325 @@
+//! Reading a painted frame back, as a viewer of the painting would: the shape of each visible
+//! stroke (from the stroke-id buffer, the `stroke-id` AOV), the width of a region of the picture
+//! (the face), and the colour of a region (its median chroma in OKLab).
+//!
+//! A stroke's visible shape is the set of pixels it tops; its length and width are those of the
+//! rectangle with the same second moments along its principal axes (√(12 λ + 1) px for each
+//! eigenvalue λ of the pixel centres' covariance, exact for a straight rectangle of pixels and
+//! robust to a stray pixel at an end). A stroke counts as visible when it tops at least
+//! [`VISIBLE_PIXELS`]. These are the figures of issue 15's table (its 1,723 skin-mid strokes of
+//! median 10.4 × 4.3 px are measured here as 1,722 of 10.3 × 4.3), which the tests that hold the
+//! look to the paintings read from here.
+
+use std::collections::HashMap;
+
+use glam::Vec3;
+
+use crate::particles::seed::Particle;
+use crate::render::{Frame, Model};
+use crate::shade::color::to_oklab;
+
+/// The visible shape of one stroke, in pixels.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct StrokeShape {
+    /// The stroke-id buffer's value: 1 + the particle's id.
+    pub id: u32,
+    /// Pixels it tops.
+    pub pixels: u32,
+    /// Extent along its principal axis, pixels.
+    pub length: f32,
+    /// Extent across it, along the minor axis, pixels.
+    pub width: f32,
+}
+
+impl StrokeShape {
+    /// Length over width.
+    pub fn ratio(&self) -> f32 {
+        self.length / self.width
+    }
+}
+
+/// Running sums of one stroke's pixel centres.
+#[derive(Default, Clone, Copy)]
+struct Moments {
+    n: f64,
+    x: f64,
+    y: f64,
+    xx: f64,
+    yy: f64,
+    xy: f64,
+}
+
+/// The visible shape of every stroke in a stroke-id buffer (row-major, `width` pixels a row,
+/// 0 where no stroke), in id order.
+pub fn stroke_shapes(ids: &[u32], width: usize) -> Vec<StrokeShape> {
+    let mut sums: HashMap<u32, Moments> = HashMap::new();
+    for (i, &id) in ids.iter().enumerate() {
+        if id == 0 {
+            continue;
+        }
+        let (x, y) = ((i % width) as f64, (i / width) as f64);
+        let m = sums.entry(id).or_default();
+        m.n += 1.0;
+        m.x += x;
+        m.y += y;
+        m.xx += x * x;
+        m.yy += y * y;
+        m.xy += x * y;
+    }
+    let mut shapes: Vec<StrokeShape> = sums
+        .into_iter()
+        .map(|(id, m)| {
+            let (mx, my) = (m.x / m.n, m.y / m.n);
+            let (cxx, cyy, cxy) = (m.xx / m.n - mx * mx, m.yy / m.n - my * my, m.xy / m.n - mx * my);
+            // The eigenvalues of the 2×2 covariance.
+            let spread = (0.25 * (cxx - cyy).powi(2) + cxy * cxy).sqrt();
+            let extent = |lambda: f64| (12.0 * lambda.max(0.0) + 1.0).sqrt() as f32;
+            StrokeShape {
+                id,
+                pixels: m.n as u32,
+                length: extent(0.5 * (cxx + cyy) + spread),
+                width: extent(0.5 * (cxx + cyy) - spread),
+            }
+        })
+        .collect();
+    shapes.sort_unstable_by_key(|s| s.id);
+    shapes
+}
+
+/// The fewest pixels a stroke must top to count as visible: smaller pieces are slivers left
+/// between the strokes laid over them, whose shape says nothing of the stroke (on the default
+/// portrait, 54% of skin-mid's 3,729 pieces are under 20 px; `impasto coherence` counts strokes
+/// from the same size).
+pub const VISIBLE_PIXELS: u32 = 20;
+
+/// Medians over a set of visible strokes.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct ShapeSummary {
+    /// Strokes counted.
+    pub count: usize,
+    /// Median length, pixels.
+    pub length: f32,
+    /// Median width, pixels.
+    pub width: f32,
+    /// Median of each stroke's length / width.
+    pub ratio: f32,
+}
+
+/// The medians of the visible strokes among `shapes` (zeros when there are none).
+pub fn summarise<'a>(shapes: impl IntoIterator<Item = &'a StrokeShape>) -> ShapeSummary {
+    let shapes: Vec<&StrokeShape> = shapes.into_iter().filter(|s| s.pixels >= VISIBLE_PIXELS).collect();
+    ShapeSummary {
+        count: shapes.len(),
+        length: median(shapes.iter().map(|s| s.length)),
+        width: median(shapes.iter().map(|s| s.width)),
+        ratio: median(shapes.iter().map(|s| s.ratio())),
+    }
+}
+
+/// The median of some values (the mean of the middle two for an even count; 0 for none).
+pub fn median(values: impl IntoIterator<Item = f32>) -> f32 {
+    let mut v: Vec<f32> = values.into_iter().collect();
+    if v.is_empty() {
+        return 0.0;
+    }
+    v.sort_unstable_by(f32::total_cmp);
+    let m = v.len() / 2;
+    if v.len() % 2 == 1 {
+        v[m]
+    } else {
+        0.5 * (v[m - 1] + v[m])
+    }
+}
+
+/// The width of a region of the picture (`inside`, row-major, `width` pixels a row) at its
+/// widest, in pixels: the 90th percentile of its rows' extents (first to last pixel inside), so
+/// a stray row does not widen it and a long neck does not narrow it (the default portrait's face
+/// measures 356 px, its median row 243 px).
+pub fn region_width(inside: &[bool], width: usize) -> f32 {
+    let mut rows: Vec<f32> = inside
+        .chunks(width)
+        .filter_map(|row| {
+            let first = row.iter().position(|&b| b)?;
+            let last = row.iter().rposition(|&b| b)?;
+            Some((last - first + 1) as f32)
+        })
+        .collect();
+    if rows.is_empty() {
+        return 0.0;
+    }
+    rows.sort_unstable_by(f32::total_cmp);
+    rows[(rows.len() * 9 / 10).min(rows.len() - 1)]
+}
+
+/// OKLab chroma (√(a² + b²)) of a linear RGB colour.
+pub fn chroma(c: Vec3) -> f32 {
+    let lab = to_oklab(c);
+    lab.y.hypot(lab.z)
+}
+
+/// The median OKLab chroma of the pixels of `image` (linear RGB) inside a region.
+pub fn median_chroma(image: &[Vec3], inside: &[bool]) -> f32 {
+    median(image.iter().zip(inside).filter(|(_, b)| **b).map(|(c, _)| chroma(*c)))
+}
+
+/// A frame's look, by the figures the paintings are compared with.
+#[derive(Debug, Clone)]
+pub struct Look {
+    /// Each layer's name and its visible strokes' medians, in painting order.
+    pub layers: Vec<(String, ShapeSummary)>,
+    /// The visible strokes laid on the face, whatever their layer.
+    pub skin: ShapeSummary,
+    /// The visible strokes laid on the hair and beard (zeros when the model has neither).
+    pub hair: ShapeSummary,
+    /// The face's width in pixels ([`region_width`]).
+    pub face_width: f32,
+    /// The face's median OKLab chroma in the final image.
+    pub face_chroma: f32,
+}
+
+/// Parts that are the face: the one named `skin`, or every part of a model without one (a bare
+/// head is all face).
+fn face_parts(model: &Model) -> Vec<bool> {
+    let parts = &model.surface.parts;
+    let named = |names: &[&str]| -> Vec<bool> { parts.iter().map(|p| names.contains(&p.name.as_str())).collect() };
+    let skin = named(&["skin"]);
+    if skin.contains(&true) {
+        skin
+    } else {
+        vec![true; parts.len()]
+    }
+}
+
+/// Measures a painted frame of `model`: the visible strokes per layer, those on the face and
+/// those on the hair and beard, the face's width and its chroma.
+pub fn look(model: &Model, frame: &Frame) -> Look {
+    let width = frame.canvas.width as usize;
+    let shapes = stroke_shapes(&frame.canvas.stroke_id, width);
+    let face = face_parts(model);
+    let hair: Vec<bool> = model
+        .surface
+        .parts
+        .iter()
+        .map(|p| matches!(p.name.as_str(), "hair" | "beard"))
+        .collect();
+    let with_particle: Vec<(&StrokeShape, &Particle)> = shapes
+        .iter()
+        .filter_map(|s| model.particle(s.id - 1).map(|p| (s, p)))
+        .collect();
+    let layers = model
+        .layers
+        .iter()
+        .enumerate()
+        .map(|(i, l)| {
+            let own = with_particle
+                .iter()
+                .filter(|(_, p)| p.layer as usize == i)
+                .map(|(s, _)| *s);
+            (l.spec.name.clone(), summarise(own))
+        })
+        .collect();
+    let on = |parts: &[bool]| {
+        summarise(
+            with_particle
+                .iter()
+                .filter(|(_, p)| parts[p.part as usize])
+                .map(|(s, _)| *s),
+        )
+    };
+    let inside: Vec<bool> = frame.view.part.iter().map(|&p| p > 0 && face[p as usize - 1]).collect();
+    Look {
+        layers,
+        skin: on(&face),
+        hair: on(&hair),
+        face_width: region_width(&inside, width),
+        face_chroma: median_chroma(frame.image, &inside),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A buffer `w` × `h` with a rectangle of id `id` drawn at (x0, y0) of size (rw, rh).
+    fn rect(ids: &mut [u32], w: usize, id: u32, (x0, y0, rw, rh): (usize, usize, usize, usize)) {
+        for y in y0..y0 + rh {
+            for x in x0..x0 + rw {
+                ids[y * w + x] = id;
+            }
+        }
+    }
+
+    #[test]
+    fn a_rectangle_measures_its_sides_at_any_orientation() {
+        let (w, h) = (64, 64);
+        let mut ids = vec![0; w * h];
+        rect(&mut ids, w, 7, (10, 20, 30, 4));
+        rect(&mut ids, w, 9, (50, 5, 5, 40));
+        let shapes = stroke_shapes(&ids, w);
+        assert_eq!(shapes.len(), 2);
+        let (a, b) = (shapes[0], shapes[1]);
+        assert_eq!((a.id, a.pixels), (7, 120));
+        assert!((a.length - 30.0).abs() < 1e-3 && (a.width - 4.0).abs() < 1e-3, "{a:?}");
+        assert!((b.length - 40.0).abs() < 1e-3 && (b.width - 5.0).abs() < 1e-3, "{b:?}");
+        assert!((a.ratio() - 7.5).abs() < 1e-3);
+    }
+
+    #[test]
+    fn a_diagonal_line_is_long_and_one_pixel_wide() {
+        let w = 100;
+        let mut ids = vec![0; w * w];
+        for k in 0..60 {
+            ids[(20 + k) * w + 10 + k] = 3;
+        }
+        let s = stroke_shapes(&ids, w)[0];
+        // 60 pixels along a diagonal span 60·√2 px, one pixel across.
+        assert!((s.length - 60.0 * 2f32.sqrt()).abs() < 1.0, "{s:?}");
+        assert!((s.width - 1.0).abs() < 1e-3, "{s:?}");
+    }
+
+    #[test]
+    fn medians_and_region_widths() {
+        assert_eq!(median([3.0, 1.0, 2.0]), 2.0);
+        assert_eq!(median([4.0, 1.0, 2.0, 3.0]), 2.5);
+        assert_eq!(median(std::iter::empty()), 0.0);
+        // A region 40 wide over 18 rows, 20 wide over 10 (a neck), with one stray row 70 wide:
+        // its width is the wide rows'.
+        let w = 80;
+        let mut inside = vec![false; w * 29];
+        let mut fill = |rows: std::ops::Range<usize>, cols: std::ops::Range<usize>| {
+            for y in rows {
+                inside[y * w + cols.start..y * w + cols.end]
+                    .iter_mut()
+                    .for_each(|b| *b = true);
+            }
+        };
+        fill(0..18, 20..60);
+        fill(18..28, 30..50);
+        fill(28..29, 5..75);
+        assert_eq!(region_width(&inside, w), 40.0);
+        let shape = |id, pixels, length, width| StrokeShape {
+            id,
+            pixels,
+            length,
+            width,
+        };
+        // The 5-pixel sliver is not a visible stroke.
+        let shapes = [
+            shape(1, 32, 16.0, 2.0),
+            shape(2, 32, 8.0, 4.0),
+            shape(3, 36, 6.0, 6.0),
+            shape(4, 5, 5.0, 1.0),
+        ];
+        let s = summarise(&shapes);
+        assert_eq!((s.count, s.length, s.width, s.ratio), (3, 8.0, 4.0, 2.0));
+    }
+
+    #[test]
+    fn grey_has_no_chroma_and_flesh_has_some() {
+        assert!(chroma(Vec3::splat(0.5)) < 1e-4);
+        let flesh = Vec3::new(0.8, 0.45, 0.3);
+        assert!(chroma(flesh) > 0.08, "{}", chroma(flesh));
+        let img = [Vec3::splat(0.5), flesh, flesh, Vec3::ZERO];
+        assert_eq!(median_chroma(&img, &[true, true, true, false]), chroma(flesh));
+    }
+}
