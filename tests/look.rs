@@ -71,6 +71,60 @@ fn the_default_portrait_hatches_its_face() {
     );
 }
 
+/// Where the form turns fast the strokes are shorter and finer: on the default portrait, the
+/// main skin layer's strokes laid within 1.5 cm of an eye's centre or of the nose's tip are
+/// shorter on the surface (their traced paths) and narrower than the face's others.
+#[test]
+fn the_default_portraits_strokes_are_shorter_round_the_eyes_and_the_nose() {
+    use glam::Vec3;
+    let model = prepare(&portrait(), &|_| {}).unwrap();
+    let surface = &model.surface;
+    let part = |name: &str| surface.parts.iter().position(|p| p.name == name).unwrap() as u32;
+    let vertices_of = |k: u32| {
+        surface
+            .triangles
+            .iter()
+            .zip(&surface.triangle_part)
+            .filter(move |(_, p)| **p == k)
+            .map(|(t, _)| surface.positions[t[0] as usize])
+    };
+    // Each eye's centre is the mean of its part's vertices; the nose's tip is the skin's
+    // foremost point (the head faces +z).
+    let mut centres: Vec<Vec3> = ["eye_left", "eye_right"]
+        .iter()
+        .map(|&name| {
+            let (sum, n) = vertices_of(part(name)).fold((Vec3::ZERO, 0.0), |(s, n), q| (s + q, n + 1.0));
+            sum / n
+        })
+        .collect();
+    centres.push(vertices_of(part("skin")).max_by(|a, b| a.z.total_cmp(&b.z)).unwrap());
+    let layer = model.layers.iter().find(|l| l.spec.name == "skin-mid").unwrap();
+    let (mut near, mut far) = ((Vec::new(), Vec::new()), (Vec::new(), Vec::new()));
+    for (p, stroke) in layer.particles.iter().zip(&layer.strokes) {
+        let path = &stroke.path.points[..stroke.path.len];
+        let length: f32 = path.windows(2).map(|w| w[0].distance(w[1])).sum();
+        let width = layer.spec.style.size * p.size;
+        let side = if centres.iter().any(|c| c.distance(p.position) < 0.015) {
+            &mut near
+        } else {
+            &mut far
+        };
+        side.0.push(length);
+        side.1.push(width);
+    }
+    let count = near.0.len();
+    let [near_length, near_width, far_length, far_width] =
+        [near.0, near.1, far.0, far.1].map(|v| measure::median(v) * 1000.0);
+    eprintln!(
+        "{count} strokes near the eyes and nose: {near_length:.1} × {near_width:.1} mm; elsewhere {far_length:.1} × {far_width:.1} mm"
+    );
+    assert!(count > 100, "{count} strokes near the eyes and nose");
+    assert!(
+        near_length < 0.75 * far_length && near_width < 0.85 * far_width,
+        "strokes near the eyes and nose {near_length:.1} × {near_width:.1} mm, elsewhere {far_length:.1} × {far_width:.1} mm"
+    );
+}
+
 #[test]
 fn a_bare_real_head_hatches_its_face() {
     let Some(mesh) = common::mesh("LeePerrySmith.glb") else {

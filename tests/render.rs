@@ -65,7 +65,7 @@ fn seed_changes_the_painting_but_not_its_size() {
 fn changing_one_layer_leaves_the_other_layers_particles_identical() {
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/portrait.toml");
     let base = Scene::load(&path, &[]).unwrap();
-    let changed = Scene::load(&path, &["layer.skin-mid.spacing=0.004".into()]).unwrap();
+    let changed = Scene::load(&path, &["layer.skin-mid.spacing=0.0046".into()]).unwrap();
     let a = prepare(&base, &|_| {}).unwrap();
     let b = prepare(&changed, &|_| {}).unwrap();
     for (la, lb) in a.layers.iter().zip(&b.layers) {

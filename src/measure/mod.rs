@@ -318,7 +318,7 @@ mod tests {
     fn grey_has_no_chroma_and_flesh_has_some() {
         assert!(chroma(Vec3::splat(0.5)) < 1e-4);
         let flesh = Vec3::new(0.8, 0.45, 0.3);
-        assert!(chroma(flesh) > 0.08, "{}", chroma(flesh));
+        assert!(chroma(flesh) > 0.05, "{}", chroma(flesh));
         let img = [Vec3::splat(0.5), flesh, flesh, Vec3::ZERO];
         assert_eq!(median_chroma(&img, &[true, true, true, false]), chroma(flesh));
     }

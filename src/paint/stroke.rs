@@ -67,6 +67,15 @@ pub struct Path {
 /// directions (field turns or creases), here 50°.
 const MIN_TURN_COS: f32 = 0.64;
 
+/// How far the surface may turn under a stroke before it stops: the cosine of the largest angle
+/// between the normal at the particle and at a point of its path, here 50°. A painter lays a
+/// stroke on one plane of the form and starts another where the plane turns, so a long hatch
+/// stops short where the form turns fast: on the default portrait the main skin layer's strokes
+/// within 1.5 cm of the eyes and the nose's tip are half as long as the face's others
+/// (tests/look.rs). At 40° the beard's strokes, wrapping the jaw, lost a sixth of their visible
+/// length (37.1 to 30.9 px).
+const MIN_PLANE_COS: f32 = 0.643;
+
 /// Traces a path of world length `length` centred on the particle, following `dir` (a unit
 /// tangent at the particle, choosing which way along the line field is "forward").
 pub fn trace(walk: &Walk, flow: &FlowField, p: &Particle, dir: Vec3, length: f32) -> Path {
@@ -125,6 +134,9 @@ fn walk_from(walk: &Walk, flow: &FlowField, p: &Particle, dir: Vec3, step: f32, 
             }
         }
         let (pos, n, _) = surface.point(t, bary);
+        if n.dot(p.normal) < MIN_PLANE_COS {
+            break;
+        }
         out.push((pos, n));
         let f = flow.at(surface, t, bary, n);
         let f = if f.dot(d) < 0.0 { -f } else { f };
@@ -195,17 +207,23 @@ mod tests {
         }
     }
 
-    #[test]
-    fn paths_follow_rings_around_a_cylinder_across_the_seam() {
+    /// The path of world length `length` traced round the tube's rings from a particle on
+    /// triangle `t`.
+    fn ring_path(t: usize, length: f32) -> (Particle, Path) {
         let s = tube();
         let adj = Adjacency::new(&s);
         let tracer = Tracer::new(&s);
         let field = flow::compute(&flow::Topology::new(&s), FlowMode::CurvatureMax);
-        // A particle next to the seam column (angle 0), halfway up.
-        let t = (30 * 96) * 2;
         let p = particle_at(&s, t);
         let d = field.at(&s, t, p.bary, p.normal);
-        let path = trace(&walk_on(&s, &adj, &tracer), &field, &p, d, 1.2);
+        let path = trace(&walk_on(&s, &adj, &tracer), &field, &p, d, length);
+        (p, path)
+    }
+
+    #[test]
+    fn paths_follow_rings_around_a_cylinder_across_the_seam() {
+        // A particle next to the seam column (angle 0), halfway up.
+        let (p, path) = ring_path((30 * 96) * 2, 1.2);
         assert_eq!(path.len, MAX_POINTS, "the walk crossed the seam without stopping");
         for q in &path.points[..path.len] {
             // On the surface, on the same ring.
@@ -219,6 +237,22 @@ mod tests {
         // The ends are the requested arc length apart along the ring (chord of a 1.2 rad arc).
         let chord = (path.points[0] - path.points[path.len - 1]).length();
         assert!((chord - 2.0 * (0.6f32).sin()).abs() < 0.03, "{chord}");
+    }
+
+    #[test]
+    fn paths_stop_where_the_form_turns_away_from_the_particles_plane() {
+        // Asked for 2.8 rad round a unit ring: 80° a half, more than the plane allows.
+        let (p, path) = ring_path((30 * 96) * 2 + 40, 2.8);
+        assert!(path.len < MAX_POINTS, "{} points", path.len);
+        for n in &path.normals[..path.len] {
+            assert!(n.dot(p.normal) >= MIN_PLANE_COS, "a point's normal turned {n}");
+        }
+        // Both halves still run as far as 50° allows less a step (0.3 rad): at least 33° each.
+        let (first, last) = (path.normals[0], path.normals[path.len - 1]);
+        assert!(
+            first.dot(p.normal) < 0.84 && last.dot(p.normal) < 0.84,
+            "{first} {last}"
+        );
     }
 
     #[test]

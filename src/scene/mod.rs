@@ -1295,10 +1295,13 @@ pub fn default_layers(extent: f32) -> Vec<LayerSpec> {
             density: Vec::new(),
             masks: Vec::new(),
         };
+    // Long hatches as on the default portrait's face, a third broader: a bare head is framed to
+    // fill 80% of the frame, so its face is wider in pixels (774 px on LeePerrySmith.glb at
+    // 1024 × 1280 against the portrait's 356), and the median visible stroke, 1/16 of it, longer.
     vec![
-        layer("base", "general", 0.0028, 0.0042, 2.8, 0.25, 0.8),
-        layer("mid", "short", 0.0034, 0.0032, 2.6, 0.35, 1.0),
-        layer("lights", "short", 0.0058, 0.0024, 2.4, 0.45, 1.3),
+        layer("base", "general", 0.004, 0.005, 4.5, 0.25, 0.8),
+        layer("mid", "long", 0.0054, 0.004, 10.5, 0.35, 1.0),
+        layer("lights", "long", 0.0078, 0.0029, 11.0, 0.45, 1.3),
     ]
 }
 
