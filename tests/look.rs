@@ -134,3 +134,27 @@ fn a_bare_real_head_hatches_its_face() {
     let look = measure_scene(&scene, "LeePerrySmith.glb");
     assert_hatches(&look, "LeePerrySmith.glb");
 }
+
+/// A bare real head without colour is painted in the flesh mix, not as plaster: its face's
+/// median chroma is at least the default portrait's face's less 20%.
+#[test]
+fn a_bare_real_head_without_colour_is_painted_in_flesh() {
+    let Some(mesh) = common::mesh("LeePerrySmith.glb") else {
+        return;
+    };
+    let scene = Scene::for_mesh(&mesh, &Overrides::default()).unwrap();
+    let model = prepare(&scene, &|_| {}).unwrap();
+    assert!(
+        model
+            .surface
+            .parts
+            .iter()
+            .all(|p| p.base_color == impasto::shade::color::flesh_base())
+    );
+    let bare = measure_scene(&scene, "LeePerrySmith.glb").face_chroma;
+    let portrait = measure_scene(&portrait(), "portrait").face_chroma;
+    assert!(
+        bare >= 0.8 * portrait,
+        "the bare head's face has chroma {bare:.4}, under 80% of the portrait's {portrait:.4}"
+    );
+}

@@ -190,6 +190,7 @@ fn build(
     };
     let bounds = spec.surface.bounds();
     let reach = occlusion_reach(bounds);
+    let flesh: Vec<Vec3> = color::FLESH.iter().map(|c| c.linear()).collect();
     let mut layers = Vec::new();
     for (i, (layer, particles)) in spec.layers.iter().zip(seeded).enumerate() {
         let flow = flows
@@ -202,6 +203,9 @@ fn build(
                 ColorSource::Fixed(c) => *c,
                 ColorSource::Field { colors, scale } => {
                     color::field(colors, p.position / *scale, spec.seed as u32 ^ i as u32)
+                }
+                ColorSource::Reference | ColorSource::Base if spec.flesh[p.part as usize] => {
+                    color::field(&flesh, p.position / color::FLESH_SCALE, spec.seed as u32 ^ i as u32)
                 }
                 ColorSource::Reference | ColorSource::Base => spec.surface.albedo(p.triangle as usize, p.bary),
             })

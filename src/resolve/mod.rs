@@ -60,6 +60,8 @@ pub struct Spec {
     pub grade: Grade,
     /// Flow guides, resolved against the model.
     pub guides: Guides,
+    /// Per part: painted in the flesh mix ([`color::FLESH`]), as the model brought no colour.
+    pub flesh: Vec<bool>,
     /// The layers of paint, in painting order.
     pub layers: Vec<PaintLayer>,
     /// Every brush the layers and the backdrop use; layers refer to them by index.
@@ -170,11 +172,31 @@ pub struct PaintLayer {
     pub accents: f32,
 }
 
+/// When the model brings no colour of its own (every part a plain grey or white base colour or
+/// the loaders' clay for a missing material, no texture, no vertex colours), gives its parts the flesh mix's underpainting colour and returns
+/// true for each, so its strokes are painted in the flesh mix; else all false. A model with some
+/// colour keeps it all: the default portrait's white shirt stays white.
+fn paint_plain_parts_as_flesh(surface: &mut Surface) -> Vec<bool> {
+    let plain = surface.colors.is_empty()
+        && surface
+            .parts
+            .iter()
+            .all(|part| part.texture.is_none() && (color::is_plain(part.base_color) || part.base_color == load::CLAY));
+    if plain {
+        surface
+            .parts
+            .iter_mut()
+            .for_each(|part| part.base_color = color::flesh_base());
+    }
+    vec![plain; surface.parts.len()]
+}
+
 /// Resolves a checked scene: loads and places its meshes, resolves every name against the model,
 /// loads brushes and mask textures, and types every value.
 pub fn resolve(scene: &Scene) -> Result<Spec> {
     let f = &scene.file;
-    let (surface, up) = load_surface(scene)?;
+    let (mut surface, up) = load_surface(scene)?;
+    let flesh = paint_plain_parts_as_flesh(&mut surface);
     let front = if up == Vec3::Z { -Vec3::Y } else { Vec3::Z };
     let camera = camera_rig(scene, &surface)?;
     let topology = Topology::new(&surface);
@@ -228,6 +250,7 @@ pub fn resolve(scene: &Scene) -> Result<Spec> {
         },
         grade: palette.map_or(Grade::NONE, |(g, _)| g),
         guides,
+        flesh,
         layers,
         brushes,
         background_brushes,

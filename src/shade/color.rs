@@ -84,6 +84,34 @@ pub fn field(colors: &[Vec3], p: Vec3, seed: u32) -> Vec3 {
     }
 }
 
+/// The painter's flesh mix a model without colour of its own is painted in (sRGB): yellow ochre,
+/// a vermilion pink, a pale light, a warm red-brown halftone and an olive-green one, after the
+/// 1887 portraits' cheeks. Laid as a colour field ([`field`]), its median OKLab chroma is about
+/// that of the default portrait's skin, so a bare head reads as flesh, not plaster; a palette
+/// preset grades it as it grades every colour.
+pub const FLESH: [Srgb; 5] = [
+    Srgb([0xd6, 0xa0, 0x64]),
+    Srgb([0xde, 0x8c, 0x6a]),
+    Srgb([0xec, 0xc4, 0x9c]),
+    Srgb([0xbc, 0x74, 0x50]),
+    Srgb([0xb4, 0x9c, 0x66]),
+];
+
+/// Size, in world units, of the flesh mix's regions on a head (0.25 units tall): a few per cheek.
+pub const FLESH_SCALE: f32 = 0.03;
+
+/// The flesh mix's underpainting: one warm mid tone, linear.
+pub fn flesh_base() -> Vec3 {
+    Srgb([0xcf, 0x94, 0x6c]).linear()
+}
+
+/// Whether a base colour is a plain grey or white (OKLab chroma under 0.03, where the default
+/// clay has 0.06): the colour of a mesh that brings none of its own.
+pub fn is_plain(c: Vec3) -> bool {
+    let lab = to_oklab(c);
+    lab.y.hypot(lab.z) < 0.03
+}
+
 /// A palette preset: its grade and backdrop colours.
 pub fn palette(palette: Palette) -> (Grade, &'static [Srgb]) {
     match palette {

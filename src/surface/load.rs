@@ -14,7 +14,7 @@ use crate::surface::geometry::{MeshData, Part, Texture, Vertices};
 use crate::surface::head;
 
 /// Neutral clay for meshes that bring no colour of their own.
-const CLAY: Vec3 = Vec3::new(0.55, 0.42, 0.33);
+pub(crate) const CLAY: Vec3 = Vec3::new(0.55, 0.42, 0.33);
 
 /// The most triangles one mesh file may place, counted before any is read: the largest real head
 /// we test has 1.75M, and a 200x repeated primitive on 100 nodes (79M) aborted allocating.
