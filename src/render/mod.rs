@@ -30,7 +30,7 @@ use crate::paint::camera::Camera;
 use crate::paint::compositor::Painter;
 use crate::paint::stroke::Walk;
 use crate::paint::view::{self, PathStyle, SurfaceStroke};
-use crate::particles::seed::Particle;
+use crate::particles::seed::{ID_RANK_BITS, Particle};
 use crate::resolve::{self, CameraRig, CanvasLook, ColorSource, PaintLayer, Spec};
 use crate::scene::{Scene, Seg};
 use crate::shade::color::{self, Grade};
@@ -190,6 +190,7 @@ fn build(
     };
     let bounds = spec.surface.bounds();
     let reach = occlusion_reach(bounds);
+    let flesh: Vec<Vec3> = color::FLESH.iter().map(|c| c.linear()).collect();
     let mut layers = Vec::new();
     for (i, (layer, particles)) in spec.layers.iter().zip(seeded).enumerate() {
         let flow = flows
@@ -202,6 +203,9 @@ fn build(
                 ColorSource::Fixed(c) => *c,
                 ColorSource::Field { colors, scale } => {
                     color::field(colors, p.position / *scale, spec.seed as u32 ^ i as u32)
+                }
+                ColorSource::Reference | ColorSource::Base if spec.flesh[p.part as usize] => {
+                    color::field(&flesh, p.position / color::FLESH_SCALE, spec.seed as u32 ^ i as u32)
                 }
                 ColorSource::Reference | ColorSource::Base => spec.surface.albedo(p.triangle as usize, p.bary),
             })
@@ -290,6 +294,13 @@ impl Model {
             show: crate::vocab::Show::Paint,
             lights: Lights::WithCamera,
         }
+    }
+
+    /// The particle of id `id` (`Particle::id`), if a layer of the model seeded it.
+    pub fn particle(&self, id: u32) -> Option<&Particle> {
+        let layer = self.layers.get((id >> ID_RANK_BITS) as usize)?;
+        let k = layer.particles.binary_search_by_key(&id, |p| p.id).ok()?;
+        Some(&layer.particles[k])
     }
 
     /// The flow streaks of every layer, traced once.
