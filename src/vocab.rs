@@ -101,6 +101,17 @@ vocabulary! {
 }
 
 vocabulary! {
+    /// What a layer lays: strokes along the flow, or contour lines along the silhouettes.
+    LayerKind, "layer kind" {
+        /// Strokes along the layer's flow, on every part of the surface it covers.
+        Paint = "paint",
+        /// Long, thin strokes along the occluding contours: where the surface turns away from the
+        /// camera, in each frame.
+        Contour = "contour",
+    }
+}
+
+vocabulary! {
     /// The world's up axis; `auto` takes Z only when the model is clearly tallest along Z.
     UpAxis, "up axis" {
         /// +Y up (glTF's rule and most OBJ exporters').

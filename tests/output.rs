@@ -12,30 +12,7 @@ use std::process::{Command, Output};
 /// A UV sphere of 2,208 triangles: a bare mesh that renders in about a second, where the
 /// built-in head's 527k triangles take ten.
 fn sphere(dir: &Path) -> PathBuf {
-    let (rings, segments) = (24, 48);
-    let mut obj = String::new();
-    for i in 0..=rings {
-        let t = std::f32::consts::PI * i as f32 / rings as f32;
-        for j in 0..segments {
-            let p = std::f32::consts::TAU * j as f32 / segments as f32;
-            obj += &format!("v {} {} {}\n", t.sin() * p.cos(), t.cos(), t.sin() * p.sin());
-        }
-    }
-    for i in 0..rings {
-        for j in 0..segments {
-            let (a, b) = (i * segments + j + 1, i * segments + (j + 1) % segments + 1);
-            let (c, d) = (a + segments, b + segments);
-            if i > 0 {
-                obj += &format!("f {a} {b} {c}\n");
-            }
-            if i < rings - 1 {
-                obj += &format!("f {b} {d} {c}\n");
-            }
-        }
-    }
-    let path = dir.join("sphere.obj");
-    std::fs::write(&path, obj).unwrap();
-    path
+    common::uv_sphere(dir, 24, 48)
 }
 
 fn impasto(args: &[&str], input: &Path, out: &Path) -> Output {

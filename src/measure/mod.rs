@@ -17,6 +17,7 @@ use glam::Vec3;
 use crate::particles::seed::Particle;
 use crate::render::{Frame, Model};
 use crate::shade::color::to_oklab;
+use crate::vocab::LayerKind;
 
 /// The visible shape of one stroke, in pixels.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -218,11 +219,12 @@ pub fn look(model: &Model, frame: &Frame) -> Look {
             (l.spec.name.clone(), summarise(own))
         })
         .collect();
+    // The regions' figures are of their paint strokes: contour lines are lines, not hatches.
     let on = |parts: &[bool]| {
         summarise(
             with_particle
                 .iter()
-                .filter(|(_, p)| parts[p.part as usize])
+                .filter(|(_, p)| parts[p.part as usize] && model.layers[p.layer as usize].spec.kind == LayerKind::Paint)
                 .map(|(s, _)| *s),
         )
     };

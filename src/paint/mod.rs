@@ -1,10 +1,11 @@
 //! From particles to a painted canvas: the camera, its view of the surface, stroke paths traced
-//! along the flow and projected to the screen, brushes, and the compositor that sweeps them into
-//! colour, paint height and stroke ids.
+//! along the flow and projected to the screen, contour lines along the silhouettes, brushes, and
+//! the compositor that sweeps them into colour, paint height and stroke ids.
 
 pub mod brush;
 pub mod camera;
 pub mod compositor;
+pub mod contour;
 /// The compositor's lanes; crate-private because the AVX2 build is sound only behind detection.
 mod lanes;
 pub mod stroke;

@@ -77,6 +77,10 @@ impl SurfaceView {
     }
 }
 
+/// The narrowest stroke painted, half width in pixels: a narrower one covers no pixel centre
+/// often enough to show.
+pub const MIN_HALF_WIDTH: f32 = 0.3;
+
 /// A stroke in pixel space, ready to paint: the brush is swept along `path`.
 #[derive(Debug, Clone, Copy)]
 pub struct ScreenStroke {
@@ -241,12 +245,7 @@ pub fn project(
                 return None;
             }
             let width = style.size * p.size;
-            // On a surface seen at a slant its depth across half the stroke's width runs ahead of
-            // the centre line's by half the width times the slope; bumps (locks of the beard, the
-            // lips) add as much again.
-            let slope = (1.0 - facing * facing).sqrt() / facing.max(0.25);
-            let margin = width * (1.0 + slope);
-            let part_margin = 0.25 * width;
+            let (margin, part_margin) = depth_margins(width, facing);
             let part = p.part + 1;
             let traced = &surface.path;
             // How squarely path point `i` faces the camera; the path is kept where it is positive.
@@ -289,11 +288,7 @@ pub fn project(
             for (i, q) in points[..len].iter().enumerate() {
                 (path[i], depths[i]) = camera.project(*q);
             }
-            let hidden = |i: usize| match view.at(path[i]) {
-                Some((d, seen)) => depths[i] > d + 2.0 * if seen == part { margin } else { part_margin },
-                None => false,
-            };
-            if (0..len).all(hidden) {
+            if (0..len).all(|i| hidden(view, path[i], depths[i], part, margin, part_margin)) {
                 return None;
             }
             let width_px = width * focal / depth;
@@ -335,9 +330,27 @@ pub fn project(
                 margin,
                 part_margin,
             })
-            .filter(|s| s.half_width >= 0.3)
+            .filter(|s| s.half_width >= MIN_HALF_WIDTH)
         });
     out.par_extend(projected);
+}
+
+/// The depth margins of a stroke of world `width` on a surface facing the camera by `facing`
+/// (n·v): for its own part and for another's (see [`ScreenStroke::margin`]). On a surface seen
+/// at a slant its depth across half the stroke's width runs ahead of the centre line's by half
+/// the width times the slope; bumps (locks of the beard, the lips) add as much again.
+pub fn depth_margins(width: f32, facing: f32) -> (f32, f32) {
+    let slope = (1.0 - facing * facing).sqrt() / facing.max(0.25);
+    (width * (1.0 + slope), 0.25 * width)
+}
+
+/// Whether a point of a stroke on `part` at pixel `px` and camera depth `depth` lies beyond the
+/// compositor's fade behind the surface seen there (more than two margins behind it).
+pub fn hidden(view: &SurfaceView, px: Vec2, depth: f32, part: u32, margin: f32, part_margin: f32) -> bool {
+    match view.at(px) {
+        Some((d, seen)) => depth > d + 2.0 * if seen == part { margin } else { part_margin },
+        None => false,
+    }
 }
 
 /// Painter's order: the backdrop (`background_layer`) first, then the figure layer by layer;

@@ -10,13 +10,15 @@ use rayon::prelude::*;
 use super::{Model, STREAK_WIDTH, Stages};
 use crate::paint::camera::Camera;
 use crate::paint::compositor::{self, Canvas, PaintScratch};
-use crate::paint::view::{self, ScreenStroke, ScreenStyle, SurfaceView};
+use crate::paint::contour;
+use crate::paint::stroke::Walk;
+use crate::paint::view::{self, PathStyle, ScreenStroke, ScreenStyle, SurfaceView};
 use crate::resolve::ColorSource;
 use crate::rng::Purpose;
 use crate::shade::color;
 use crate::shade::impasto::{self, PaintLight};
 use crate::shade::light::{self, Lighting};
-use crate::vocab::Show;
+use crate::vocab::{LayerKind, Show};
 
 /// Colour of the flow streaks of `Show::Flow`.
 const STREAK_COLOR: Vec3 = Vec3::new(0.02, 0.015, 0.03);
@@ -174,6 +176,12 @@ pub fn render_frame<'a>(model: &Model, spec: &FrameSpec, buffers: &'a mut FrameB
     }
     match spec.show {
         Show::Paint => {
+            let walk = Walk {
+                surface: &model.surface,
+                adjacency: &model.adjacency,
+                tracer: &model.tracer,
+            };
+            let mut silhouettes = None;
             for layer in &model.layers {
                 let style = ScreenStyle {
                     size: layer.spec.style.size,
@@ -183,7 +191,33 @@ pub fn render_frame<'a>(model: &Model, spec: &FrameSpec, buffers: &'a mut FrameB
                 };
                 // Reference colours cost shadow rays: they are shaded only for the strokes that show.
                 let color = |k: usize| paint_color(model, layer, k, &lighting, reach);
-                view::project(&layer.particles, &layer.strokes, &color, &style, &camera, view, strokes);
+                match layer.spec.kind {
+                    LayerKind::Paint => {
+                        view::project(&layer.particles, &layer.strokes, &color, &style, &camera, view, strokes)
+                    }
+                    LayerKind::Contour => {
+                        let field =
+                            silhouettes.get_or_insert_with(|| contour::silhouette_field(&model.surface, camera.eye));
+                        let path_style = PathStyle {
+                            size: layer.spec.style.size,
+                            length: layer.spec.style.length,
+                            brushes: &layer.spec.style.brushes,
+                            dryness: 0.0,
+                        };
+                        contour::project_contours(
+                            &layer.particles,
+                            &path_style,
+                            &style,
+                            field,
+                            &walk,
+                            &color,
+                            &camera,
+                            view,
+                            model.seed,
+                            strokes,
+                        );
+                    }
+                }
             }
         }
         Show::Flow => {

@@ -38,7 +38,7 @@ use crate::shade::light::{self, Rig};
 use crate::surface::geometry::Surface;
 use crate::surface::trace::Tracer;
 use crate::surface::walk::Adjacency;
-use crate::vocab::FlowMode;
+use crate::vocab::{FlowMode, LayerKind};
 
 /// A layer ready to paint: its particles, their stroke paths and unlit colours.
 pub struct Layer {
@@ -46,7 +46,8 @@ pub struct Layer {
     pub spec: PaintLayer,
     /// Its particles, in id order.
     pub particles: Vec<Particle>,
-    /// Each particle's stroke on the surface, traced along the flow.
+    /// Each particle's stroke on the surface, traced along the flow (empty for a contour layer,
+    /// whose strokes each frame traces along its silhouettes).
     pub strokes: Vec<SurfaceStroke>,
     /// Unlit colour per particle (part colour × texture, the fixed colour, or the colour field's).
     pub albedo: Vec<Vec3>,
@@ -216,7 +217,11 @@ fn build(
             brushes: &layer.style.brushes,
             dryness: layer.style.dryness,
         };
-        let strokes = view::surface_strokes(&particles, &style, &flows[flow].1, &walk, spec.seed);
+        // A contour layer's strokes follow the silhouettes, so each frame traces its own.
+        let strokes = match layer.kind {
+            LayerKind::Paint => view::surface_strokes(&particles, &style, &flows[flow].1, &walk, spec.seed),
+            LayerKind::Contour => Vec::new(),
+        };
         let openness = match layer.color {
             ColorSource::Base => Vec::new(),
             _ => light::openness(&particles, &tracer, spec.seed, reach),

@@ -17,7 +17,7 @@ use crate::shade::light::{Rig, RigLight};
 use crate::surface::geometry::{self, MeshData, Surface, Texture};
 use crate::surface::walk::Adjacency;
 use crate::surface::{head, load};
-use crate::vocab::{Bulge, Channel, FlowMode, LayerColor, UpAxis};
+use crate::vocab::{Bulge, Channel, FlowMode, LayerColor, LayerKind, UpAxis};
 
 /// Grid cell of the built-in head in metres (~1.6 mm: 100k+ triangles).
 pub const HEAD_CELL: f32 = head::DEFAULT_CELL;
@@ -154,6 +154,8 @@ pub struct StrokeStyle {
 pub struct PaintLayer {
     /// The layer's name.
     pub name: String,
+    /// Strokes along the flow, or contour lines along the silhouettes.
+    pub kind: LayerKind,
     /// Where its particles go and how many.
     pub placement: Placement,
     /// Where its particle count is set (its `spacing` or `amount` key), for budget errors.
@@ -216,6 +218,7 @@ pub fn resolve(scene: &Scene) -> Result<Spec> {
         };
         layers.push(PaintLayer {
             name: spec.name.clone(),
+            kind: spec.kind,
             placement: placement(scene, &surface, i, spec)?,
             count_source: count_source(scene, i),
             size_source: scene.locate(&[Seg::Key("layer"), Seg::Index(i), Seg::Key("size")]),

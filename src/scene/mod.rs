@@ -6,7 +6,7 @@ use glam::Vec3;
 use serde::{Deserialize, Serialize};
 
 use crate::error::{Error, Result};
-use crate::vocab::{Axis, Builtin, Bulge, Channel, FlowMode, LayerColor, Palette, Preset, Srgb, UpAxis};
+use crate::vocab::{Axis, Builtin, Bulge, Channel, FlowMode, LayerColor, LayerKind, Palette, Preset, Srgb, UpAxis};
 
 /// A whole scene as written in TOML. Lengths are in world units (metres for the built-in head).
 #[derive(Debug, Clone, Serialize, Deserialize)]
@@ -343,6 +343,9 @@ impl Default for CanvasSpec {
 pub struct LayerSpec {
     /// The layer's name, unique in the scene (`--set layer.NAME.KEY`, `--layer NAME`).
     pub name: String,
+    /// What it lays: "paint" (strokes along the flow) or "contour" (lines along the silhouettes).
+    #[serde(default = "default_kind")]
+    pub kind: LayerKind,
     /// A brush kind of the catalogue (`general`, `long`, `short`: one of its three picked per
     /// stroke), one profile (`long-2`), or a PNG file relative to the scene file.
     #[serde(default = "default_brush")]
@@ -549,6 +552,10 @@ fn default_accents() -> f32 {
 }
 fn default_flow() -> FlowMode {
     FlowMode::CurvatureMin
+}
+
+fn default_kind() -> LayerKind {
+    LayerKind::Paint
 }
 
 /// A scene as loaded: its file (for resolving relative paths and locating errors), its text, and
@@ -1276,6 +1283,7 @@ pub fn default_layers(extent: f32) -> Vec<LayerSpec> {
     let layer =
         |name: &str, brush: &str, spacing: f32, size: f32, length: f32, jitter: f32, thickness: f32| LayerSpec {
             name: name.into(),
+            kind: LayerKind::Paint,
             brush: brush.into(),
             parts: Vec::new(),
             amount: None,

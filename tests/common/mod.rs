@@ -83,3 +83,30 @@ pub fn assert_matches_reference(name: &str, actual: &image::RgbImage, tolerance:
         );
     }
 }
+
+/// A UV sphere of radius 1 at the origin, `rings` × `segments`, written as `sphere.obj` in `dir`.
+pub fn uv_sphere(dir: &Path, rings: u32, segments: u32) -> PathBuf {
+    let mut obj = String::new();
+    for i in 0..=rings {
+        let t = std::f32::consts::PI * i as f32 / rings as f32;
+        for j in 0..segments {
+            let p = std::f32::consts::TAU * j as f32 / segments as f32;
+            obj += &format!("v {} {} {}\n", t.sin() * p.cos(), t.cos(), t.sin() * p.sin());
+        }
+    }
+    for i in 0..rings {
+        for j in 0..segments {
+            let (a, b) = (i * segments + j + 1, i * segments + (j + 1) % segments + 1);
+            let (c, d) = (a + segments, b + segments);
+            if i > 0 {
+                obj += &format!("f {a} {b} {c}\n");
+            }
+            if i < rings - 1 {
+                obj += &format!("f {b} {d} {c}\n");
+            }
+        }
+    }
+    let path = dir.join("sphere.obj");
+    std::fs::write(&path, obj).unwrap();
+    path
+}
