@@ -1,7 +1,8 @@
 //! The camera's view of the model: per frame, the smooth surface it sees (depth, normal, part,
 //! colour per pixel) and the particles' strokes projected to the screen: tested for visibility,
 //! cut where they turn away or go behind something, faded at silhouettes. The strokes' paths on
-//! the surface do not depend on the camera: `surface_strokes` traces them once per model.
+//! the surface do not depend on the camera: a model traces each once (`surface_stroke`), and a
+//! frame asks only for those of the particles it sees.
 
 use glam::{Vec2, Vec3};
 use rayon::prelude::*;
@@ -151,8 +152,29 @@ pub struct SurfaceStroke {
     pub load: f32,
 }
 
-/// Traces each particle's stroke along `flow` on the surface and draws its brush and paint from
-/// the particle's own stream, so a stroke looks the same in every frame.
+/// Traces a particle's stroke along `flow` on the surface and draws its brush and paint from the
+/// particle's own stream, so the stroke looks the same in every frame.
+pub fn surface_stroke(p: &Particle, style: &PathStyle, flow: &FlowField, walk: &Walk, seed: u64) -> SurfaceStroke {
+    let width = style.size * p.size;
+    let t = flow.at(walk.surface, p.triangle as usize, p.bary, p.normal);
+    let mut s = p.stream(seed, Purpose::Stroke);
+    // The direction along the line field is free (θ ≡ θ + π): let the stream choose the landing end.
+    let tangent = if s.f32() < 0.5 { t } else { -t };
+    let path = stroke::trace(walk, flow, p, tangent, width * style.length);
+    let brush = style.brushes[s.below(style.brushes.len() as u32) as usize];
+    // Paint load varies stroke by stroke: most loaded and thick, a few dry and thin.
+    let dry = style.dryness * s.f32().powi(3);
+    let load = (0.75 + 0.5 * s.f32()) * (1.0 - 0.6 * dry);
+    SurfaceStroke {
+        path,
+        tangent,
+        brush,
+        dry,
+        load,
+    }
+}
+
+/// `surface_stroke` for every particle, in parallel.
 pub fn surface_strokes(
     particles: &[Particle],
     style: &PathStyle,
@@ -162,25 +184,7 @@ pub fn surface_strokes(
 ) -> Vec<SurfaceStroke> {
     particles
         .par_iter()
-        .map(|p| {
-            let width = style.size * p.size;
-            let t = flow.at(walk.surface, p.triangle as usize, p.bary, p.normal);
-            let mut s = p.stream(seed, Purpose::Stroke);
-            // The direction along the line field is free (θ ≡ θ + π): let the stream choose the landing end.
-            let tangent = if s.f32() < 0.5 { t } else { -t };
-            let path = stroke::trace(walk, flow, p, tangent, width * style.length);
-            let brush = style.brushes[s.below(style.brushes.len() as u32) as usize];
-            // Paint load varies stroke by stroke: most loaded and thick, a few dry and thin.
-            let dry = style.dryness * s.f32().powi(3);
-            let load = (0.75 + 0.5 * s.f32()) * (1.0 - 0.6 * dry);
-            SurfaceStroke {
-                path,
-                tangent,
-                brush,
-                dry,
-                load,
-            }
-        })
+        .map(|p| surface_stroke(p, style, flow, walk, seed))
         .collect()
 }
 
@@ -197,10 +201,12 @@ pub struct ScreenStyle {
 }
 
 /// Projects one layer's strokes into `out`, keeping the run of each path around its particle that
-/// faces the camera and is not hidden. `color(k)` is particle `k`'s paint colour.
-pub fn project(
+/// faces the camera and is not hidden. `stroke(k)` is particle `k`'s stroke on the surface, asked
+/// for only when the particle itself is in view, and `color(k)` its paint colour, asked for only
+/// when its stroke is painted.
+pub fn project<'s>(
     particles: &[Particle],
-    strokes: &[SurfaceStroke],
+    stroke: &(dyn Fn(usize) -> &'s SurfaceStroke + Sync),
     color: &(dyn Fn(usize) -> Vec3 + Sync),
     style: &ScreenStyle,
     camera: &Camera,
@@ -209,84 +215,81 @@ pub fn project(
 ) {
     let focal = camera.focal();
     let in_frame = |c: Vec2| c.x >= 0.0 && c.y >= 0.0 && c.x < camera.width as f32 && c.y < camera.height as f32;
-    let projected = particles
-        .par_iter()
-        .zip(strokes)
-        .enumerate()
-        .filter_map(|(k, (p, surface))| {
-            let (centre, depth) = camera.project(p.position);
-            if depth <= 0.0 {
-                return None;
+    let projected = particles.par_iter().enumerate().filter_map(|(k, p)| {
+        let (centre, depth) = camera.project(p.position);
+        if depth <= 0.0 {
+            return None;
+        }
+        let facing = p.normal.dot((camera.eye - p.position).normalize());
+        if facing <= 0.02 {
+            return None;
+        }
+        let width = style.size * p.size;
+        // Visible when nothing nearer than the stroke's own footprint covers its centre.
+        let visible = |q: Vec3, d: f32| {
+            let (px, _) = camera.project(q);
+            let scene = view.depth_at(px);
+            if scene.is_finite() {
+                d <= scene + width * 0.75
+            } else {
+                in_frame(px)
             }
-            let facing = p.normal.dot((camera.eye - p.position).normalize());
-            if facing <= 0.02 {
-                return None;
-            }
-            let width = style.size * p.size;
-            // Visible when nothing nearer than the stroke's own footprint covers its centre.
-            let visible = |q: Vec3, d: f32| {
-                let (px, _) = camera.project(q);
-                let scene = view.depth_at(px);
-                if scene.is_finite() {
-                    d <= scene + width * 0.75
-                } else {
-                    in_frame(px)
-                }
-            };
-            if !visible(p.position, depth) {
-                return None;
-            }
-            let traced = &surface.path;
-            let ok = |k: usize| {
-                let q = traced.points[k];
-                let d = camera.project(q).1;
-                d > 0.0 && traced.normals[k].dot(camera.eye - q) > 0.0 && visible(q, d)
-            };
-            let mut lo = traced.centre;
-            while lo > 0 && ok(lo - 1) {
-                lo -= 1;
-            }
-            let mut hi = traced.centre;
-            while hi + 1 < traced.len && ok(hi + 1) {
-                hi += 1;
-            }
-            let (mut path, mut len) = ([Vec2::ZERO; MAX_POINTS], 0u8);
-            for q in &traced.points[lo..=hi] {
-                path[len as usize] = camera.project(*q).0;
-                len += 1;
-            }
-            let width_px = width * focal / depth;
-            if len < 2
-                || path[..len as usize]
-                    .windows(2)
-                    .map(|w| w[0].distance(w[1]))
-                    .sum::<f32>()
-                    < width_px
-            {
-                // Too short on screen (edge-on or cut): a dab as long as it is wide, along the flow.
-                let t = surface.tangent;
-                let (a, _) = camera.project(p.position - t * width * 0.5);
-                let (b, _) = camera.project(p.position + t * width * 0.5);
-                let dir = (b - a).try_normalize().unwrap_or(Vec2::X);
-                (path, len) = ScreenStroke::straight(centre - dir * width_px * 0.5, centre + dir * width_px * 0.5);
-            }
-            // Fade at silhouettes so strokes do not stick out edge-on.
-            let fade = ((facing - 0.02) / 0.25).clamp(0.0, 1.0);
-            Some(ScreenStroke {
-                path,
-                len,
-                half_width: (0.5 * width_px).max(style.min_half_width),
-                color: color(k),
-                opacity: style.opacity * fade,
-                thickness: style.thickness * surface.load,
-                dry: surface.dry,
-                brush: surface.brush,
-                id: p.id + 1,
-                layer: p.layer,
-                depth,
-            })
-            .filter(|s| s.half_width >= 0.3)
-        });
+        };
+        if !visible(p.position, depth) {
+            return None;
+        }
+        let surface = stroke(k);
+        let traced = &surface.path;
+        let ok = |k: usize| {
+            let q = traced.points[k];
+            let d = camera.project(q).1;
+            d > 0.0 && traced.normals[k].dot(camera.eye - q) > 0.0 && visible(q, d)
+        };
+        let mut lo = traced.centre;
+        while lo > 0 && ok(lo - 1) {
+            lo -= 1;
+        }
+        let mut hi = traced.centre;
+        while hi + 1 < traced.len && ok(hi + 1) {
+            hi += 1;
+        }
+        let (mut path, mut len) = ([Vec2::ZERO; MAX_POINTS], 0u8);
+        for q in &traced.points[lo..=hi] {
+            path[len as usize] = camera.project(*q).0;
+            len += 1;
+        }
+        let width_px = width * focal / depth;
+        if len < 2
+            || path[..len as usize]
+                .windows(2)
+                .map(|w| w[0].distance(w[1]))
+                .sum::<f32>()
+                < width_px
+        {
+            // Too short on screen (edge-on or cut): a dab as long as it is wide, along the flow.
+            let t = surface.tangent;
+            let (a, _) = camera.project(p.position - t * width * 0.5);
+            let (b, _) = camera.project(p.position + t * width * 0.5);
+            let dir = (b - a).try_normalize().unwrap_or(Vec2::X);
+            (path, len) = ScreenStroke::straight(centre - dir * width_px * 0.5, centre + dir * width_px * 0.5);
+        }
+        // Fade at silhouettes so strokes do not stick out edge-on.
+        let fade = ((facing - 0.02) / 0.25).clamp(0.0, 1.0);
+        Some(ScreenStroke {
+            path,
+            len,
+            half_width: (0.5 * width_px).max(style.min_half_width),
+            color: color(k),
+            opacity: style.opacity * fade,
+            thickness: style.thickness * surface.load,
+            dry: surface.dry,
+            brush: surface.brush,
+            id: p.id + 1,
+            layer: p.layer,
+            depth,
+        })
+        .filter(|s| s.half_width >= 0.3)
+    });
     out.par_extend(projected);
 }
 

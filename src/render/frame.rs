@@ -174,7 +174,7 @@ pub fn render_frame<'a>(model: &Model, spec: &FrameSpec, buffers: &'a mut FrameB
     }
     match spec.show {
         Show::Paint => {
-            for layer in &model.layers {
+            for (i, layer) in model.layers.iter().enumerate() {
                 let style = ScreenStyle {
                     size: layer.spec.style.size,
                     opacity: layer.spec.style.opacity,
@@ -182,8 +182,9 @@ pub fn render_frame<'a>(model: &Model, spec: &FrameSpec, buffers: &'a mut FrameB
                     min_half_width: 0.0,
                 };
                 // Reference colours cost shadow rays: they are shaded only for the strokes that show.
-                let color = |k: usize| paint_color(model, layer, k, &lighting, reach);
-                view::project(&layer.particles, &layer.strokes, &color, &style, &camera, view, strokes);
+                let color = |k: usize| paint_color(model, i, k, &lighting, reach);
+                let stroke = |k: usize| model.stroke(i, k);
+                view::project(&layer.particles, &stroke, &color, &style, &camera, view, strokes);
             }
         }
         Show::Flow => {
@@ -195,15 +196,8 @@ pub fn render_frame<'a>(model: &Model, spec: &FrameSpec, buffers: &'a mut FrameB
                     min_half_width: 0.6,
                 };
                 let color = |_: usize| STREAK_COLOR;
-                view::project(
-                    &streaks.particles,
-                    &streaks.strokes,
-                    &color,
-                    &style,
-                    &camera,
-                    view,
-                    strokes,
-                );
+                let stroke = |k: usize| &streaks.strokes[k];
+                view::project(&streaks.particles, &stroke, &color, &style, &camera, view, strokes);
             }
         }
     }
@@ -246,15 +240,24 @@ pub fn render_frame<'a>(model: &Model, spec: &FrameSpec, buffers: &'a mut FrameB
     }
 }
 
-/// The paint colour of particle `k` of `layer`: its reference colour (lit, unless the layer paints
+/// The paint colour of particle `k` of layer `i`: its reference colour (lit, unless the layer paints
 /// the unlit colour), broken by the palette's grade, its own jitter and, in shadow, a
 /// complementary accent.
-fn paint_color(model: &Model, layer: &super::Layer, k: usize, lighting: &Lighting, reach: f32) -> Vec3 {
+fn paint_color(model: &Model, i: usize, k: usize, lighting: &Lighting, reach: f32) -> Vec3 {
+    let layer = &model.layers[i];
     let p = &layer.particles[k];
     let albedo = layer.albedo[k];
     let lit = match layer.spec.color {
         ColorSource::Base => albedo,
-        _ => light::shade(p, albedo, layer.openness[k], lighting, &model.tracer, model.seed, reach),
+        _ => light::shade(
+            p,
+            albedo,
+            model.openness(i, k),
+            lighting,
+            &model.tracer,
+            model.seed,
+            reach,
+        ),
     };
     let mut s = p.stream(model.seed, Purpose::StrokeColor);
     let c = model.grade.apply(color::jitter(lit, layer.spec.color_jitter, &mut s));

@@ -1,7 +1,10 @@
 //! The pipeline wired: `prepare` turns a scene into a `Model` once per sequence (resolve, BVH,
-//! flow fields, particles, their stroke paths on the surface, their unlit colours); then each
-//! frame is `render_frame(&Model, &FrameSpec, &mut FrameBuffers)`, which cannot fail and reuses
-//! the caller's buffers. `check_frame` refuses, before a frame, a view that would not show the
+//! flow fields, particles, their unlit colours); then each frame is
+//! `render_frame(&Model, &FrameSpec, &mut FrameBuffers)`, which cannot fail and reuses the
+//! caller's buffers. A particle's stroke path on the surface and its occlusion are the model's
+//! too, traced once, the first time a frame shows the particle: one view of the default portrait
+//! shows 26.5k of its 96.7k particles, so a single render traces a quarter of the paths and
+//! occlusion rays that tracing them all in `prepare` would. `check_frame` refuses, before a frame, a view that would not show the
 //! painting or would take too long to paint.
 
 mod check;
@@ -40,20 +43,34 @@ use crate::surface::trace::Tracer;
 use crate::surface::walk::Adjacency;
 use crate::vocab::FlowMode;
 
-/// A layer ready to paint: its particles, their stroke paths and unlit colours.
+/// A layer ready to paint: its particles and unlit colours, and room for their stroke paths and
+/// occlusion, each filled the first time a frame needs it (`Model::stroke`, `Model::openness`).
 pub struct Layer {
     /// The layer as the scene resolved it.
     pub spec: PaintLayer,
     /// Its particles, in id order.
     pub particles: Vec<Particle>,
-    /// Each particle's stroke on the surface, traced along the flow.
-    pub strokes: Vec<SurfaceStroke>,
     /// Unlit colour per particle (part colour × texture, the fixed colour, or the colour field's).
     pub albedo: Vec<Vec3>,
-    /// The unoccluded share of each particle's hemisphere (empty for a layer of unlit colour).
-    pub openness: Vec<f32>,
     /// Index into `Model::flows` of the field its strokes follow.
     pub flow: usize,
+    /// Each particle's stroke on the surface, traced along the flow.
+    strokes: Vec<OnceLock<SurfaceStroke>>,
+    /// The unoccluded share of each particle's hemisphere.
+    openness: Vec<OnceLock<f32>>,
+}
+
+impl Layer {
+    /// How the layer's strokes lie on the surface.
+    fn path_style(&self) -> PathStyle<'_> {
+        let style = &self.spec.style;
+        PathStyle {
+            size: style.size,
+            length: style.length,
+            brushes: &style.brushes,
+            dryness: style.dryness,
+        }
+    }
 }
 
 /// Everything computed once per sequence: what every frame of it paints.
@@ -180,53 +197,39 @@ fn build(
 
     progress("seeding particles");
     let seeded = spec.seed(plans);
-    stages.lap("seed");
 
-    progress("tracing stroke paths and occlusion");
-    let walk = Walk {
-        surface: &spec.surface,
-        adjacency: &spec.adjacency,
-        tracer: &tracer,
-    };
     let bounds = spec.surface.bounds();
-    let reach = occlusion_reach(bounds);
-    let mut layers = Vec::new();
-    for (i, (layer, particles)) in spec.layers.iter().zip(seeded).enumerate() {
-        let flow = flows
-            .iter()
-            .position(|(m, _)| *m == layer.flow)
-            .expect("a field per mode");
-        let albedo = particles
-            .iter()
-            .map(|p| match &layer.color {
-                ColorSource::Fixed(c) => *c,
-                ColorSource::Field { colors, scale } => {
-                    color::field(colors, p.position / *scale, spec.seed as u32 ^ i as u32)
-                }
-                ColorSource::Reference | ColorSource::Base => spec.surface.albedo(p.triangle as usize, p.bary),
-            })
-            .collect();
-        let style = PathStyle {
-            size: layer.style.size,
-            length: layer.style.length,
-            brushes: &layer.style.brushes,
-            dryness: layer.style.dryness,
-        };
-        let strokes = view::surface_strokes(&particles, &style, &flows[flow].1, &walk, spec.seed);
-        let openness = match layer.color {
-            ColorSource::Base => Vec::new(),
-            _ => light::openness(&particles, &tracer, spec.seed, reach),
-        };
-        layers.push(Layer {
-            spec: layer.clone(),
-            particles,
-            strokes,
-            albedo,
-            openness,
-            flow,
-        });
-    }
-    stages.lap("paths");
+    let layers = spec
+        .layers
+        .iter()
+        .zip(seeded)
+        .enumerate()
+        .map(|(i, (layer, particles))| {
+            let flow = flows
+                .iter()
+                .position(|(m, _)| *m == layer.flow)
+                .expect("a field per mode");
+            let albedo = particles
+                .iter()
+                .map(|p| match &layer.color {
+                    ColorSource::Fixed(c) => *c,
+                    ColorSource::Field { colors, scale } => {
+                        color::field(colors, p.position / *scale, spec.seed as u32 ^ i as u32)
+                    }
+                    ColorSource::Reference | ColorSource::Base => spec.surface.albedo(p.triangle as usize, p.bary),
+                })
+                .collect();
+            Layer {
+                spec: layer.clone(),
+                strokes: (0..particles.len()).map(|_| OnceLock::new()).collect(),
+                openness: (0..particles.len()).map(|_| OnceLock::new()).collect(),
+                particles,
+                albedo,
+                flow,
+            }
+        })
+        .collect();
+    stages.lap("seed");
     Model {
         seed: spec.seed,
         width,
@@ -254,6 +257,33 @@ fn build(
 }
 
 impl Model {
+    /// Particle `k` of layer `layer`: its stroke on the surface, traced the first time it is
+    /// asked for.
+    pub fn stroke(&self, layer: usize, k: usize) -> &SurfaceStroke {
+        let l = &self.layers[layer];
+        l.strokes[k].get_or_init(|| {
+            let flow = &self.flows[l.flow].1;
+            view::surface_stroke(&l.particles[k], &l.path_style(), flow, &self.walk(), self.seed)
+        })
+    }
+
+    /// Particle `k` of layer `layer`: the unoccluded share of its hemisphere, traced the first
+    /// time it is asked for.
+    pub fn openness(&self, layer: usize, k: usize) -> f32 {
+        let reach = occlusion_reach(self.bounds);
+        *self.layers[layer].openness[k]
+            .get_or_init(|| light::openness(&self.layers[layer].particles[k], &self.tracer, self.seed, reach))
+    }
+
+    /// The surface as strokes walk on it.
+    fn walk(&self) -> Walk<'_> {
+        Walk {
+            surface: &self.surface,
+            adjacency: &self.adjacency,
+            tracer: &self.tracer,
+        }
+    }
+
     /// The scene's own camera, at the scene's image size.
     pub fn camera(&self) -> Camera {
         self.camera_at(self.width, self.height)
@@ -295,11 +325,7 @@ impl Model {
     /// The flow streaks of every layer, traced once.
     pub(crate) fn streaks(&self) -> &[Streaks] {
         self.streaks.get_or_init(|| {
-            let walk = Walk {
-                surface: &self.surface,
-                adjacency: &self.adjacency,
-                tracer: &self.tracer,
-            };
+            let walk = self.walk();
             self.layers
                 .iter()
                 .map(|layer| {

@@ -2,7 +2,6 @@
 //! with soft shadows from area lights and occlusion of the environment, both traced against the BVH.
 
 use glam::Vec3;
-use rayon::prelude::*;
 
 use crate::field::flow::any_tangent;
 use crate::paint::camera::Camera;
@@ -152,21 +151,16 @@ impl Lighting {
 const SHADOW_RAYS: usize = 4;
 const AO_RAYS: usize = 6;
 
-/// The unoccluded share of each particle's hemisphere (0..1) within `reach`, the environment's
-/// occlusion. It depends on neither the camera nor the lights, so a model traces it once: 6 of
-/// the 14 rays a particle of the default portrait took per frame.
-pub fn openness(particles: &[Particle], tracer: &Tracer, seed: u64, reach: f32) -> Vec<f32> {
-    particles
-        .par_iter()
-        .map(|p| {
-            let mut s = p.stream(seed, Purpose::Occlusion);
-            let origin = p.position + p.normal * reach * 1e-3;
-            (0..AO_RAYS)
-                .filter(|_| tracer.unoccluded(origin, cosine_sample(p.normal, &mut s), 0.0, reach))
-                .count() as f32
-                / AO_RAYS as f32
-        })
-        .collect()
+/// The unoccluded share of a particle's hemisphere (0..1) within `reach`, the environment's
+/// occlusion. It depends on neither the camera nor the lights, so a model traces it once per
+/// particle: 6 of the 14 rays a particle of the default portrait takes.
+pub fn openness(p: &Particle, tracer: &Tracer, seed: u64, reach: f32) -> f32 {
+    let mut s = p.stream(seed, Purpose::Occlusion);
+    let origin = p.position + p.normal * reach * 1e-3;
+    (0..AO_RAYS)
+        .filter(|_| tracer.unoccluded(origin, cosine_sample(p.normal, &mut s), 0.0, reach))
+        .count() as f32
+        / AO_RAYS as f32
 }
 
 /// The lit colour of a particle (linear RGB, not clamped): `albedo` × (direct light with soft
