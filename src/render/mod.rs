@@ -33,7 +33,7 @@ use crate::paint::camera::Camera;
 use crate::paint::compositor::Painter;
 use crate::paint::stroke::Walk;
 use crate::paint::view::{self, PathStyle, SurfaceStroke};
-use crate::particles::seed::Particle;
+use crate::particles::seed::{LayerPlan, Particle};
 use crate::resolve::{self, CameraRig, CanvasLook, ColorSource, PaintLayer, Spec};
 use crate::scene::{Scene, Seg};
 use crate::shade::color::{self, Grade};
@@ -175,32 +175,61 @@ pub fn prepare_within(scene: &Scene, budget: &Budget, progress: Progress) -> Res
 }
 
 /// The one-time work after resolving, none of which can fail.
-fn build(
-    spec: Spec,
-    plans: Vec<crate::particles::seed::LayerPlan>,
-    width: u32,
-    height: u32,
-    mut stages: Stages,
-    progress: Progress,
-) -> Model {
-    progress("building BVH");
-    let tracer = Tracer::new(&spec.surface);
-    stages.lap("bvh");
-
-    progress("packing brushes");
-    let painter = Painter::new(&spec.brushes);
-    stages.lap("brushes");
-
-    progress("computing flow");
-    let flows = layer_flows(&spec);
-    stages.lap("flow");
-
-    progress("seeding particles");
-    let seeded = spec.seed(plans);
-
+fn build(spec: Spec, plans: Vec<LayerPlan>, width: u32, height: u32, mut stages: Stages, progress: Progress) -> Model {
+    // The BVH and the flow fields and particles do not depend on one another, and the BVH builds
+    // on one thread (0.27-0.43 s for the head's 527k triangles): it builds beside them.
+    progress("building BVH, computing flow");
+    let ((tracer, bvh_time), (painter, flows, layers, beside)) = rayon::join(
+        || {
+            let clock = Instant::now();
+            (Tracer::new(&spec.surface), clock.elapsed())
+        },
+        || {
+            let mut beside = Stages::start();
+            let painter = Painter::new(&spec.brushes);
+            beside.lap("brushes");
+            let flows = layer_flows(&spec);
+            beside.lap("flow");
+            progress("seeding particles");
+            let layers = seed_layers(&spec, plans, &flows);
+            beside.lap("seed");
+            (painter, flows, layers, beside)
+        },
+    );
+    stages.timings.push(("bvh", bvh_time));
+    stages.timings.extend(beside.timings);
     let bounds = spec.surface.bounds();
-    let layers = spec
-        .layers
+    Model {
+        seed: spec.seed,
+        width,
+        height,
+        bounds,
+        tracer,
+        adjacency: spec.adjacency,
+        flows,
+        layers,
+        brushes: spec.brushes,
+        painter,
+        background_brushes: spec.background_brushes,
+        solid_brush: spec.solid_brush,
+        up: spec.up,
+        front: spec.front,
+        camera_rig: spec.camera,
+        lighting: spec.lighting,
+        canvas: spec.canvas,
+        grade: spec.grade,
+        camera_source: spec.camera_source,
+        surface: spec.surface,
+        timings: stages.timings,
+        streaks: OnceLock::new(),
+    }
+}
+
+/// Seeds the layers' particles as `plans` say and gives each its unlit colours and its field (an
+/// index into `flows`).
+fn seed_layers(spec: &Spec, plans: Vec<LayerPlan>, flows: &[(FlowMode, FlowField)]) -> Vec<Layer> {
+    let seeded = spec.seed(plans);
+    spec.layers
         .iter()
         .zip(seeded)
         .enumerate()
@@ -228,32 +257,7 @@ fn build(
                 flow,
             }
         })
-        .collect();
-    stages.lap("seed");
-    Model {
-        seed: spec.seed,
-        width,
-        height,
-        bounds,
-        tracer,
-        adjacency: spec.adjacency,
-        flows,
-        layers,
-        brushes: spec.brushes,
-        painter,
-        background_brushes: spec.background_brushes,
-        solid_brush: spec.solid_brush,
-        up: spec.up,
-        front: spec.front,
-        camera_rig: spec.camera,
-        lighting: spec.lighting,
-        canvas: spec.canvas,
-        grade: spec.grade,
-        camera_source: spec.camera_source,
-        surface: spec.surface,
-        timings: stages.timings,
-        streaks: OnceLock::new(),
-    }
+        .collect()
 }
 
 impl Model {
