@@ -4,7 +4,8 @@
 
 use crate::noise::{fbm, smoothstep};
 use crate::surface::sdf::{
-    TriMesh, capsule, ellipsoid, polygonise, round_box, smooth_intersection, smooth_subtraction, smooth_union, sphere,
+    SurfaceCells, TriMesh, capsule, ellipsoid, polygonise, polygonise_cells, polygonise_traced, round_box,
+    smooth_intersection, smooth_subtraction, smooth_union, sphere,
 };
 use glam::{Mat3, Vec3};
 use rayon::prelude::*;
@@ -465,37 +466,92 @@ fn band_bound(name: &str) -> f32 {
     }
 }
 
-/// One part's mesh on a grid of spacing `cell` (scaled for the clothes), its field trusted with
-/// slope bound `lipschitz` inside the narrow band.
-fn mesh_part(head: &Head, name: &str, cell: f32, lipschitz: f32) -> TriMesh {
-    let sdf: &(dyn Fn(Vec3) -> f32 + Sync) = match name {
-        "skin" => &|p| head.skin(p),
-        "eye_left" => &|p| sphere(p - EYE_L, EYE_R),
-        "eye_right" => &|p| sphere(p - EYE_R_POS, EYE_R),
-        "hair" => &|p| head.hair(p),
-        "beard" => &|p| head.beard(p),
-        "coat" => &|p| head.coat(p),
-        "shirt" => &|p| head.shirt(p),
-        _ => &|p| head.eyebrows(p),
-    };
+/// A part's signed distance field.
+fn part_field<'h>(head: &'h Head, name: &str) -> Box<dyn Fn(Vec3) -> f32 + Sync + 'h> {
+    match name {
+        "skin" => Box::new(|p| head.skin(p)),
+        "eye_left" => Box::new(|p| sphere(p - EYE_L, EYE_R)),
+        "eye_right" => Box::new(|p| sphere(p - EYE_R_POS, EYE_R)),
+        "hair" => Box::new(|p| head.hair(p)),
+        "beard" => Box::new(|p| head.beard(p)),
+        "coat" => Box::new(|p| head.coat(p)),
+        "shirt" => Box::new(|p| head.shirt(p)),
+        _ => Box::new(|p| head.eyebrows(p)),
+    }
+}
+
+/// A part's polygonising box (min, max) and grid spacing at head cell `cell` (the clothes' grids
+/// are coarser).
+fn part_grid(name: &str, cell: f32) -> (Vec3, Vec3, f32) {
     let scale = match name {
         "coat" => COAT_CELL_SCALE,
         "shirt" => SHIRT_CELL_SCALE,
         _ => 1.0,
     };
     let (min, max) = part_box(name);
-    polygonise(sdf, min, max, cell * scale, lipschitz)
+    (min, max, cell * scale)
 }
 
-/// Build every part of the head on a grid of spacing `cell` (metres); smaller is finer.
-/// Parts are meshed side by side, each in parallel inside, so the small ones and the serial
-/// steps of the large ones fill the cores.
-pub fn build_head(cell: f32) -> Vec<HeadPart> {
+/// One part's mesh at head cell `cell`, its field trusted with slope bound `lipschitz` inside the
+/// narrow band.
+fn mesh_part(head: &Head, name: &str, cell: f32, lipschitz: f32) -> TriMesh {
+    let (min, max, cell) = part_grid(name, cell);
+    polygonise(&*part_field(head, name), min, max, cell, lipschitz)
+}
+
+/// The cells each part's surface crosses at [`DEFAULT_CELL`] (in [`NAMES`] order), committed
+/// deflated in `head-cells.bin` (68 kB): meshing only those cells evaluates the fields 2.25M times
+/// (1.58M of them moving the vertices onto the surface) where searching the grid for them takes
+/// 4.2M, and builds the head in 0.55 s on one thread instead of 1.18 s. Test
+/// `the_embedded_cells_are_the_polygonisers` holds them equal to what the polygoniser finds.
+const EMBEDDED_CELLS: &[u8] = include_bytes!("head-cells.bin");
+
+/// Each part's mesh at [`DEFAULT_CELL`] and the cells its surface crosses, found by searching the
+/// grid: what `head-cells.bin` holds.
+pub fn traced_parts() -> Vec<(TriMesh, SurfaceCells)> {
     let head = Head::new();
     NAMES
         .par_iter()
         .map(|&name| {
-            let mesh = mesh_part(&head, name, cell, band_bound(name));
+            let (min, max, cell) = part_grid(name, DEFAULT_CELL);
+            polygonise_traced(&*part_field(&head, name), min, max, cell, band_bound(name))
+        })
+        .collect()
+}
+
+/// The parts' crossed cells as `head-cells.bin` holds them: deflated (level 9), one after another.
+pub fn encode_cells(cells: &[SurfaceCells]) -> Vec<u8> {
+    let mut raw = Vec::new();
+    for c in cells {
+        c.write(&mut raw);
+    }
+    miniz_oxide::deflate::compress_to_vec(&raw, 9)
+}
+
+/// The parts' crossed cells from `encode_cells`' bytes; `None` if they do not decode.
+pub fn decode_cells(bytes: &[u8]) -> Option<Vec<SurfaceCells>> {
+    let raw = miniz_oxide::inflate::decompress_to_vec(bytes).ok()?;
+    let mut rest = raw.as_slice();
+    let cells: Option<Vec<SurfaceCells>> = NAMES.iter().map(|_| SurfaceCells::read(&mut rest)).collect();
+    cells.filter(|_| rest.is_empty())
+}
+
+/// Build every part of the head on a grid of spacing `cell` (metres); smaller is finer.
+/// Parts are meshed side by side, each in parallel inside, so the small ones and the serial
+/// steps of the large ones fill the cores. At [`DEFAULT_CELL`] each part is meshed from its
+/// embedded crossed cells (the same mesh), unless they no longer fit its field.
+pub fn build_head(cell: f32) -> Vec<HeadPart> {
+    let head = Head::new();
+    let embedded = (cell == DEFAULT_CELL).then(|| decode_cells(EMBEDDED_CELLS)).flatten();
+    NAMES
+        .par_iter()
+        .enumerate()
+        .map(|(i, &name)| {
+            let from_cells = embedded.as_ref().and_then(|cells| {
+                let (min, max, cell) = part_grid(name, cell);
+                polygonise_cells(&*part_field(&head, name), min, max, cell, &cells[i])
+            });
+            let mesh = from_cells.unwrap_or_else(|| mesh_part(&head, name, cell, band_bound(name)));
             let (base_color, colors) = match name {
                 "skin" => (Vec3::new(0.69, 0.36, 0.19), None),
                 "eye_left" => (Vec3::ONE, Some(eye_colors(&mesh, EYE_L))),
@@ -618,6 +674,34 @@ mod tests {
                 "{name} differs with the band"
             );
         }
+    }
+
+    #[test]
+    fn the_embedded_cells_are_the_polygonisers() {
+        // The cells the polygoniser finds at the default cell are the committed ones, and meshing
+        // only them gives its mesh. `REPLACE=1` rewrites `head-cells.bin` after a change to a field.
+        let traced = traced_parts();
+        let cells: Vec<SurfaceCells> = traced.iter().map(|(_, c)| c.clone()).collect();
+        if std::env::var("REPLACE").is_ok_and(|v| v == "1") {
+            let path = concat!(env!("CARGO_MANIFEST_DIR"), "/src/surface/head-cells.bin");
+            std::fs::write(path, encode_cells(&cells)).unwrap();
+            return;
+        }
+        assert!(
+            decode_cells(EMBEDDED_CELLS) == Some(cells),
+            "head-cells.bin is stale: run `REPLACE=1 cargo test --release --lib the_embedded_cells`"
+        );
+        let head = Head::new();
+        for (name, (mesh, cells)) in NAMES.iter().zip(&traced) {
+            let (min, max, cell) = part_grid(name, DEFAULT_CELL);
+            let from_cells = polygonise_cells(&*part_field(&head, name), min, max, cell, cells);
+            assert!(
+                from_cells.as_ref() == Some(mesh),
+                "{name} differs when meshed from its cells"
+            );
+        }
+        let built = build_head(DEFAULT_CELL);
+        assert!(built.iter().zip(&traced).all(|(part, (mesh, _))| part.mesh == *mesh));
     }
 
     #[test]

@@ -70,8 +70,8 @@ pub struct TriMesh {
 const BLOCK: usize = 8;
 /// Points per block side (the block's cells share their outer points with neighbours).
 const BP: usize = BLOCK + 1;
-/// How far beyond the distance bound a block is still evaluated, to tolerate SDFs
-/// that are only approximately 1-Lipschitz (approximate ellipsoids, noise).
+/// The least slope bound a block's distance test takes, to tolerate SDFs that are only
+/// approximately 1-Lipschitz (approximate ellipsoids).
 const BOUND_SLACK: f32 = 1.1;
 /// Grid points a block owns: its cells' low corners.
 const OWNED: usize = BLOCK * BLOCK * BLOCK;
@@ -238,6 +238,37 @@ struct Grid {
 }
 
 impl Grid {
+    /// The grid of spacing `cell` from `min` covering `max`, a whole number of blocks per axis.
+    fn new(min: Vec3, max: Vec3, cell: f32) -> Grid {
+        let ext = (max - min).max(Vec3::splat(cell));
+        let cells = |e: f32| (((e / cell).ceil() as usize).div_ceil(BLOCK)).max(1) * BLOCK;
+        let n = [cells(ext.x), cells(ext.y), cells(ext.z)];
+        Grid {
+            min,
+            cell,
+            n,
+            nb: [n[0] / BLOCK, n[1] / BLOCK, n[2] / BLOCK],
+        }
+    }
+    fn blocks(&self) -> usize {
+        self.nb[0] * self.nb[1] * self.nb[2]
+    }
+    fn block_of(&self, bi: usize) -> [usize; 3] {
+        [
+            bi % self.nb[0],
+            (bi / self.nb[0]) % self.nb[1],
+            bi / (self.nb[0] * self.nb[1]),
+        ]
+    }
+    /// The field's value at grid point `i` as the mesh reads it: walls forced outside, so every
+    /// surface closes.
+    fn walled(&self, i: [usize; 3], v: f32) -> f32 {
+        if self.on_boundary(i) {
+            v.max(self.cell * 1e-3)
+        } else {
+            v
+        }
+    }
     fn point(&self, i: [usize; 3]) -> Vec3 {
         self.min + Vec3::new(i[0] as f32, i[1] as f32, i[2] as f32) * self.cell
     }
@@ -260,39 +291,90 @@ struct BlockOut {
     keys: Vec<u64>,
     /// (start in `keys`, length, centre key or 0).
     loops: Vec<(u32, u8, u64)>,
+    /// A bit per cell of the block (x fastest) that the surface crosses.
+    crossed: CellMask,
+}
+
+/// A bit per cell of a block, x fastest: bit `k % 64` of word `k / 64` for cell `k`.
+type CellMask = [u64; OWNED / 64];
+
+/// The cells of a polygonising grid that the surface crosses (corners of both signs), block by
+/// block: what `polygonise_cells` needs to mesh the same surface again without looking for it.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SurfaceCells {
+    /// Cells per axis of the grid they lie in.
+    pub cells: [u32; 3],
+    /// Each block holding crossed cells, in ascending order of block index: the index and a bit
+    /// per cell (x fastest).
+    pub blocks: Vec<(u32, CellMask)>,
+}
+
+impl SurfaceCells {
+    /// Appends the cells as bytes (little-endian: the three cell counts, the number of blocks, then
+    /// each block's index and its eight mask words).
+    pub fn write(&self, out: &mut Vec<u8>) {
+        for v in self.cells.into_iter().chain([self.blocks.len() as u32]) {
+            out.extend(v.to_le_bytes());
+        }
+        for (index, mask) in &self.blocks {
+            out.extend(index.to_le_bytes());
+            for word in mask {
+                out.extend(word.to_le_bytes());
+            }
+        }
+    }
+
+    /// Reads cells that `write` wrote from the front of `bytes`, advancing it; `None` if they are
+    /// cut short.
+    pub fn read(bytes: &mut &[u8]) -> Option<SurfaceCells> {
+        fn take<const N: usize>(bytes: &mut &[u8]) -> Option<[u8; N]> {
+            let (head, rest) = bytes.split_first_chunk::<N>()?;
+            *bytes = rest;
+            Some(*head)
+        }
+        let mut word = || take::<4>(bytes).map(u32::from_le_bytes);
+        let cells = [word()?, word()?, word()?];
+        let count = word()? as usize;
+        let mut blocks = Vec::with_capacity(count.min(bytes.len() / 68));
+        for _ in 0..count {
+            let index = u32::from_le_bytes(take(bytes)?);
+            let mut mask = [0u64; OWNED / 64];
+            for w in &mut mask {
+                *w = u64::from_le_bytes(take(bytes)?);
+            }
+            blocks.push((index, mask));
+        }
+        Some(SurfaceCells { cells, blocks })
+    }
 }
 
 /// Polygonise the zero set of `sdf` inside the box `min`..`max` on a grid of spacing
 /// `cell`, returning a watertight, outward-wound mesh (the surface is closed off at
 /// the box walls). Output is identical for any thread count.
 ///
-/// The field is evaluated only near its surface, at two levels. Blocks of 8³ cells whose
-/// centre is far by the distance bound take that centre's value, so `sdf` should be
-/// (close to) 1-Lipschitz. Inside the remaining blocks, a point next to the centre of a
-/// 2×2×2-cell sub-block that is far enough, with `lipschitz` bounding the field's slope,
-/// takes the centre's value too: on the head this leaves 2.1M of 6.2M evaluations.
-/// Whatever the bounds, every point has one value whichever block reads it, so the mesh
-/// stays watertight; where they hold, the mesh is the one evaluating every point gives
-/// (`f32::INFINITY` evaluates every point of the near blocks).
+/// The field is evaluated only near its surface, at two levels, with `lipschitz` bounding its
+/// slope (taken as at least 1.1, for approximate distances). Blocks of 8³ cells whose centre is
+/// far by that bound take the centre's value. Inside the remaining blocks, a point next to the
+/// centre of a 2×2×2-cell sub-block that is far enough takes the centre's value too: on the head
+/// this leaves 2.6M grid evaluations. Whatever the bounds, every point has one value whichever
+/// block reads it, so the mesh stays watertight; where they hold, the mesh is the one evaluating
+/// every point gives (`f32::INFINITY` evaluates every point).
 pub fn polygonise(sdf: &(dyn Fn(Vec3) -> f32 + Sync), min: Vec3, max: Vec3, cell: f32, lipschitz: f32) -> TriMesh {
-    let ext = (max - min).max(Vec3::splat(cell));
-    let cells = |e: f32| (((e / cell).ceil() as usize).div_ceil(BLOCK)).max(1) * BLOCK;
-    let n = [cells(ext.x), cells(ext.y), cells(ext.z)];
-    let grid = Grid {
-        min,
-        cell,
-        n,
-        nb: [n[0] / BLOCK, n[1] / BLOCK, n[2] / BLOCK],
-    };
-    let nblocks = grid.nb[0] * grid.nb[1] * grid.nb[2];
-    let block_of = |bi: usize| {
-        [
-            bi % grid.nb[0],
-            (bi / grid.nb[0]) % grid.nb[1],
-            bi / (grid.nb[0] * grid.nb[1]),
-        ]
-    };
-    let reach = BOUND_SLACK * cell * BLOCK as f32 * 0.5 * 3f32.sqrt() + cell;
+    polygonise_traced(sdf, min, max, cell, lipschitz).0
+}
+
+/// `polygonise`, also giving the cells the surface crosses.
+pub fn polygonise_traced(
+    sdf: &(dyn Fn(Vec3) -> f32 + Sync),
+    min: Vec3,
+    max: Vec3,
+    cell: f32,
+    lipschitz: f32,
+) -> (TriMesh, SurfaceCells) {
+    let grid = Grid::new(min, max, cell);
+    let nblocks = grid.blocks();
+    let block_of = |bi: usize| grid.block_of(bi);
+    let reach = BOUND_SLACK.max(lipschitz) * cell * BLOCK as f32 * 0.5 * 3f32.sqrt() + cell;
     let states: Vec<BlockState> = (0..nblocks)
         .into_par_iter()
         .map(|bi| {
@@ -347,7 +429,6 @@ pub fn polygonise(sdf: &(dyn Fn(Vec3) -> f32 + Sync), min: Vec3, max: Vec3, cell
     // The field as one function of the grid point, whichever block asks: evaluated
     // if any block holding the point is active (unless a centre settles it), else the far
     // value of its own block; walls are forced outside so every surface closes.
-    let wall = cell * 1e-3;
     let near_value = |i: [usize; 3]| -> f32 {
         // Next to a wall the forced value can change a sign: always evaluated there.
         if (0..3).any(|a| i[a] <= 1 || i[a] + 1 >= grid.n[a]) {
@@ -403,7 +484,7 @@ pub fn polygonise(sdf: &(dyn Fn(Vec3) -> f32 + Sync), min: Vec3, max: Vec3, cell
                 BlockState::Active => sdf(grid.point(i)),
             }
         };
-        if grid.on_boundary(i) { v.max(wall) } else { v }
+        grid.walled(i, v)
     };
 
     // A far block needs work only if something around it could differ in sign.
@@ -474,8 +555,7 @@ pub fn polygonise(sdf: &(dyn Fn(Vec3) -> f32 + Sync), min: Vec3, max: Vec3, cell
         owned[slot * OWNED + ((i[2] % BLOCK) * BLOCK + i[1] % BLOCK) * BLOCK + i[0] % BLOCK]
     };
 
-    let table = build_table();
-    let edges = cube_edges();
+    let (table, edges) = (build_table(), cube_edges());
     let outs: Vec<BlockOut> = (0..nblocks)
         .into_par_iter()
         .map(|bi| {
@@ -498,54 +578,179 @@ pub fn polygonise(sdf: &(dyn Fn(Vec3) -> f32 + Sync), min: Vec3, max: Vec3, cell
             if inside == 0 || inside == vals.len() {
                 return out;
             }
-            for z in 0..BLOCK {
-                for y in 0..BLOCK {
-                    for x in 0..BLOCK {
-                        let corner = |c: u8| {
-                            let (cx, cy, cz) = ((c & 1) as usize, ((c >> 1) & 1) as usize, ((c >> 2) & 1) as usize);
-                            vals[((z + cz) * BP + y + cy) * BP + x + cx]
-                        };
-                        let case = (0..8u8).fold(0usize, |acc, c| acc | (((corner(c) < 0.0) as usize) << c));
-                        if case == 0 || case == 255 {
-                            continue;
-                        }
-                        let cell_pt = [base[0] + x, base[1] + y, base[2] + z];
-                        for (li, lp) in table[case].iter().enumerate() {
-                            let start = out.keys.len() as u32;
-                            let mut sum = Vec3::ZERO;
-                            for &e in &lp.edges {
-                                let (c, axis) = edges[e as usize];
-                                let lo = [
-                                    cell_pt[0] + (c & 1) as usize,
-                                    cell_pt[1] + ((c >> 1) & 1) as usize,
-                                    cell_pt[2] + ((c >> 2) & 1) as usize,
-                                ];
-                                let v0 = corner(c);
-                                let v1 = corner(c | (1 << axis));
-                                let t = (v0 / (v0 - v1)).clamp(0.01, 0.99);
-                                let pos = grid.point(lo) + Vec3::AXES[axis as usize] * (t * cell);
-                                let key = grid.point_index(lo) * 3 + axis as u64;
-                                out.verts.push((key, pos));
-                                out.keys.push(key);
-                                sum += pos;
-                            }
-                            let centre = if lp.needs_centre {
-                                let key = CENTRE_BIT | (grid.point_index(cell_pt) * 4 + li as u64);
-                                out.verts.push((key, sum / lp.edges.len() as f32));
-                                key
-                            } else {
-                                0
-                            };
-                            out.loops.push((start, lp.edges.len() as u8, centre));
-                        }
-                    }
+            for k in 0..OWNED {
+                let corner = |c: u8| vals[local_point(k, c)];
+                let case = cube_case(corner);
+                if case != 0 && case != 255 {
+                    out.crossed[k / 64] |= 1 << (k % 64);
+                    cell_loops(&mut out, &grid, (&edges, &table[case]), base, k, corner);
                 }
             }
             out
         })
         .collect();
+    let crossed = SurfaceCells {
+        cells: grid.n.map(|n| n as u32),
+        blocks: outs
+            .iter()
+            .enumerate()
+            .filter(|(_, o)| o.crossed.iter().any(|&w| w != 0))
+            .map(|(bi, o)| (bi as u32, o.crossed))
+            .collect(),
+    };
+    (weld(sdf, &grid, &outs), crossed)
+}
 
-    // Weld: one vertex per key, ordered by key, so the numbering is thread-independent.
+/// Polygonises the zero set of `sdf` in the box `min`..`max` on a grid of spacing `cell` again,
+/// evaluating it only at the corners of the cells `crossed` lists (as `polygonise_traced` gave
+/// them for the same box and cell): the mesh `polygonise` makes wherever its bounds hold, at a
+/// quarter of the grid's evaluations on the head. `None` when the cells are not those of this
+/// field: they belong to another grid, one of them is not crossed, or the surface leaves them
+/// (a face with corners of both signs opens onto a cell not listed).
+pub fn polygonise_cells(
+    sdf: &(dyn Fn(Vec3) -> f32 + Sync),
+    min: Vec3,
+    max: Vec3,
+    cell: f32,
+    crossed: &SurfaceCells,
+) -> Option<TriMesh> {
+    let grid = Grid::new(min, max, cell);
+    let nblocks = grid.blocks();
+    let fits = crossed.cells == grid.n.map(|n| n as u32)
+        && crossed.blocks.windows(2).all(|w| w[0].0 < w[1].0)
+        && crossed.blocks.last().is_none_or(|b| (b.0 as usize) < nblocks);
+    if !fits {
+        return None;
+    }
+    let mut slot = vec![u32::MAX; nblocks];
+    for (k, (bi, _)) in crossed.blocks.iter().enumerate() {
+        slot[*bi as usize] = k as u32;
+    }
+    // Whether the cell at global coordinates `c` is listed (false off the grid).
+    let listed = |c: [i64; 3]| {
+        if (0..3).any(|a| c[a] < 0 || c[a] >= grid.n[a] as i64) {
+            return false;
+        }
+        let c = c.map(|v| v as usize);
+        let s = slot[grid.block_index([c[0] / BLOCK, c[1] / BLOCK, c[2] / BLOCK])];
+        let k = ((c[2] % BLOCK) * BLOCK + c[1] % BLOCK) * BLOCK + c[0] % BLOCK;
+        s != u32::MAX && crossed.blocks[s as usize].1[k / 64] >> (k % 64) & 1 == 1
+    };
+    let (table, edges) = (build_table(), cube_edges());
+    let outs: Option<Vec<BlockOut>> = crossed
+        .blocks
+        .par_iter()
+        .map(|&(bi, mask)| {
+            let b = grid.block_of(bi as usize);
+            let base = [b[0] * BLOCK, b[1] * BLOCK, b[2] * BLOCK];
+            let cells = (0..OWNED).filter(|k| mask[k / 64] >> (k % 64) & 1 == 1);
+            // The field at the corners of the block's crossed cells, each evaluated once.
+            let mut vals = [f32::NAN; BP * BP * BP];
+            for k in cells.clone() {
+                for c in 0..8u8 {
+                    let l = local_point(k, c);
+                    if vals[l].is_nan() {
+                        let i = [base[0] + l % BP, base[1] + (l / BP) % BP, base[2] + l / (BP * BP)];
+                        vals[l] = grid.walled(i, sdf(grid.point(i)));
+                    }
+                }
+            }
+            let mut out = BlockOut {
+                crossed: mask,
+                ..BlockOut::default()
+            };
+            for k in cells {
+                let corner = |c: u8| vals[local_point(k, c)];
+                let case = cube_case(corner);
+                let g = [
+                    (base[0] + k % BLOCK) as i64,
+                    (base[1] + (k / BLOCK) % BLOCK) as i64,
+                    (base[2] + k / (BLOCK * BLOCK)) as i64,
+                ];
+                // Each face whose corners differ in sign is crossed, and so is the cell beyond it.
+                let open = (0..6).any(|f| {
+                    let (axis, side) = (f / 2, f % 2);
+                    let on = case as u8 & FACE_CORNERS[f];
+                    let mut beyond = g;
+                    beyond[axis] += if side == 1 { 1 } else { -1 };
+                    on != 0 && on != FACE_CORNERS[f] && !listed(beyond)
+                });
+                if case == 0 || case == 255 || open {
+                    return None;
+                }
+                cell_loops(&mut out, &grid, (&edges, &table[case]), base, k, corner);
+            }
+            Some(out)
+        })
+        .collect();
+    Some(weld(sdf, &grid, &outs?))
+}
+
+/// The corners (bits x = 1, y = 2, z = 4) on each face of a cube, faces in the order (axis,
+/// side): low x, high x, low y, high y, low z, high z.
+const FACE_CORNERS: [u8; 6] = [0x55, 0xaa, 0x33, 0xcc, 0x0f, 0xf0];
+
+/// Index into a block's `BP`³ points of corner `c` (bits x = 1, y = 2, z = 4) of its cell `k`.
+fn local_point(k: usize, c: u8) -> usize {
+    let (x, y, z) = (k % BLOCK, (k / BLOCK) % BLOCK, k / (BLOCK * BLOCK));
+    let (cx, cy, cz) = ((c & 1) as usize, ((c >> 1) & 1) as usize, ((c >> 2) & 1) as usize);
+    ((z + cz) * BP + y + cy) * BP + x + cx
+}
+
+/// The marching-cubes case of a cell: bit `c` set where corner `c` is inside.
+fn cube_case(corner: impl Fn(u8) -> f32) -> usize {
+    (0..8u8).fold(0usize, |acc, c| acc | (((corner(c) < 0.0) as usize) << c))
+}
+
+/// Adds the loops of cell `k` of the block at grid point `base` to `out`, `loops` being its
+/// case's, with the crossings placed by linear interpolation of the corner values.
+fn cell_loops(
+    out: &mut BlockOut,
+    grid: &Grid,
+    (edges, loops): (&[(u8, u8); 12], &[CubeLoop]),
+    base: [usize; 3],
+    k: usize,
+    corner: impl Fn(u8) -> f32,
+) {
+    let cell_pt = [
+        base[0] + k % BLOCK,
+        base[1] + (k / BLOCK) % BLOCK,
+        base[2] + k / (BLOCK * BLOCK),
+    ];
+    for (li, lp) in loops.iter().enumerate() {
+        let start = out.keys.len() as u32;
+        let mut sum = Vec3::ZERO;
+        for &e in &lp.edges {
+            let (c, axis) = edges[e as usize];
+            let lo = [
+                cell_pt[0] + (c & 1) as usize,
+                cell_pt[1] + ((c >> 1) & 1) as usize,
+                cell_pt[2] + ((c >> 2) & 1) as usize,
+            ];
+            let v0 = corner(c);
+            let v1 = corner(c | (1 << axis));
+            let t = (v0 / (v0 - v1)).clamp(0.01, 0.99);
+            let pos = grid.point(lo) + Vec3::AXES[axis as usize] * (t * grid.cell);
+            let key = grid.point_index(lo) * 3 + axis as u64;
+            out.verts.push((key, pos));
+            out.keys.push(key);
+            sum += pos;
+        }
+        let centre = if lp.needs_centre {
+            let key = CENTRE_BIT | (grid.point_index(cell_pt) * 4 + li as u64);
+            out.verts.push((key, sum / lp.edges.len() as f32));
+            key
+        } else {
+            0
+        };
+        out.loops.push((start, lp.edges.len() as u8, centre));
+    }
+}
+
+/// The mesh of the blocks' loops: one vertex per grid edge (or loop centre), numbered in key
+/// order so the numbering is thread-independent, moved onto the surface of `sdf`.
+fn weld(sdf: &(dyn Fn(Vec3) -> f32 + Sync), grid: &Grid, outs: &[BlockOut]) -> TriMesh {
+    let cell = grid.cell;
     let mut verts: Vec<(u64, Vec3)> = outs.iter().flat_map(|o| o.verts.iter().copied()).collect();
     verts.par_sort_unstable_by_key(|v| v.0);
     verts.dedup_by_key(|v| v.0);
@@ -641,6 +846,7 @@ pub(crate) mod tests {
     use super::*;
     use crate::noise::{fbm, gradient_noise};
     use std::collections::HashMap;
+    use std::sync::atomic::{AtomicUsize, Ordering};
 
     /// Panics unless every directed edge is matched by exactly one reverse edge.
     pub(crate) fn assert_watertight(mesh: &TriMesh) {
@@ -718,19 +924,47 @@ pub(crate) mod tests {
         }
     }
 
+    /// A lumpy sphere with bumps a few cells wide, about 1.2-Lipschitz, counting its calls.
+    fn counted_lumps(evaluations: &AtomicUsize) -> impl Fn(Vec3) -> f32 + Sync + '_ {
+        |p: Vec3| {
+            evaluations.fetch_add(1, Ordering::Relaxed);
+            (sphere(p - Vec3::new(0.01, 0.0, -0.02), 0.07) + 0.004 * fbm(p * 60.0, 2, 3)) / 1.2
+        }
+    }
+
     #[test]
     fn the_band_gives_the_mesh_of_evaluating_every_point() {
-        let evaluations = std::sync::atomic::AtomicUsize::new(0);
-        let f = |p: Vec3| {
-            evaluations.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
-            (sphere(p - Vec3::new(0.01, 0.0, -0.02), 0.07) + 0.004 * fbm(p * 60.0, 2, 3)) / 1.2
-        };
+        let evaluations = AtomicUsize::new(0);
+        let f = counted_lumps(&evaluations);
         let every = polygonise(&f, Vec3::splat(-0.1), Vec3::splat(0.1), 0.002, f32::INFINITY);
-        let all = evaluations.swap(0, std::sync::atomic::Ordering::Relaxed);
+        let all = evaluations.swap(0, Ordering::Relaxed);
         let banded = polygonise(&f, Vec3::splat(-0.1), Vec3::splat(0.1), 0.002, 1.1);
-        let some = evaluations.load(std::sync::atomic::Ordering::Relaxed);
+        let some = evaluations.load(Ordering::Relaxed);
         assert!(banded == every, "the band moved the surface");
         assert!(some * 2 < all, "{some} evaluations with the band, {all} without");
+    }
+
+    #[test]
+    fn meshing_the_traced_cells_again_gives_the_same_mesh_and_refuses_another_field() {
+        let evaluations = AtomicUsize::new(0);
+        let f = counted_lumps(&evaluations);
+        let (lo, hi) = (Vec3::splat(-0.1), Vec3::splat(0.1));
+        let (mesh, cells) = polygonise_traced(&f, lo, hi, 0.002, 1.1);
+        let searched = evaluations.swap(0, Ordering::Relaxed);
+        assert!(polygonise_cells(&f, lo, hi, 0.002, &cells) == Some(mesh));
+        let again = evaluations.swap(0, Ordering::Relaxed);
+        assert!(
+            again < searched,
+            "{again} evaluations from the cells, {searched} searching"
+        );
+        let mut bytes = Vec::new();
+        cells.write(&mut bytes);
+        assert_eq!(SurfaceCells::read(&mut bytes.as_slice()), Some(cells.clone()));
+        assert_eq!(SurfaceCells::read(&mut &bytes[..bytes.len() - 1]), None);
+        // A surface moved by more than a cell leaves the cells; another grid does not fit them.
+        let grown = |p: Vec3| f(p) - 0.003;
+        assert!(polygonise_cells(&grown, lo, hi, 0.002, &cells).is_none());
+        assert!(polygonise_cells(&f, lo, hi, 0.0025, &cells).is_none());
     }
 
     #[test]
