@@ -1,7 +1,8 @@
 //! Stage benchmarks of the default portrait, one-time and per-frame apart: the one-time stages
-//! (`once/…`: resolve, which loads and builds the head; BVH; flow; seeding; stroke paths; and the
-//! whole `prepare`) run once per sequence, the per-frame ones (`frame-1280x720/…`) once per
-//! frame: the scene's frame with the buffers reused as a sequence does and, for comparison,
+//! (`once/…`: resolve, which loads and builds the head; BVH; flow; seeding; the stroke paths of
+//! every particle, which a model traces as frames first show them; and the whole `prepare`, which
+//! leaves the paths to the frames) run once per sequence, the per-frame ones
+//! (`frame-1280x720/…`) once per frame: the scene's frame with the buffers reused as a sequence does and, for comparison,
 //! fresh, and a turntable's frames 5° apart. Also the BVH
 //! and the flow field on a real head scan (`../shared/meshes/snowden.obj`, skipped when absent).
 
