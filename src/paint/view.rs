@@ -2,7 +2,8 @@
 //! colour per pixel) and the particles' strokes projected to the screen: cut where their surface
 //! turns away, faded at silhouettes, dropped when hidden at every point (the compositor's depth
 //! test hides the rest pixel by pixel). The strokes' paths on the surface and their painting order
-//! do not depend on the camera: `surface_strokes` traces them once per model.
+//! do not depend on the camera: a model traces each once (`surface_stroke`), the first time a
+//! frame asks for it.
 
 use glam::{Vec2, Vec3};
 use rayon::prelude::*;
@@ -170,8 +171,30 @@ pub struct SurfaceStroke {
     pub rank: u32,
 }
 
-/// Traces each particle's stroke along `flow` on the surface and draws its brush and paint from
-/// the particle's own stream, so a stroke looks the same in every frame.
+/// Traces a particle's stroke along `flow` on the surface and draws its brush, paint and
+/// painting rank from the particle's own stream, so the stroke looks the same in every frame.
+pub fn surface_stroke(p: &Particle, style: &PathStyle, flow: &FlowField, walk: &Walk, seed: u64) -> SurfaceStroke {
+    let width = style.size * p.size;
+    let t = flow.at(walk.surface, p.triangle as usize, p.bary, p.normal);
+    let mut s = p.stream(seed, Purpose::Stroke);
+    // The direction along the line field is free (θ ≡ θ + π): let the stream choose the landing end.
+    let tangent = if s.f32() < 0.5 { t } else { -t };
+    let path = stroke::trace(walk, flow, p, tangent, width * style.length);
+    let brush = style.brushes[s.below(style.brushes.len() as u32) as usize];
+    // Paint load varies stroke by stroke: most loaded and thick, a few dry and thin.
+    let dry = style.dryness * s.f32().powi(3);
+    let load = (0.75 + 0.5 * s.f32()) * (1.0 - 0.6 * dry);
+    SurfaceStroke {
+        path,
+        tangent,
+        brush,
+        dry,
+        load,
+        rank: s.next_u64() as u32,
+    }
+}
+
+/// `surface_stroke` for every particle, in parallel.
 pub fn surface_strokes(
     particles: &[Particle],
     style: &PathStyle,
@@ -181,26 +204,7 @@ pub fn surface_strokes(
 ) -> Vec<SurfaceStroke> {
     particles
         .par_iter()
-        .map(|p| {
-            let width = style.size * p.size;
-            let t = flow.at(walk.surface, p.triangle as usize, p.bary, p.normal);
-            let mut s = p.stream(seed, Purpose::Stroke);
-            // The direction along the line field is free (θ ≡ θ + π): let the stream choose the landing end.
-            let tangent = if s.f32() < 0.5 { t } else { -t };
-            let path = stroke::trace(walk, flow, p, tangent, width * style.length);
-            let brush = style.brushes[s.below(style.brushes.len() as u32) as usize];
-            // Paint load varies stroke by stroke: most loaded and thick, a few dry and thin.
-            let dry = style.dryness * s.f32().powi(3);
-            let load = (0.75 + 0.5 * s.f32()) * (1.0 - 0.6 * dry);
-            SurfaceStroke {
-                path,
-                tangent,
-                brush,
-                dry,
-                load,
-                rank: s.next_u64() as u32,
-            }
-        })
+        .map(|p| surface_stroke(p, style, flow, walk, seed))
         .collect()
 }
 
@@ -220,10 +224,12 @@ pub struct ScreenStyle {
 /// the camera, cut where the surface turns away at the interpolated crossing so a stroke shortens
 /// smoothly as the model turns. Occlusion is left to the compositor's depth test, pixel by pixel,
 /// so a stroke going behind a nearer form slides under it instead of popping; only strokes hidden
-/// at every point of their path are dropped. `color(k)` is particle `k`'s paint colour.
-pub fn project(
+/// at every point of their path are dropped. `stroke(k)` is particle `k`'s stroke on the surface,
+/// asked for only when the particle faces the camera, and `color(k)` its paint colour, asked for
+/// only when its stroke is painted.
+pub fn project<'s>(
     particles: &[Particle],
-    strokes: &[SurfaceStroke],
+    stroke: &(dyn Fn(usize) -> &'s SurfaceStroke + Sync),
     color: &(dyn Fn(usize) -> Vec3 + Sync),
     style: &ScreenStyle,
     camera: &Camera,
@@ -231,107 +237,104 @@ pub fn project(
     out: &mut Vec<ScreenStroke>,
 ) {
     let focal = camera.focal();
-    let projected = particles
-        .par_iter()
-        .zip(strokes)
-        .enumerate()
-        .filter_map(|(k, (p, surface))| {
-            let (centre, depth) = camera.project(p.position);
-            if depth <= 0.0 {
-                return None;
+    let projected = particles.par_iter().enumerate().filter_map(|(k, p)| {
+        let (centre, depth) = camera.project(p.position);
+        if depth <= 0.0 {
+            return None;
+        }
+        let facing = p.normal.dot((camera.eye - p.position).normalize());
+        if facing <= 0.02 {
+            return None;
+        }
+        let width = style.size * p.size;
+        let (margin, part_margin) = depth_margins(width, facing);
+        let part = p.part + 1;
+        let surface = stroke(k);
+        let traced = &surface.path;
+        // How squarely path point `i` faces the camera; the path is kept where it is positive.
+        let faces = |i: usize| {
+            let q = traced.points[i];
+            if camera.project(q).1 <= 0.0 {
+                return -1.0;
             }
-            let facing = p.normal.dot((camera.eye - p.position).normalize());
-            if facing <= 0.02 {
-                return None;
+            traced.normals[i].dot((camera.eye - q).normalize())
+        };
+        let mut lo = traced.centre;
+        while lo > 0 && faces(lo - 1) > 0.0 {
+            lo -= 1;
+        }
+        let mut hi = traced.centre;
+        while hi + 1 < traced.len && faces(hi + 1) > 0.0 {
+            hi += 1;
+        }
+        // Where the surface turns away between a kept point and the next, linearly.
+        let crossing = |kept: usize, lost: usize| {
+            let (a, b) = (faces(kept), faces(lost));
+            let t = (a / (a - b)).clamp(0.0, 1.0);
+            traced.points[kept].lerp(traced.points[lost], t)
+        };
+        let mut points = [Vec3::ZERO; MAX_POINTS];
+        let mut len = 0;
+        if lo > 0 {
+            points[len] = crossing(lo, lo - 1);
+            len += 1;
+        }
+        for q in &traced.points[lo..=hi] {
+            points[len] = *q;
+            len += 1;
+        }
+        if hi + 1 < traced.len {
+            points[len] = crossing(hi, hi + 1);
+            len += 1;
+        }
+        let (mut path, mut depths) = ([Vec2::ZERO; MAX_POINTS], [0.0; MAX_POINTS]);
+        for (i, q) in points[..len].iter().enumerate() {
+            (path[i], depths[i]) = camera.project(*q);
+        }
+        if (0..len).all(|i| hidden(view, path[i], depths[i], part, margin, part_margin)) {
+            return None;
+        }
+        let width_px = width * focal / depth;
+        let length: f32 = path[..len].windows(2).map(|w| w[0].distance(w[1])).sum();
+        if len < 2 || length <= 0.0 {
+            // No path to follow: a dab as long as it is wide, along the flow.
+            let t = surface.tangent;
+            let (a, _) = camera.project(p.position - t * width * 0.5);
+            let (b, _) = camera.project(p.position + t * width * 0.5);
+            let dir = (b - a).try_normalize().unwrap_or(Vec2::X);
+            let (dab, n) = ScreenStroke::straight(centre - dir * width_px * 0.5, centre + dir * width_px * 0.5);
+            (path, len) = (dab, n as usize);
+            depths = [depth; MAX_POINTS];
+        } else if length < width_px {
+            // Foreshortened: stretched about its middle to be as long as it is wide, so a
+            // stroke turning edge-on keeps its direction and shrinks to a dab continuously.
+            let middle = path[..len].iter().sum::<Vec2>() / len as f32;
+            let stretch = width_px / length;
+            for q in &mut path[..len] {
+                *q = middle + (*q - middle) * stretch;
             }
-            let width = style.size * p.size;
-            let (margin, part_margin) = depth_margins(width, facing);
-            let part = p.part + 1;
-            let traced = &surface.path;
-            // How squarely path point `i` faces the camera; the path is kept where it is positive.
-            let faces = |i: usize| {
-                let q = traced.points[i];
-                if camera.project(q).1 <= 0.0 {
-                    return -1.0;
-                }
-                traced.normals[i].dot((camera.eye - q).normalize())
-            };
-            let mut lo = traced.centre;
-            while lo > 0 && faces(lo - 1) > 0.0 {
-                lo -= 1;
-            }
-            let mut hi = traced.centre;
-            while hi + 1 < traced.len && faces(hi + 1) > 0.0 {
-                hi += 1;
-            }
-            // Where the surface turns away between a kept point and the next, linearly.
-            let crossing = |kept: usize, lost: usize| {
-                let (a, b) = (faces(kept), faces(lost));
-                let t = (a / (a - b)).clamp(0.0, 1.0);
-                traced.points[kept].lerp(traced.points[lost], t)
-            };
-            let mut points = [Vec3::ZERO; MAX_POINTS];
-            let mut len = 0;
-            if lo > 0 {
-                points[len] = crossing(lo, lo - 1);
-                len += 1;
-            }
-            for q in &traced.points[lo..=hi] {
-                points[len] = *q;
-                len += 1;
-            }
-            if hi + 1 < traced.len {
-                points[len] = crossing(hi, hi + 1);
-                len += 1;
-            }
-            let (mut path, mut depths) = ([Vec2::ZERO; MAX_POINTS], [0.0; MAX_POINTS]);
-            for (i, q) in points[..len].iter().enumerate() {
-                (path[i], depths[i]) = camera.project(*q);
-            }
-            if (0..len).all(|i| hidden(view, path[i], depths[i], part, margin, part_margin)) {
-                return None;
-            }
-            let width_px = width * focal / depth;
-            let length: f32 = path[..len].windows(2).map(|w| w[0].distance(w[1])).sum();
-            if len < 2 || length <= 0.0 {
-                // No path to follow: a dab as long as it is wide, along the flow.
-                let t = surface.tangent;
-                let (a, _) = camera.project(p.position - t * width * 0.5);
-                let (b, _) = camera.project(p.position + t * width * 0.5);
-                let dir = (b - a).try_normalize().unwrap_or(Vec2::X);
-                let (dab, n) = ScreenStroke::straight(centre - dir * width_px * 0.5, centre + dir * width_px * 0.5);
-                (path, len) = (dab, n as usize);
-                depths = [depth; MAX_POINTS];
-            } else if length < width_px {
-                // Foreshortened: stretched about its middle to be as long as it is wide, so a
-                // stroke turning edge-on keeps its direction and shrinks to a dab continuously.
-                let middle = path[..len].iter().sum::<Vec2>() / len as f32;
-                let stretch = width_px / length;
-                for q in &mut path[..len] {
-                    *q = middle + (*q - middle) * stretch;
-                }
-            }
-            // Fade at silhouettes so strokes do not stick out edge-on.
-            let fade = ((facing - 0.02) / 0.25).clamp(0.0, 1.0);
-            Some(ScreenStroke {
-                path,
-                len: len as u8,
-                half_width: (0.5 * width_px).max(style.min_half_width),
-                color: color(k),
-                opacity: style.opacity * fade,
-                thickness: style.thickness * surface.load,
-                dry: surface.dry,
-                brush: surface.brush,
-                id: p.id + 1,
-                layer: p.layer,
-                rank: surface.rank,
-                depths,
-                part,
-                margin,
-                part_margin,
-            })
-            .filter(|s| s.half_width >= MIN_HALF_WIDTH)
-        });
+        }
+        // Fade at silhouettes so strokes do not stick out edge-on.
+        let fade = ((facing - 0.02) / 0.25).clamp(0.0, 1.0);
+        Some(ScreenStroke {
+            path,
+            len: len as u8,
+            half_width: (0.5 * width_px).max(style.min_half_width),
+            color: color(k),
+            opacity: style.opacity * fade,
+            thickness: style.thickness * surface.load,
+            dry: surface.dry,
+            brush: surface.brush,
+            id: p.id + 1,
+            layer: p.layer,
+            rank: surface.rank,
+            depths,
+            part,
+            margin,
+            part_margin,
+        })
+        .filter(|s| s.half_width >= MIN_HALF_WIDTH)
+    });
     out.par_extend(projected);
 }
 
