@@ -98,9 +98,11 @@ fn the_default_portraits_strokes_are_shorter_round_the_eyes_and_the_nose() {
         })
         .collect();
     centres.push(vertices_of(part("skin")).max_by(|a, b| a.z.total_cmp(&b.z)).unwrap());
-    let layer = model.layers.iter().find(|l| l.spec.name == "skin-mid").unwrap();
+    let index = model.layers.iter().position(|l| l.spec.name == "skin-mid").unwrap();
+    let layer = &model.layers[index];
     let (mut near, mut far) = ((Vec::new(), Vec::new()), (Vec::new(), Vec::new()));
-    for (p, stroke) in layer.particles.iter().zip(&layer.strokes) {
+    for (k, p) in layer.particles.iter().enumerate() {
+        let stroke = model.stroke(index, k);
         let path = &stroke.path.points[..stroke.path.len];
         let length: f32 = path.windows(2).map(|w| w[0].distance(w[1])).sum();
         let width = layer.spec.style.size * p.size;

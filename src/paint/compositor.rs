@@ -491,6 +491,21 @@ impl Sweep {
     }
 }
 
+/// Lanes whose part (an f32 of a whole number) is `part`. A function, not a closure, as
+/// `brush::bilinear` says why.
+#[inline(always)]
+fn same_part<V: Lanes>(other: V, part: V) -> V::Mask {
+    ((other - part) * (other - part)).compare(Order::Lt, V::splat(0.25))
+}
+
+/// 1 up to one margin (`1 / inv_margin`) behind `over`, 0 past two, linear between.
+#[inline(always)]
+fn within_margin<V: Lanes>(over: V, depth: V, inv_margin: V) -> V {
+    ((over - depth) * inv_margin + V::splat(2.0))
+        .max(V::splat(0.0))
+        .min(V::splat(1.0))
+}
+
 /// The `LANES` entries of `plane` from `i`.
 #[inline(always)]
 fn lanes<T>(plane: &mut [T], i: usize) -> &mut [T; LANES] {
@@ -641,22 +656,22 @@ impl TileBuf {
         // is of the stroke's part), none past two: a stroke sliding behind a form fades over the
         // margin instead of popping.
         let part = V::splat(s.part as f32);
-        let same = |other: V| ((other - part) * (other - part)).compare(Order::Lt, V::splat(0.25));
-        let within = |over: V, inv_margin: V| ((over - depth) * inv_margin + V::splat(2.0)).max(zero).min(one);
         let surface_part = V::load(lanes(&mut self.surface_part, i));
-        let surface = within(
-            V::load(lanes(&mut self.surface_depth, i)),
-            V::select(
-                same(surface_part),
-                V::splat(sweep.inv_margin),
-                V::splat(sweep.inv_part_margin),
-            ),
+        let surface_margin = V::select(
+            same_part(surface_part, part),
+            V::splat(sweep.inv_margin),
+            V::splat(sweep.inv_part_margin),
         );
+        let surface = within_margin(V::load(lanes(&mut self.surface_depth, i)), depth, surface_margin);
         let (paint_depth, paint_part) = (
             V::load(lanes(&mut self.paint_depth, i)),
             V::load(lanes(&mut self.paint_part, i)),
         );
-        let under_paint = V::select(same(paint_part), within(paint_depth, V::splat(sweep.inv_margin)), one);
+        let under_paint = V::select(
+            same_part(paint_part, part),
+            within_margin(paint_depth, depth, V::splat(sweep.inv_margin)),
+            one,
+        );
         let seen = surface * under_paint;
         let a = paint * V::splat(s.opacity) * seen;
         let on = inside & a.compare(Order::Gt, V::splat(1e-3));

@@ -22,8 +22,9 @@ use crate::rng::Purpose;
 use crate::surface::geometry::Surface;
 
 /// Particles facing the camera by less than this (n·v) draw a contour stroke: on a sphere, the
-/// outer 5% of the outline's radius.
-pub const BAND: f32 = 0.3;
+/// outer 2% of the outline's radius. At 0.3 the default portrait drew 10k contour strokes for
+/// lines no darker.
+pub const BAND: f32 = 0.2;
 
 /// The silhouette direction n × v at every vertex for a camera at `eye`, as a line field the
 /// surface walk follows.

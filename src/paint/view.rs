@@ -212,6 +212,9 @@ pub fn surface_strokes(
 pub struct ScreenStyle {
     /// World stroke width at size factor 1.
     pub size: f32,
+    /// Stroke length as a multiple of its width: how far a stroke can reach into the frame from
+    /// a particle outside it.
+    pub length: f32,
     /// Opacity 0..1.
     pub opacity: f32,
     /// Height an opaque, fully loaded stroke adds.
@@ -247,6 +250,13 @@ pub fn project<'s>(
             return None;
         }
         let width = style.size * p.size;
+        // Out of frame by more than the stroke's reach: nothing of it can show (the default
+        // portrait's coat runs out of the picture).
+        let reach = width * (0.5 * style.length + 0.5) * focal / depth;
+        let frame = Vec2::new(camera.width as f32, camera.height as f32);
+        if (centre + reach).cmplt(Vec2::ZERO).any() || (centre - reach).cmpgt(frame).any() {
+            return None;
+        }
         let (margin, part_margin) = depth_margins(width, facing);
         let part = p.part + 1;
         let surface = stroke(k);

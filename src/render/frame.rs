@@ -180,6 +180,7 @@ pub fn render_frame<'a>(model: &Model, spec: &FrameSpec, buffers: &'a mut FrameB
             for (i, layer) in model.layers.iter().enumerate() {
                 let style = ScreenStyle {
                     size: layer.spec.style.size,
+                    length: layer.spec.style.length,
                     opacity: layer.spec.style.opacity,
                     thickness: layer.spec.style.thickness,
                     min_half_width: 0.0,
@@ -220,6 +221,7 @@ pub fn render_frame<'a>(model: &Model, spec: &FrameSpec, buffers: &'a mut FrameB
             for (layer, streaks) in model.layers.iter().zip(model.streaks()) {
                 let style = ScreenStyle {
                     size: layer.spec.style.size * STREAK_WIDTH,
+                    length: layer.spec.style.length * 2.0 / STREAK_WIDTH,
                     opacity: 0.85,
                     thickness: 0.0,
                     min_half_width: 0.6,
