@@ -8,7 +8,7 @@ use clap::builder::PossibleValuesParser;
 use clap::{Parser, Subcommand};
 use impasto::output::{self, BitDepth};
 use impasto::scene::{Input, Overrides};
-use impasto::vocab::{Aov, Axis, FlowMode, Show, UpAxis};
+use impasto::vocab::{Aov, Axis, FlowMode, Palette, Show, UpAxis};
 use impasto::{Error, FrameBuffers, FrameSpec, Scene};
 
 /// The words of a vocabulary, for clap's value checking and `--help`.
@@ -163,6 +163,10 @@ struct FrameArgs {
     /// Up axis of a bare mesh (default: detected).
     #[arg(long, value_parser = words(UpAxis::ALL, UpAxis::word, &[]))]
     up: Option<String>,
+    /// Palette after the self-portraits (the scene's `palette` key): 1889 pale and cool, 1887
+    /// warm yellow-orange; it grades every stroke's colour, a bare mesh's flesh mix too.
+    #[arg(long, value_parser = words(Palette::ALL, Palette::word, &[]))]
+    palette: Option<String>,
     /// Bits per channel of a PNG output (an .exr holds 32-bit floats).
     #[arg(long, default_value = "8", value_parser = ["8", "16"])]
     depth: String,
@@ -198,8 +202,11 @@ struct Job {
 impl FrameArgs {
     /// Loads the scene or mesh with these overrides and `flags` (scene keys set by a command's own
     /// flags: the `KEY=VALUE` and the flag) and checks the rest.
-    fn job(self, input: &Path, flags: Vec<(String, String)>) -> Result<Job, Error> {
+    fn job(self, input: &Path, mut flags: Vec<(String, String)>) -> Result<Job, Error> {
         let threads = thread_count(self.threads)?;
+        if let Some(p) = &self.palette {
+            flags.push((format!("palette={p}"), format!("--palette {p}")));
+        }
         let overrides = Overrides {
             sets: self.sets,
             flags,

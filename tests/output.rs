@@ -308,3 +308,19 @@ fn read_only_files_directories_and_missing_folders_are_refused_before_rendering(
         ["d.png", "p.json", "q.depth.exr", "ro.ply", "ro.png", "sphere.obj"]
     );
 }
+
+#[test]
+fn the_palette_flag_grades_a_bare_mesh_as_the_scene_key_does() {
+    let dir = common::scratch("palette-flag");
+    let input = sphere(&dir);
+    let (plain, flag, key) = (dir.join("plain.png"), dir.join("flag.png"), dir.join("key.png"));
+    render(&input, &plain, &[]);
+    render(&input, &flag, &["--palette", "1887"]);
+    render(&input, &key, &["--set", "palette=1887"]);
+    let read = |p: &Path| std::fs::read(p).unwrap();
+    assert_ne!(read(&plain), read(&flag), "--palette 1887 left the image as it was");
+    assert_eq!(read(&flag), read(&key), "--palette 1887 and --set palette=1887 differ");
+    let bad = impasto(&["render", "--palette", "1900"], &input, &dir.join("bad.png"));
+    assert_refused(&bad, &["--palette", "1900", "1889, 1887"]);
+    assert!(!dir.join("bad.png").exists());
+}
