@@ -47,7 +47,7 @@ pub fn silhouette_field(surface: &Surface, eye: Vec3) -> FlowField {
 
 /// Adds one contour layer's strokes for this frame to `out`: a stroke traced along `field` (the
 /// frame's [`silhouette_field`]) for each particle near edge-on, its opacity rising from nothing
-/// at [`BAND`] to full at the rim. Its brush and painting order come from the particle's own
+/// at [`BAND`] to full at the rim; always loaded (the style's dryness does not apply). Its brush and painting order come from the particle's own
 /// stream. `color(k)` is particle `k`'s paint colour.
 #[allow(clippy::too_many_arguments)]
 pub fn project_contours(

@@ -11,7 +11,7 @@ use super::{Model, STREAK_WIDTH, Stages};
 use crate::paint::camera::Camera;
 use crate::paint::compositor::{self, Canvas, PaintScratch};
 use crate::paint::contour;
-use crate::paint::view::{self, PathStyle, ScreenStroke, ScreenStyle, SurfaceView};
+use crate::paint::view::{self, ScreenStroke, ScreenStyle, SurfaceView};
 use crate::resolve::ColorSource;
 use crate::rng::Purpose;
 use crate::shade::color;
@@ -195,15 +195,9 @@ pub fn render_frame<'a>(model: &Model, spec: &FrameSpec, buffers: &'a mut FrameB
                     LayerKind::Contour => {
                         let field =
                             silhouettes.get_or_insert_with(|| contour::silhouette_field(&model.surface, camera.eye));
-                        let path_style = PathStyle {
-                            size: layer.spec.style.size,
-                            length: layer.spec.style.length,
-                            brushes: &layer.spec.style.brushes,
-                            dryness: 0.0,
-                        };
                         contour::project_contours(
                             &layer.particles,
-                            &path_style,
+                            &layer.path_style(),
                             &style,
                             field,
                             &walk,

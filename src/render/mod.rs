@@ -3,9 +3,10 @@
 //! `render_frame(&Model, &FrameSpec, &mut FrameBuffers)`, which cannot fail and reuses the
 //! caller's buffers. A particle's stroke path on the surface and its occlusion are the model's
 //! too, traced once, the first time a frame shows the particle: one view of the default portrait
-//! shows 26.5k of its 96.7k particles, so a single render traces a quarter of the paths and
-//! occlusion rays that tracing them all in `prepare` would. `check_frame` refuses, before a frame, a view that would not show the
-//! painting or would take too long to paint.
+//! traces the paths of 29.6k of its 65.9k paint particles (those facing the camera within
+//! reach of the frame), under half of what tracing them all in `prepare` would. `check_frame`
+//! refuses, before a frame, a view that would not show the painting or would take too long to
+//! paint.
 
 mod check;
 mod frame;
@@ -63,7 +64,7 @@ pub struct Layer {
 
 impl Layer {
     /// How the layer's strokes lie on the surface.
-    fn path_style(&self) -> PathStyle<'_> {
+    pub(crate) fn path_style(&self) -> PathStyle<'_> {
         let style = &self.spec.style;
         PathStyle {
             size: style.size,
@@ -247,7 +248,7 @@ fn seed_layers(spec: &Spec, plans: Vec<LayerPlan>, flows: &[(FlowMode, FlowField
                     ColorSource::Field { colors, scale } => {
                         color::field(colors, p.position / *scale, spec.seed as u32 ^ i as u32)
                     }
-                    ColorSource::Reference | ColorSource::Base if spec.flesh[p.part as usize] => {
+                    ColorSource::Reference | ColorSource::Base if spec.flesh => {
                         color::field(&flesh, p.position / color::FLESH_SCALE, spec.seed as u32 ^ i as u32)
                     }
                     ColorSource::Reference | ColorSource::Base => spec.surface.albedo(p.triangle as usize, p.bary),

@@ -60,8 +60,8 @@ pub struct Spec {
     pub grade: Grade,
     /// Flow guides, resolved against the model.
     pub guides: Guides,
-    /// Per part: painted in the flesh mix ([`color::FLESH`]), as the model brought no colour.
-    pub flesh: Vec<bool>,
+    /// Whether the model is painted in the flesh mix ([`color::FLESH`]): it brought no colour.
+    pub flesh: bool,
     /// The layers of paint, in painting order.
     pub layers: Vec<PaintLayer>,
     /// Every brush the layers and the backdrop use; layers refer to them by index.
@@ -175,10 +175,10 @@ pub struct PaintLayer {
 }
 
 /// When the model brings no colour of its own (every part a plain grey or white base colour or
-/// the loaders' clay for a missing material, no texture, no vertex colours), gives its parts the flesh mix's underpainting colour and returns
-/// true for each, so its strokes are painted in the flesh mix; else all false. A model with some
-/// colour keeps it all: the default portrait's white shirt stays white.
-fn paint_plain_parts_as_flesh(surface: &mut Surface) -> Vec<bool> {
+/// the loaders' clay for a missing material, no texture, no vertex colours), gives its parts the
+/// flesh mix's underpainting colour and returns true, so its strokes are painted in the flesh
+/// mix. A model with some colour keeps it all: the default portrait's white shirt stays white.
+fn paint_plain_parts_as_flesh(surface: &mut Surface) -> bool {
     let plain = surface.colors.is_empty()
         && surface
             .parts
@@ -190,7 +190,7 @@ fn paint_plain_parts_as_flesh(surface: &mut Surface) -> Vec<bool> {
             .iter_mut()
             .for_each(|part| part.base_color = color::flesh_base());
     }
-    vec![plain; surface.parts.len()]
+    plain
 }
 
 /// Resolves a checked scene: loads and places its meshes, resolves every name against the model,
