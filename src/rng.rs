@@ -40,6 +40,8 @@ pub enum Purpose {
     MaskThreshold,
     /// The backdrop's stroke grid and its swirl centres.
     Background,
+    /// The order in which a layer's particles are thinned into stripes.
+    Stripes,
 }
 
 impl Purpose {
@@ -56,6 +58,7 @@ impl Purpose {
             Purpose::CandidateCarry => 0x5EED,
             Purpose::MaskThreshold => 0x7A1,
             Purpose::Background => 0xBAC6,
+            Purpose::Stripes => 0x57_819E,
         }
     }
 }

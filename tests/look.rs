@@ -120,7 +120,10 @@ fn the_default_portraits_strokes_are_shorter_round_the_eyes_and_the_nose() {
     eprintln!(
         "{count} strokes near the eyes and nose: {near_length:.1} × {near_width:.1} mm; elsewhere {far_length:.1} × {far_width:.1} mm"
     );
-    assert!(count > 100, "{count} strokes near the eyes and nose");
+    assert!(
+        count > 30,
+        "{count} strokes near the eyes and nose: too few for a median"
+    );
     assert!(
         near_length < 0.75 * far_length && near_width < 0.85 * far_width,
         "strokes near the eyes and nose {near_length:.1} × {near_width:.1} mm, elsewhere {far_length:.1} × {far_width:.1} mm"

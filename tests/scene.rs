@@ -62,6 +62,16 @@ fn value_checks_name_the_key() {
     std::fs::write(&path, MINIMAL.replace("spacing = 0.01", "")).unwrap();
     let e = Scene::load(&path, &[]).err().unwrap().to_string();
     assert!(e.contains("needs exactly one of `amount` or `spacing`"), "{e}");
+    std::fs::write(&path, MINIMAL.replace("size = 0.01", "size = 0.01\nspacing_along = 40")).unwrap();
+    let e = Scene::load(&path, &[]).err().unwrap().to_string();
+    assert!(
+        e.contains("bad.toml:9:1") && e.contains("spacing_along") && e.contains("20"),
+        "{e}"
+    );
+    let amount = MINIMAL.replace("spacing = 0.01", "amount = 500\nspacing_along = 3");
+    std::fs::write(&path, amount).unwrap();
+    let e = Scene::load(&path, &[]).err().unwrap().to_string();
+    assert!(e.contains("spacing_along needs `spacing`, not `amount`"), "{e}");
     std::fs::write(&path, format!("{MINIMAL}\n[lighting]\npreset = \"rembrandt\"\n")).unwrap();
     let e = Scene::load(&path, &[]).err().unwrap().to_string();
     assert!(

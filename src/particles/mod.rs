@@ -10,7 +10,8 @@
 //! drives the rest; `grid` sorts points into columns for range and nearest-neighbour queries;
 //! `pairs` lists every pair within interaction range, once; `eliminate` keeps a Poisson-disk
 //! subset by Yuksel's weighted sample elimination; `relax` pushes the closest pairs apart along
-//! the surface; `spacing` measures the result.
+//! the surface; `spacing` measures the result; `stripes` thins a layer along its flow field, so its
+//! strokes lie side by side.
 
 mod eliminate;
 #[cfg(test)]
@@ -20,6 +21,7 @@ mod pairs;
 mod relax;
 pub mod seed;
 mod spacing;
+pub mod stripes;
 
 pub use eliminate::eliminate;
 pub use relax::{OnSurface, relax};

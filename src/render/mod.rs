@@ -19,6 +19,7 @@ use std::sync::OnceLock;
 use std::time::{Duration, Instant};
 
 use glam::{Mat4, Vec3};
+use rayon::prelude::*;
 
 pub use check::check_frame;
 pub use frame::{Frame, FrameBuffers, FrameSpec, Lights, render_frame};
@@ -34,7 +35,8 @@ use crate::paint::camera::Camera;
 use crate::paint::compositor::Painter;
 use crate::paint::stroke::Walk;
 use crate::paint::view::{self, PathStyle, SurfaceStroke};
-use crate::particles::seed::{ID_RANK_BITS, LayerPlan, Particle};
+use crate::particles::seed::{Count, ID_RANK_BITS, LayerPlan, Particle};
+use crate::particles::stripes;
 use crate::resolve::{self, CameraRig, CanvasLook, ColorSource, PaintLayer, Spec};
 use crate::scene::{Scene, Seg};
 use crate::shade::color::{self, Grade};
@@ -241,6 +243,17 @@ fn seed_layers(spec: &Spec, plans: Vec<LayerPlan>, flows: &[(FlowMode, FlowField
                 .iter()
                 .position(|(m, _)| *m == layer.flow)
                 .expect("a field per mode");
+            let particles = match layer.placement.count {
+                Count::Spacing(across) if layer.spacing_along > 1.0 => {
+                    let field = &flows[flow].1;
+                    let directions: Vec<Vec3> = particles
+                        .par_iter()
+                        .map(|p| field.at(&spec.surface, p.triangle as usize, p.bary, p.normal))
+                        .collect();
+                    stripes::thin_along_flow(particles, &directions, across, across * layer.spacing_along, spec.seed)
+                }
+                _ => particles,
+            };
             let albedo = particles
                 .iter()
                 .map(|p| match &layer.color {

@@ -172,6 +172,8 @@ pub struct PaintLayer {
     pub color_jitter: f32,
     /// 0..1: the share of shadowed strokes that take the complementary hue.
     pub accents: f32,
+    /// The spacing along the flow as a multiple of the spacing (1: blue noise, no stripes).
+    pub spacing_along: f32,
 }
 
 /// When the model brings no colour of its own (every part a plain grey or white base colour or
@@ -227,6 +229,7 @@ pub fn resolve(scene: &Scene) -> Result<Spec> {
             color: color_source(spec),
             color_jitter: spec.color_jitter,
             accents: spec.accents,
+            spacing_along: spec.spacing_along,
         });
     }
     // The backdrop is always painted with the general brushes of the catalogue.

@@ -357,6 +357,10 @@ pub struct LayerSpec {
     pub amount: Option<u32>,
     /// ... or the distance between stroke centres in world units (the count follows).
     pub spacing: Option<f32>,
+    /// The spacing along the flow as a multiple of `spacing`: above 1 the strokes lie side by side
+    /// in stripes, each about this many spacings from the next along the flow.
+    #[serde(default = "default_spacing_along")]
+    pub spacing_along: f32,
     /// Stroke width in world units.
     pub size: f32,
     /// Stroke length as a multiple of its width.
@@ -534,6 +538,9 @@ fn default_length() -> f32 {
 }
 fn default_size_variation() -> f32 {
     0.3
+}
+fn default_spacing_along() -> f32 {
+    1.0
 }
 fn default_color() -> LayerColor {
     LayerColor::Reference
@@ -1082,6 +1089,11 @@ impl Scene {
                 ));
             }
         }
+        // Stripes thin a blue-noise layer: 20 spacings apart along the flow keeps one stroke in 20.
+        self.number(&at("spacing_along"), l.spacing_along, Range::Within(1.0, 20.0))?;
+        if l.spacing_along > 1.0 && l.spacing.is_none() {
+            return Err(self.error(&at("spacing_along"), "spacing_along needs `spacing`, not `amount`"));
+        }
         self.number(&at("size"), l.size, Range::Positive(WORLD_LIMIT))?;
         // Longer strokes than 100 widths are lines, and their walk's cost grows with the length.
         self.number(&at("length"), l.length, Range::Within(0.5, 100.0))?;
@@ -1277,6 +1289,11 @@ enum Range {
 /// Height bare meshes are fitted to: a head's, so the default layers' sizes suit them.
 pub const MESH_FIT_HEIGHT: f32 = 0.25;
 
+/// The bare-mesh layers' `spacing_along`: hatches side by side in stripes. On a 5° turntable of
+/// LeePerrySmith.glb at 480 × 600 the share of pixels keeping their stroke is 72% at 1, 76% at 2
+/// and 78% at 3, and the painting's frame-to-frame difference falls from 0.039 to 0.036.
+const BARE_SPACING_ALONG: f32 = 3.0;
+
 /// The default layers for a bare mesh, scaled to its size (`extent` = bounding-box height).
 pub fn default_layers(extent: f32) -> Vec<LayerSpec> {
     let s = extent / 0.25;
@@ -1288,6 +1305,7 @@ pub fn default_layers(extent: f32) -> Vec<LayerSpec> {
             parts: Vec::new(),
             amount: None,
             spacing: Some(spacing * s),
+            spacing_along: BARE_SPACING_ALONG,
             size: size * s,
             length,
             size_variation: 0.3,
