@@ -825,6 +825,63 @@ impl PackedBrush {
     }
 }
 
+/// A brush at successive halvings of its resolution, so a stroke a few pixels wide samples a
+/// profile about as fine as its pixels: point samples of the full 64-texel width on a 5-pixel
+/// stroke alias the bristles into noise that changes with every sub-pixel move of a turntable.
+pub(crate) struct BrushLevels {
+    /// Level k is the brush box-filtered 2^k times in each direction; at least 2 × 2 texels.
+    levels: Vec<PackedBrush>,
+}
+
+impl BrushLevels {
+    /// The brush and its halvings down to 4 texels across.
+    pub(crate) fn new(b: &Brush) -> BrushLevels {
+        let mut levels = vec![PackedBrush::new(b)];
+        let mut level = b.clone();
+        while level.width >= 8 && level.height >= 8 {
+            level = level.halved();
+            levels.push(PackedBrush::new(&level));
+        }
+        BrushLevels { levels }
+    }
+
+    /// The level for a stroke `width` × `length` pixels: the finest whose texels are at least
+    /// as large as the pixels along the axis that is minified less, so the bristles stay as
+    /// sharp as the pixels can show along that axis and blur only along the other.
+    #[inline(always)]
+    pub(crate) fn for_stroke(&self, width: f32, length: f32) -> &PackedBrush {
+        let base = &self.levels[0];
+        let texels_per_pixel = (base.width as f32 / width.max(1e-3)).min(base.height as f32 / length.max(1e-3));
+        let k = texels_per_pixel.max(1.0).log2().floor() as usize;
+        &self.levels[k.min(self.levels.len() - 1)]
+    }
+}
+
+impl Brush {
+    /// The brush at half its resolution, each texel the mean of a 2 × 2 block (an odd last row
+    /// or column averaged with the one before it).
+    fn halved(&self) -> Brush {
+        let (w, h) = (self.width as usize, self.height as usize);
+        let (hw, hh) = (w / 2, h / 2);
+        let half = |plane: &[f32]| -> Vec<f32> {
+            (0..hw * hh)
+                .map(|i| {
+                    let (x, y) = (2 * (i % hw), 2 * (i / hw));
+                    let at = |x: usize, y: usize| plane[y.min(h - 1) * w + x.min(w - 1)];
+                    0.25 * (at(x, y) + at(x + 1, y) + at(x, y + 1) + at(x + 1, y + 1))
+                })
+                .collect()
+        };
+        Brush {
+            name: self.name.clone(),
+            width: hw as u32,
+            height: hh as u32,
+            opacity: half(&self.opacity),
+            relief: half(&self.relief),
+        }
+    }
+}
+
 /// Four 8-bit taps mixed by the fractions `fx`, `fy`, as 0..1. A function, not a closure: the
 /// AVX2 build of the compositor compiles only functions for AVX2, and a closure that is not
 /// inlined calls each lane operation (the paint stage took 0.32 s for 0.16 s so).
@@ -1322,5 +1379,29 @@ mod tests {
         let e = Brush::from_png_file(&path).unwrap_err();
         assert!(e.contains(&height.display().to_string()), "{e}");
         std::fs::remove_dir_all(&d).unwrap();
+    }
+
+    #[test]
+    fn levels_keep_the_brushs_paint_and_match_the_strokes_pixels() {
+        let brush = Brush::generated(BrushKind::Long, 1);
+        let half = brush.halved();
+        assert_eq!((half.width, half.height), (brush.width / 2, brush.height / 2));
+        let mean = |v: &[f32]| v.iter().sum::<f32>() / v.len() as f32;
+        assert!((mean(&half.opacity) - mean(&brush.opacity)).abs() < 0.01);
+        assert!((mean(&half.relief) - mean(&brush.relief)).abs() < 0.01);
+        let levels = BrushLevels::new(&brush);
+        let widths: Vec<u32> = levels.levels.iter().map(|l| l.width).collect();
+        assert_eq!(widths.first(), Some(&brush.width));
+        assert!(
+            *widths.last().unwrap() >= 4 && widths.windows(2).all(|w| w[1] == w[0] / 2),
+            "{widths:?}"
+        );
+        // A stroke as wide as the brush samples it whole; one a quarter as wide (and as long), at
+        // a quarter; a thin long one is minified along its width only as far as its length allows.
+        let (w, h) = (brush.width as f32, brush.height as f32);
+        assert_eq!(levels.for_stroke(w, h).width, brush.width);
+        assert_eq!(levels.for_stroke(w / 4.0, h / 4.0).width, brush.width / 4);
+        assert_eq!(levels.for_stroke(w / 8.0, h / 2.0).width, brush.width / 2);
+        assert_eq!(levels.for_stroke(0.01, 0.01).width, *widths.last().unwrap());
     }
 }

@@ -22,7 +22,7 @@
 use glam::{Vec2, Vec3};
 use rayon::prelude::*;
 
-use crate::paint::brush::{Brush, HEIGHT_RANGE, PackedBrush};
+use crate::paint::brush::{Brush, BrushLevels, HEIGHT_RANGE, PackedBrush};
 use crate::paint::lanes::{LANES, Lanes, Order, Portable};
 use crate::paint::stroke::MAX_POINTS;
 use crate::paint::view::{ScreenStroke, SurfaceView};
@@ -212,7 +212,7 @@ pub fn background_strokes(
 /// tile painter this CPU runs.
 pub struct Painter {
     isa: Isa,
-    brushes: Vec<PackedBrush>,
+    brushes: Vec<BrushLevels>,
 }
 
 /// The compositor's working memory, kept from frame to frame: the tiles' stroke lists and pixels.
@@ -227,7 +227,7 @@ impl Painter {
     pub fn new(brushes: &[Brush]) -> Painter {
         Painter {
             isa: Isa::detect(),
-            brushes: brushes.iter().map(PackedBrush::new).collect(),
+            brushes: brushes.iter().map(BrushLevels::new).collect(),
         }
     }
 
@@ -259,7 +259,7 @@ impl Isa {
 fn paint_with(
     isa: Isa,
     strokes: &[ScreenStroke],
-    brushes: &[PackedBrush],
+    brushes: &[BrushLevels],
     canvas: &mut Canvas,
     scratch: &mut PaintScratch,
 ) {
@@ -580,7 +580,7 @@ impl TileBuf {
     }
 
     /// The strokes `order` indexes into `strokes`, in that order, built for `isa`.
-    fn paint(&mut self, isa: Isa, order: &[u32], strokes: &[ScreenStroke], brushes: &[PackedBrush]) {
+    fn paint(&mut self, isa: Isa, order: &[u32], strokes: &[ScreenStroke], brushes: &[BrushLevels]) {
         match isa {
             Isa::Portable => self.paint_strokes::<Portable>(order, strokes, brushes),
             // SAFETY: `Isa::detect` chose AVX2 only where the CPU has it.
@@ -591,16 +591,17 @@ impl TileBuf {
 
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx2")]
-    fn paint_strokes_avx2(&mut self, order: &[u32], strokes: &[ScreenStroke], brushes: &[PackedBrush]) {
+    fn paint_strokes_avx2(&mut self, order: &[u32], strokes: &[ScreenStroke], brushes: &[BrushLevels]) {
         self.paint_strokes::<crate::paint::lanes::Avx2>(order, strokes, brushes);
     }
 
     #[inline(always)]
-    fn paint_strokes<V: Lanes>(&mut self, order: &[u32], strokes: &[ScreenStroke], brushes: &[PackedBrush]) {
+    fn paint_strokes<V: Lanes>(&mut self, order: &[u32], strokes: &[ScreenStroke], brushes: &[BrushLevels]) {
         for &i in order {
             let s = &strokes[i as usize];
             if let Some(sweep) = Sweep::new(s) {
-                self.sweep::<V>(s, &sweep, &brushes[s.brush as usize]);
+                let brush = brushes[s.brush as usize].for_stroke(2.0 * s.half_width, 1.0 / sweep.inv_len);
+                self.sweep::<V>(s, &sweep, brush);
             }
         }
     }
@@ -943,7 +944,7 @@ mod tests {
         if !matches!(Isa::detect(), Isa::Avx2) {
             return;
         }
-        let brushes = [PackedBrush::new(&Brush::generated(
+        let brushes = [BrushLevels::new(&Brush::generated(
             crate::paint::brush::BrushKind::General,
             1,
         ))];
