@@ -30,6 +30,14 @@ pub enum Error {
         /// What is wrong, naming the line, accessor, node, material, buffer or image.
         message: String,
     },
+    /// An input image of the pattern mode (a colour, flow or mask map, a brush) is unreadable or
+    /// does not fit the pattern it is for.
+    Image {
+        /// The image file.
+        path: PathBuf,
+        /// What is wrong, with the sizes involved.
+        message: String,
+    },
     /// A frame of a rendered sequence read back (its image, an AOV or its sidecar) is missing or
     /// does not hold what a render writes.
     Sequence {
@@ -61,6 +69,14 @@ impl Error {
         }
     }
 
+    /// A problem with the input image `path`.
+    pub fn image(path: &Path, message: impl Into<String>) -> Self {
+        Error::Image {
+            path: path.to_path_buf(),
+            message: message.into(),
+        }
+    }
+
     /// A problem with `path`, a frame of a rendered sequence or a file beside it.
     pub fn sequence(path: &Path, message: impl Into<String>) -> Self {
         Error::Sequence {
@@ -75,7 +91,7 @@ impl fmt::Display for Error {
         match self {
             Error::Io { path, source } => write!(f, "{}: {source}", path.display()),
             Error::Scene { location, message } => write!(f, "{location}: {message}"),
-            Error::Mesh { path, message } | Error::Sequence { path, message } => {
+            Error::Mesh { path, message } | Error::Image { path, message } | Error::Sequence { path, message } => {
                 write!(f, "{}: {message}", path.display())
             }
             Error::Usage(message) | Error::Budget(message) => f.write_str(message),

@@ -6,7 +6,8 @@
 //! mesh) → `field` (the tangent flow field) → `particles` (stroke particles on the surface) →
 //! `shade` (reference colour, light, the impasto pass) and `paint` (camera, view, strokes,
 //! compositing) → `output` (images, AOVs, sidecars). `render` wires them: `prepare` once per
-//! sequence, then a frame per camera.
+//! sequence, then a frame per camera. `uvmaps` is the UV workflow as a mode of its own: pattern,
+//! displacement and normal maps stamped in texture space.
 
 pub mod budget;
 pub mod coherence;
@@ -24,6 +25,7 @@ pub mod scene;
 pub mod shade;
 pub mod srgb;
 pub mod surface;
+pub mod uvmaps;
 pub mod vocab;
 
 pub use error::{Error, Result};

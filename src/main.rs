@@ -138,6 +138,60 @@ enum Command {
         #[arg(long)]
         json: bool,
     },
+    /// Make a brushstroke pattern map in UV space (RGBA PNG) from a colour map, a flow map and a brush, or from a TOML file of layers.
+    #[command(
+        after_help = "Sizes are fractions of the pattern's width; the output size defaults to the first layer's colour map's. A flow map's red is x (right)\nand green y (up), each 0.5 + 0.5 v. --color takes an image or #rrggbb, --flow an image or X,Y. Paths in a layers file are relative to it.\n\nExamples:\n  impasto pattern --color c.png --flow f.png --brush long-2 --amount 4000 --stroke-size 0.05 --stroke-size-variation 0.03 -o p.png\n  impasto pattern --layers scenes/plane-3-layers.toml -o p.png --displacement p.height.png --normal p.normal.png"
+    )]
+    Pattern {
+        /// A TOML file of layers, composited in order (instead of the one layer the flags below give).
+        #[arg(long, value_name = "FILE.toml", conflicts_with_all = ["color", "flow", "brush", "mask", "amount", "stroke_size", "stroke_size_variation"])]
+        layers: Option<PathBuf>,
+        /// Colour map: an image, or one colour #rrggbb.
+        #[arg(long, value_name = "IMAGE|#rrggbb")]
+        color: Option<String>,
+        /// Flow map: an image (red = x, green = y up, each 0.5 + 0.5 v), or one vector X,Y.
+        #[arg(long, value_name = "IMAGE|X,Y", allow_negative_numbers = true)]
+        flow: Option<String>,
+        /// Brush: a catalogue name (general, long-2, ...) or a greyscale image (white opaque).
+        #[arg(long)]
+        brush: Option<String>,
+        /// Mask: a greyscale image; black gets no paint.
+        #[arg(long, value_name = "IMAGE")]
+        mask: Option<String>,
+        /// Number of strokes.
+        #[arg(long, allow_negative_numbers = true)]
+        amount: Option<i64>,
+        /// Stroke length, a fraction of the pattern's width.
+        #[arg(long, allow_negative_numbers = true)]
+        stroke_size: Option<f64>,
+        /// The other end of the stroke lengths: each is a random blend of the two (default: no variation).
+        #[arg(long, allow_negative_numbers = true)]
+        stroke_size_variation: Option<f64>,
+        /// Random seed (default: the layers file's, else 0).
+        #[arg(long, allow_negative_numbers = true)]
+        seed: Option<u64>,
+        /// Output size in pixels (default: the first image map's).
+        #[arg(long, value_name = "WxH")]
+        size: Option<String>,
+        /// Output pattern map: RGBA PNG.
+        #[arg(short, long)]
+        output: PathBuf,
+        /// Also write the displacement map (the pattern desaturated, then levelled) as a 16-bit PNG.
+        #[arg(long, value_name = "PATH.png")]
+        displacement: Option<PathBuf>,
+        /// Levels of the displacement: input black, input white (0..1) and gamma.
+        #[arg(long, value_name = "BLACK,WHITE,GAMMA")]
+        levels: Option<String>,
+        /// Output range of the displacement's levels (default 0,1).
+        #[arg(long, value_name = "LOW,HIGH")]
+        output_range: Option<String>,
+        /// Also write the tangent-space normal map of the displacement (OpenGL convention, +y up).
+        #[arg(long, value_name = "PATH.png")]
+        normal: Option<PathBuf>,
+        /// Slope of the normal map for a height step of 1 across one pixel (default 4).
+        #[arg(long, allow_negative_numbers = true)]
+        normal_strength: Option<f32>,
+    },
     /// Write the built-in brush catalogue (9 brushes: an opacity and a height PNG profile each) into a folder.
     Brushes {
         #[arg(long, default_value = "brushes")]
@@ -286,6 +340,46 @@ fn run(cli: Cli) -> Result<(), Error> {
                 println!("{}", p.display());
             }
             Ok(())
+        }
+        Command::Pattern {
+            layers,
+            color,
+            flow,
+            brush,
+            mask,
+            amount,
+            stroke_size,
+            stroke_size_variation,
+            seed,
+            size,
+            output,
+            displacement,
+            levels,
+            output_range,
+            normal,
+            normal_strength,
+        } => {
+            let mut input = match layers {
+                Some(file) => impasto::uvmaps::layers::read_layers_file(&file)?,
+                None => one_layer(color, flow, brush, mask, amount, stroke_size, stroke_size_variation)?,
+            };
+            use impasto::uvmaps::Given;
+            if let Some(s) = seed {
+                input.seed = s;
+            }
+            if let Some(s) = size {
+                input.size = Some(Given::new(numbers(&s, 'x', "--size")?, "--size"));
+            }
+            if let Some(l) = levels {
+                input.levels = Some(Given::new(numbers(&l, ',', "--levels")?, "--levels"));
+            }
+            if let Some(r) = output_range {
+                input.output_range = Some(Given::new(numbers(&r, ',', "--output-range")?, "--output-range"));
+            }
+            if let Some(n) = normal_strength {
+                input.normal_strength = Some(Given::new(n, "--normal-strength"));
+            }
+            pattern(&input, &output, displacement.as_deref(), normal.as_deref())
         }
         Command::Flow {
             input,
@@ -526,6 +620,96 @@ fn flow(input: &Path, out: &Path, mode: Option<&str>, sets: &[String]) -> Result
         inspect::scene_flow(&Scene::load(input, sets)?, curvature)?
     };
     output::write_atomic(out, &output::encode_flow_ply(&surface, &field))
+}
+
+/// The one layer `impasto pattern`'s flags give, each value remembering its flag.
+fn one_layer(
+    color: Option<String>,
+    flow: Option<String>,
+    brush: Option<String>,
+    mask: Option<String>,
+    amount: Option<i64>,
+    stroke_size: Option<f64>,
+    stroke_size_variation: Option<f64>,
+) -> Result<impasto::uvmaps::PatternInput, Error> {
+    use impasto::uvmaps::{Given, LayerInput, MapValue, PatternInput};
+    fn needed<T>(value: Option<T>, flag: &str) -> Result<Given<T>, Error> {
+        value.map(|v| Given::new(v, flag)).ok_or_else(|| {
+            Error::Usage(format!(
+                "impasto pattern needs {flag} (or --layers FILE.toml); it takes --color, --flow, --brush, --amount and --stroke-size"
+            ))
+        })
+    }
+    let flow = needed(flow, "--flow")?;
+    let vector = numbers::<f32>(&flow.value, ',', "--flow").ok().filter(|v| v.len() == 2);
+    let flow = Given::new(
+        vector.map_or_else(|| MapValue::Text(flow.value.clone()), MapValue::Numbers),
+        "--flow",
+    );
+    Ok(PatternInput {
+        base: PathBuf::new(),
+        size: None,
+        seed: 0,
+        layers: vec![LayerInput {
+            name: "the layer".into(),
+            color: needed(color.map(MapValue::Text), "--color")?,
+            flow,
+            brush: needed(brush, "--brush")?,
+            mask: mask.map(|m| Given::new(m, "--mask")),
+            use_mask: true,
+            amount: needed(amount, "--amount")?,
+            stroke_size: needed(stroke_size, "--stroke-size")?,
+            stroke_size_variation: stroke_size_variation.map(|v| Given::new(v, "--stroke-size-variation")),
+        }],
+        levels: None,
+        output_range: None,
+        normal_strength: None,
+    })
+}
+
+/// Numbers separated by `separator` (`512x256`, `0.1,0.9,1.2`), or an error naming `flag`.
+fn numbers<T: std::str::FromStr>(text: &str, separator: char, flag: &str) -> Result<Vec<T>, Error> {
+    text.split(separator)
+        .map(|t| t.trim().parse::<T>())
+        .collect::<Result<Vec<T>, _>>()
+        .map_err(|_| Error::Usage(format!("{flag} {text}: expected numbers separated by `{separator}`")))
+}
+
+/// `impasto pattern`: checks every input and output first, makes the pattern (and its relief
+/// maps), then writes each file atomically, so bad input leaves nothing behind.
+fn pattern(
+    input: &impasto::uvmaps::PatternInput,
+    out: &Path,
+    displacement: Option<&Path>,
+    normal: Option<&Path>,
+) -> Result<(), Error> {
+    let outputs: Vec<&Path> = [Some(out), displacement, normal].into_iter().flatten().collect();
+    for (i, path) in outputs.iter().enumerate() {
+        output::destination(path, &[output::Format::Png])?;
+        if outputs[..i].contains(path) {
+            return Err(Error::Usage(format!(
+                "{}: the pattern, --displacement and --normal need three different files",
+                path.display()
+            )));
+        }
+    }
+    let (spec, relief) = impasto::uvmaps::layers::check(input)?;
+    let pattern = impasto::uvmaps::generate(&spec);
+    let mut files = vec![(out, pattern.encode_png())];
+    if displacement.is_some() || normal.is_some() {
+        let height = impasto::uvmaps::displace::displacement(&pattern, &relief.levels);
+        if let Some(path) = displacement {
+            files.push((path, height.encode_png()));
+        }
+        if let Some(path) = normal {
+            let rgb = height.normal_map(relief.normal_strength);
+            files.push((path, output::encode_rgb_png(&rgb, height.width, height.height)));
+        }
+    }
+    for (path, bytes) in files {
+        output::write_atomic(path, &bytes)?;
+    }
+    Ok(())
 }
 
 /// The progress display: a spinner or bar on a terminal, nothing with `-q` (indicatif hides it

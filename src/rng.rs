@@ -40,6 +40,8 @@ pub enum Purpose {
     MaskThreshold,
     /// The backdrop's stroke grid and its swirl centres.
     Background,
+    /// A pattern-map stroke's position, size and brush.
+    PatternStroke,
 }
 
 impl Purpose {
@@ -56,6 +58,7 @@ impl Purpose {
             Purpose::CandidateCarry => 0x5EED,
             Purpose::MaskThreshold => 0x7A1,
             Purpose::Background => 0xBAC6,
+            Purpose::PatternStroke => 0x9A77,
         }
     }
 }

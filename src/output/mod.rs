@@ -64,29 +64,47 @@ pub fn encode_gif(paths: &[PathBuf], fps: u32) -> Result<Vec<u8>> {
 
 /// Encodes linear RGB pixels (row-major, top row first) as PNG bytes.
 pub fn encode_png(pixels: &[Vec3], width: u32, height: u32, depth: BitDepth) -> Vec<u8> {
-    let mut bytes = Vec::new();
-    let encoder = PngEncoder::new(&mut bytes);
-    let result = match depth {
+    let encoded = |v: f32| srgb::from_linear(tone(v));
+    match depth {
         BitDepth::Eight => {
             let data: Vec<u8> = pixels
                 .iter()
-                .flat_map(|c| c.to_array().map(|v| (srgb::from_linear(tone(v)) * 255.0 + 0.5) as u8))
+                .flat_map(|c| c.to_array().map(|v| (encoded(v) * 255.0 + 0.5) as u8))
                 .collect();
-            encoder.write_image(&data, width, height, image::ExtendedColorType::Rgb8)
+            encode_rgb_png(&data, width, height)
         }
         BitDepth::Sixteen => {
             let data: Vec<u8> = pixels
                 .iter()
-                .flat_map(|c| {
-                    c.to_array()
-                        .map(|v| (srgb::from_linear(tone(v)) * 65535.0 + 0.5) as u16)
-                })
+                .flat_map(|c| c.to_array().map(|v| (encoded(v) * 65535.0 + 0.5) as u16))
                 // The encoder takes native-endian samples and writes them big-endian itself.
                 .flat_map(u16::to_ne_bytes)
                 .collect();
-            encoder.write_image(&data, width, height, image::ExtendedColorType::Rgb16)
+            encode_raw_png(&data, width, height, image::ExtendedColorType::Rgb16)
         }
-    };
+    }
+}
+
+/// Encodes 8-bit straight-alpha RGBA pixels (row-major, top row first) as PNG bytes, as they are.
+pub fn encode_rgba_png(rgba: &[u8], width: u32, height: u32) -> Vec<u8> {
+    encode_raw_png(rgba, width, height, image::ExtendedColorType::Rgba8)
+}
+
+/// Encodes 8-bit RGB pixels (row-major, top row first) as PNG bytes, as they are.
+pub fn encode_rgb_png(rgb: &[u8], width: u32, height: u32) -> Vec<u8> {
+    encode_raw_png(rgb, width, height, image::ExtendedColorType::Rgb8)
+}
+
+/// Encodes 16-bit greyscale samples (row-major, top row first) as PNG bytes.
+pub fn encode_grey16_png(samples: &[u16], width: u32, height: u32) -> Vec<u8> {
+    // The encoder takes native-endian samples and writes them big-endian itself.
+    let data: Vec<u8> = samples.iter().copied().flat_map(u16::to_ne_bytes).collect();
+    encode_raw_png(&data, width, height, image::ExtendedColorType::L16)
+}
+
+fn encode_raw_png(data: &[u8], width: u32, height: u32, colour: image::ExtendedColorType) -> Vec<u8> {
+    let mut bytes = Vec::new();
+    let result = PngEncoder::new(&mut bytes).write_image(data, width, height, colour);
     // Encoding into memory cannot fail for a well-formed buffer; the sizes are ours.
     debug_assert!(result.is_ok(), "{result:?}");
     bytes

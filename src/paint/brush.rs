@@ -593,6 +593,19 @@ impl Brush {
         }
     }
 
+    /// The catalogue brushes `name` stands for: a kind (`general`, `long`, `short`: its three
+    /// variants) or one profile (`long-2`); `None` for any other name (a file path).
+    pub fn catalogue_named(name: &str) -> Option<Vec<Brush>> {
+        let kinds = [BrushKind::General, BrushKind::Long, BrushKind::Short];
+        if let Some(kind) = kinds.iter().find(|k| k.name() == name) {
+            return Some((1..=3).map(|v| Brush::generated(*kind, v)).collect());
+        }
+        let (kind, variant) = name.split_once('-')?;
+        let kind = kinds.into_iter().find(|k| k.name() == kind)?;
+        let variant = ["1", "2", "3"].iter().position(|v| *v == variant)? as u32 + 1;
+        Some(vec![Brush::generated(kind, variant)])
+    }
+
     /// A brush of an opacity profile alone: its height derived, so that any image paints.
     ///
     /// The paint stands as the square root of its opacity (thin where translucent), piled up by

@@ -9,7 +9,7 @@ use glam::{EulerRot, Mat4, Quat, Vec3};
 use crate::budget::{Budget, LayerDemand};
 use crate::error::{Error, Result};
 use crate::field::flow::{self, FeaturePoints, Guide, GuideShape, Guides, Topology};
-use crate::paint::brush::{Brush, BrushKind};
+use crate::paint::brush::Brush;
 use crate::particles::seed::{self, Count, Density, LayerPlan, Mask, Placement, Region, Shape};
 use crate::scene::{LayerSpec, LightingSpec, Scene, Seg, SelectSpec};
 use crate::shade::color::{self, Grade};
@@ -28,7 +28,7 @@ pub const HEAD_CELL: f32 = head::DEFAULT_CELL;
 const MAX_COORDINATE: f32 = 1e9;
 
 /// Sides of a mask texture, in pixels: 16k × 16k RGBA is 1 GiB.
-const MAX_TEXTURE_SIDE: u32 = 16384;
+pub(crate) const MAX_TEXTURE_SIDE: u32 = 16384;
 
 /// Parts a model may have: each costs a few hundred bytes per layer and frame, and no real head
 /// has more than a few hundred.
@@ -737,16 +737,8 @@ fn resolve_brush(scene: &Scene, layer: usize, name: &str, brushes: &mut Vec<Brus
         brushes.push(b);
         (brushes.len() - 1) as u16
     };
-    let kinds = [BrushKind::General, BrushKind::Long, BrushKind::Short];
-    if let Some(kind) = kinds.iter().find(|k| k.name() == name) {
-        return Ok((1..=3).map(|v| add(Brush::generated(*kind, v), brushes)).collect());
-    }
-    for kind in kinds {
-        for v in 1..=3 {
-            if name == format!("{}-{v}", kind.name()) {
-                return Ok(vec![add(Brush::generated(kind, v), brushes)]);
-            }
-        }
+    if let Some(named) = Brush::catalogue_named(name) {
+        return Ok(named.into_iter().map(|b| add(b, brushes)).collect());
     }
     let path = scene.resolve(name);
     let at = [Seg::Key("layer"), Seg::Index(layer), Seg::Key("brush")];

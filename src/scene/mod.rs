@@ -1444,7 +1444,8 @@ fn key_before(source: &str, offset: usize) -> Option<&str> {
     None
 }
 
-fn location(path: Option<&Path>, source: &str, offset: usize) -> String {
+/// `file:line:column` of byte `offset` in `source` (`scene` when there is no file).
+pub(crate) fn location(path: Option<&Path>, source: &str, offset: usize) -> String {
     let before = &source[..offset.min(source.len())];
     let line = before.matches('\n').count() + 1;
     let col = before.rsplit('\n').next().map(|l| l.chars().count()).unwrap_or(0) + 1;

@@ -1,0 +1,15 @@
+//! The UV workflow the project grows out of, as a mode of its own: brushstroke pattern maps
+//! stamped in UV space from colour, flow and mask maps, their displacement and normal maps, and
+//! flow maps baked from the surface flow field for a mesh's UVs.
+//!
+//! `layers` checks what the user gives into typed data once; `stamp` makes the pattern from it
+//! and cannot fail; `displace` turns a pattern into relief maps.
+
+pub mod displace;
+pub mod layers;
+pub mod maps;
+pub mod stamp;
+
+pub use displace::{Displacement, Levels};
+pub use layers::{Given, LayerInput, MapValue, PatternInput, ReliefSpec};
+pub use stamp::{Pattern, PatternSpec, generate};
