@@ -138,6 +138,29 @@ enum Command {
         #[arg(long)]
         json: bool,
     },
+    /// Bake the surface flow field of a mesh with UVs (or a scene's model) into a flow map for `impasto pattern` (RGB PNG).
+    #[command(
+        after_help = "Red is the stroke direction's x (right), green its y (up the image), each 0.5 + 0.5 v; texels outside every UV chart are\nneutral (128, 128). Each UV chart gets one sign of the line field, so its strokes all run one way.\n\nExamples:\n  impasto flowmap head.glb -o head-flow.png --size 2048x2048\n  impasto flowmap scenes/portrait.toml --mode curvature-max -o flow.png"
+    )]
+    Flowmap {
+        /// Scene file or mesh (.obj, .gltf, .glb) with UVs.
+        input: PathBuf,
+        /// Output flow map: PNG.
+        #[arg(short, long)]
+        output: PathBuf,
+        /// Map size in texels.
+        #[arg(long, value_name = "WxH", default_value = "1024x1024")]
+        size: String,
+        /// Texels of padding round each UV chart.
+        #[arg(long, default_value_t = impasto::uvmaps::bake::DEFAULT_PADDING)]
+        padding: u32,
+        /// The principal direction to follow, as for `impasto flow`.
+        #[arg(long, value_parser = words(FlowMode::ALL, FlowMode::word, &["scene"]))]
+        mode: Option<String>,
+        /// Override a key of the scene file: KEY=VALUE (repeatable).
+        #[arg(long = "set", value_name = "KEY=VALUE")]
+        sets: Vec<String>,
+    },
     /// Make a brushstroke pattern map in UV space (RGBA PNG) from a colour map, a flow map and a brush, or from a TOML file of layers.
     #[command(
         after_help = "Sizes are fractions of the pattern's width; the output size defaults to the first layer's colour map's. A flow map's red is x (right)\nand green y (up), each 0.5 + 0.5 v. --color takes an image or #rrggbb, --flow an image or X,Y. Paths in a layers file are relative to it.\n\nExamples:\n  impasto pattern --color c.png --flow f.png --brush long-2 --amount 4000 --stroke-size 0.05 --stroke-size-variation 0.03 -o p.png\n  impasto pattern --layers scenes/plane-3-layers.toml -o p.png --displacement p.height.png --normal p.normal.png"
@@ -341,6 +364,14 @@ fn run(cli: Cli) -> Result<(), Error> {
             }
             Ok(())
         }
+        Command::Flowmap {
+            input,
+            output,
+            size,
+            padding,
+            mode,
+            sets,
+        } => flowmap(&input, &output, &size, padding, mode.as_deref(), &sets),
         Command::Pattern {
             layers,
             color,
@@ -604,10 +635,20 @@ fn no_sets_on_mesh(input: &Path, sets: &[String]) -> Result<(), Error> {
 }
 
 fn flow(input: &Path, out: &Path, mode: Option<&str>, sets: &[String]) -> Result<(), Error> {
-    use impasto::render::inspect;
     output::destination(out, &[output::Format::Ply])?;
+    let (surface, field) = flow_field(input, mode, sets)?;
+    output::write_atomic(out, &output::encode_flow_ply(&surface, &field))
+}
+
+/// The model of a mesh or scene and its flow field, as `impasto flow` computes it.
+fn flow_field(
+    input: &Path,
+    mode: Option<&str>,
+    sets: &[String],
+) -> Result<(impasto::surface::geometry::Surface, impasto::field::flow::FlowField), Error> {
+    use impasto::render::inspect;
     let curvature = mode.and_then(FlowMode::from_word);
-    let (surface, field) = if Input::of(input)? == Input::Mesh {
+    if Input::of(input)? == Input::Mesh {
         if mode == Some("scene") {
             return Err(Error::Usage(format!(
                 "--mode scene takes a scene file (.toml), whose layers and guides it follows; {} is a bare mesh, which renders with curvature-min and no guides: use --mode curvature-min or curvature-max",
@@ -615,11 +656,42 @@ fn flow(input: &Path, out: &Path, mode: Option<&str>, sets: &[String]) -> Result
             )));
         }
         no_sets_on_mesh(input, sets)?;
-        inspect::mesh_flow(input, curvature.unwrap_or(FlowMode::CurvatureMin))?
+        inspect::mesh_flow(input, curvature.unwrap_or(FlowMode::CurvatureMin))
     } else {
-        inspect::scene_flow(&Scene::load(input, sets)?, curvature)?
+        inspect::scene_flow(&Scene::load(input, sets)?, curvature)
+    }
+}
+
+/// `impasto flowmap`: the flow field baked into the model's UV charts as a flow map PNG.
+fn flowmap(
+    input: &Path,
+    out: &Path,
+    size: &str,
+    padding: u32,
+    mode: Option<&str>,
+    sets: &[String],
+) -> Result<(), Error> {
+    output::destination(out, &[output::Format::Png])?;
+    let (width, height) = match numbers::<u32>(size, 'x', "--size")?[..] {
+        [w, h] if (1..=16384).contains(&w) && (1..=16384).contains(&h) => (w, h),
+        _ => {
+            return Err(Error::Usage(format!(
+                "--size {size}: expected WxH, each 1 to 16384 texels"
+            )));
+        }
     };
-    output::write_atomic(out, &output::encode_flow_ply(&surface, &field))
+    if padding > 256 {
+        return Err(Error::Usage(format!("--padding {padding}: expected 0 to 256 texels")));
+    }
+    let (surface, field) = flow_field(input, mode, sets)?;
+    if surface.uvs.is_empty() {
+        return Err(Error::mesh(
+            input,
+            "has no UVs (texture coordinates), so there is no UV space to bake its flow into",
+        ));
+    }
+    let baked = impasto::uvmaps::bake::bake_flow(&surface, &field, width, height, padding);
+    output::write_atomic(out, &output::encode_rgb_png(&baked.rgb, width, height))
 }
 
 /// The one layer `impasto pattern`'s flags give, each value remembering its flag.

@@ -3,8 +3,10 @@
 //! flow maps baked from the surface flow field for a mesh's UVs.
 //!
 //! `layers` checks what the user gives into typed data once; `stamp` makes the pattern from it
-//! and cannot fail; `displace` turns a pattern into relief maps.
+//! and cannot fail; `displace` turns a pattern into relief maps; `bake` rasterises a mesh's flow
+//! field into its UV charts as a flow map.
 
+pub mod bake;
 pub mod displace;
 pub mod layers;
 pub mod maps;
