@@ -422,3 +422,19 @@ fn bad_input_fails_naming_it_and_writes_nothing() {
     );
     fails(&dir, &["--layers", "none.toml", "-o", "p.png"], &["none.toml"]);
 }
+
+#[test]
+fn the_plane_studies_make_their_patterns() {
+    let scenes = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes");
+    for (file, layers, coverage) in [("plane-1-layer.toml", 1, 0.9), ("plane-3-layers.toml", 3, 0.9)] {
+        let input = layers::read_layers_file(&scenes.join(file)).unwrap();
+        let (spec, _) = layers::check(&input).unwrap();
+        assert_eq!(spec.layers.len(), layers, "{file}");
+        assert_eq!((spec.width, spec.height), (1024, 1024), "{file}");
+        let pattern = generate(&spec);
+        // Mostly covered: at least half-opaque paint over the share of the plane the study covers.
+        let painted = pattern.premultiplied().chunks_exact(4).filter(|p| p[3] >= 128).count();
+        let share = painted as f32 / (1024.0 * 1024.0);
+        assert!(share > coverage, "{file}: only {share:.3} of the plane painted");
+    }
+}
