@@ -159,3 +159,33 @@ fn a_mesh_without_uvs_is_refused() {
     assert!(stderr.contains("tri.obj") && stderr.contains("no UVs"), "{stderr}");
     assert!(!dir.join("f.png").exists());
 }
+
+#[test]
+fn guides_on_a_plane_bake_into_its_flow_map() {
+    // The plane of scenes/plane-guides.toml with only its direction guide: every texel points
+    // along (1, 0.3), y up, which holds the encoding's sign conventions end to end.
+    let dir = common::scratch("flowmap-plane-guides");
+    let scenes = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes");
+    let scene = dir.join("plane.toml");
+    let plane = scenes.join("plane/plane.obj");
+    std::fs::write(
+        &scene,
+        format!(
+            "[[mesh]]\npath = {:?}\n\n[[guide]]\ndirection = [1.0, 0.3, 0.0]\n\n[[layer]]\nname = \"paint\"\nsize = 0.02\namount = 100\n",
+            plane.to_str().unwrap()
+        ),
+    )
+    .unwrap();
+    let out = dir.join("flow.png");
+    assert!(bake(&scene, &out, &[]));
+    let v = vectors(image::open(&out).unwrap().to_rgb8().as_raw());
+    assert_eq!(v.len(), 128 * 64);
+    let want = glam::Vec2::new(1.0, 0.3).normalize();
+    // In texels of a 128 × 64 map the plane's y is stretched half as much as its x.
+    let want = glam::Vec2::new(want.x * 128.0, want.y * 64.0).normalize();
+    for (x, y) in &v {
+        assert!((glam::Vec2::new(*x, *y) - want).length() < 0.03, "({x}, {y}) vs {want}");
+    }
+    // The committed scene bakes too.
+    assert!(bake(&scenes.join("plane-guides.toml"), &dir.join("scene.png"), &[]));
+}
