@@ -21,7 +21,7 @@ fn words<T: Copy>(all: &[T], word: fn(T) -> &'static str, extra: &[&'static str]
     name = "impasto",
     version,
     about = "Paints 3D heads with thick, directional brushstrokes, in the manner of Van Gogh's self-portraits",
-    after_help = "Examples:\n  impasto render scenes/portrait.toml -o portrait.png\n  impasto render head.glb -o head.png --width 800 --height 1000\n  impasto render scenes/portrait.toml -o p.png --set layer.skin-base.size=0.009 --set lighting.preset=short\n  impasto flow bust.obj --mode curvature-max -o bust-flow.ply\n  impasto brushes --out brushes/"
+    after_help = "Examples:\n  impasto render scenes/portrait.toml -o portrait.png\n  impasto render head.glb -o head.png --width 800 --height 1000\n  impasto render scenes/portrait.toml -o p.png --set layer.skin-base.size=0.009 --set lighting.preset=short\n  impasto flow bust.obj --mode curvature-max -o bust-flow.ply\n  impasto pattern --layers scenes/plane-3-layers.toml -o plane.png --displacement plane.height.png\n  impasto flowmap spot.obj -o spot-flow.png\n  impasto brushes --out brushes/"
 )]
 struct Cli {
     #[command(subcommand)]
@@ -400,6 +400,20 @@ fn run(cli: Cli) -> Result<(), Error> {
             }
             if let Some(s) = size {
                 input.size = Some(Given::new(numbers(&s, 'x', "--size")?, "--size"));
+            }
+            if displacement.is_none() && normal.is_none() {
+                let unused = [
+                    ("--levels", levels.is_some()),
+                    ("--output-range", output_range.is_some()),
+                ]
+                .into_iter()
+                .chain([("--normal-strength", normal_strength.is_some())])
+                .find(|(_, given)| *given);
+                if let Some((flag, _)) = unused {
+                    return Err(Error::Usage(format!(
+                        "{flag} shapes the relief maps, and none is asked for: add --displacement PATH.png or --normal PATH.png"
+                    )));
+                }
             }
             if let Some(l) = levels {
                 input.levels = Some(Given::new(numbers(&l, ',', "--levels")?, "--levels"));

@@ -396,6 +396,11 @@ fn bad_input_fails_naming_it_and_writes_nothing() {
         &with(&[("--levels", "0.9,0.1,1"), ("--displacement", "d.png")]),
         &["--levels", "black"],
     );
+    fails(
+        &dir,
+        &with(&[("--levels", "0.1,0.9,1")]),
+        &["--levels", "--displacement"],
+    );
     fails(&dir, &with(&[("-o", "p.jpg")]), &["p.jpg", ".png"]);
     fails(&dir, &with(&[("--normal", "p.png")]), &["p.png", "different"]);
     fails(&dir, &["--flow", "1,0", "-o", "p.png"], &["--color"]);
