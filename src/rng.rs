@@ -42,6 +42,8 @@ pub enum Purpose {
     Background,
     /// The order in which a layer's particles are thinned into stripes.
     Stripes,
+    /// A pattern-map stroke's position, size and brush.
+    PatternStroke,
 }
 
 impl Purpose {
@@ -59,6 +61,7 @@ impl Purpose {
             Purpose::MaskThreshold => 0x7A1,
             Purpose::Background => 0xBAC6,
             Purpose::Stripes => 0x57_819E,
+            Purpose::PatternStroke => 0x9A77,
         }
     }
 }
