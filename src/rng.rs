@@ -30,6 +30,8 @@ pub enum Purpose {
     Stroke,
     /// A stroke's colour jitter and accents.
     StrokeColor,
+    /// A stroke's members of its layer's painter's mix, and where its value bands change.
+    StrokeMix,
     /// Where a layer's seeding candidates fall, per triangle and candidate.
     Candidates,
     /// The fixed probe set that estimates a layer's effective area before it is seeded.
@@ -51,6 +53,7 @@ impl Purpose {
             Purpose::Stroke => 3,
             Purpose::StrokeColor => 4,
             Purpose::Occlusion => 5,
+            Purpose::StrokeMix => 6,
             Purpose::Candidates => 0,
             Purpose::AreaProbe => 0x9_B0BE,
             Purpose::CandidateCarry => 0x5EED,

@@ -162,6 +162,19 @@ vocabulary! {
 }
 
 vocabulary! {
+    /// The flesh a model without colour of its own is painted in (`flesh`), after one of the
+    /// self-portraits, or none.
+    Flesh, "flesh" {
+        /// The 1887 Paris portraits: yellow ochre and vermilion, green and blue in the shadows.
+        Paris1887 = "1887",
+        /// The Orsay portrait of 1889: paler and greener.
+        Orsay1889 = "1889",
+        /// No flesh: the model's own grey or white, painted as plaster.
+        Off = "off",
+    }
+}
+
+vocabulary! {
     /// A model built into the program.
     Builtin, "builtin" {
         /// The procedural head.

@@ -703,3 +703,53 @@ fn gltf_strips_and_fans_become_triangles() {
     std::fs::write(&points, serde_json::to_vec(&gltf).unwrap()).unwrap();
     refused(&points, &["only POINTS primitives"]);
 }
+
+/// An OBJ whose material has `map_Kd` is painted from its texture: the texture (left half red,
+/// right half blue) is read relative to the material library's own folder, and each stroke
+/// particle takes the texture's colour under its UV. A texture named but missing is refused
+/// naming the material and the file.
+#[test]
+fn obj_map_kd_textures_colour_the_strokes() {
+    use impasto::scene::{Overrides, Scene};
+    let dir = common::scratch("obj-map-kd");
+    std::fs::create_dir_all(dir.join("materials/maps")).unwrap();
+    let texture = image::RgbImage::from_fn(8, 8, |x, _| {
+        if x < 4 {
+            image::Rgb([200, 30, 20])
+        } else {
+            image::Rgb([20, 40, 200])
+        }
+    });
+    texture.save(dir.join("materials/maps/paint.png")).unwrap();
+    let quad = "mtllib materials/quad.mtl\nv -1 -1 0\nv 1 -1 0\nv 1 1 0\nv -1 1 0\n\
+                vt 0 0\nvt 1 0\nvt 1 1\nvt 0 1\nusemtl painted\nf 1/1 2/2 3/3\nf 1/1 3/3 4/4\n";
+    std::fs::write(dir.join("quad.obj"), quad).unwrap();
+    std::fs::write(
+        dir.join("materials/quad.mtl"),
+        "newmtl painted\nmap_Kd maps/paint.png\n",
+    )
+    .unwrap();
+    let scene = Scene::for_mesh(&dir.join("quad.obj"), &Overrides::default()).unwrap();
+    let model = impasto::prepare(&scene, &|_| {}).unwrap();
+    assert!(model.surface.parts[0].texture.is_some());
+    let layer = &model.layers[0];
+    let (mut red, mut blue) = (0, 0);
+    for (p, c) in layer.particles.iter().zip(&layer.albedo) {
+        if p.position.x < -0.01 {
+            assert!(c.x > 5.0 * c.z, "left of the quad at {}: {c}", p.position);
+            red += 1;
+        } else if p.position.x > 0.01 {
+            assert!(c.z > 5.0 * c.x, "right of the quad at {}: {c}", p.position);
+            blue += 1;
+        }
+    }
+    assert!(red > 100 && blue > 100, "{red} red and {blue} blue particles");
+    assert!(layer.spec.mix.is_none(), "a textured model is not painted in flesh");
+
+    std::fs::write(dir.join("materials/quad.mtl"), "newmtl painted\nmap_Kd maps/gone.png\n").unwrap();
+    let e = load_mesh_file(&dir.join("quad.obj")).unwrap_err().to_string();
+    assert!(
+        e.contains("material `painted`") && e.contains("gone.png") && e.contains("quad.obj"),
+        "{e}"
+    );
+}

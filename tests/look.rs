@@ -1,7 +1,9 @@
 //! The look held to the paintings, measured as a viewer would from the stroke ids
 //! (`impasto::measure`): on the default portrait and on a bare real head, the face's strokes are
 //! hatches (their median visible length at least 1/16 of the face's width and at least 4 times
-//! their width), the hair and beard's longer still.
+//! their width), the hair and beard's longer still; the face's colour is broken as much as the
+//! paintings' faces are (hue and value steps between stroke-sized cells, measured on the
+//! reference photographs here too).
 
 mod common;
 
@@ -19,8 +21,8 @@ fn measure_scene(scene: &Scene, name: &str) -> Look {
     let frame = render_frame(&model, &spec, &mut buffers);
     let look = measure::look(&model, &frame);
     eprintln!(
-        "{name}: face {:.0} px wide, median chroma {:.4}",
-        look.face_width, look.face_chroma
+        "{name}: face {:.0} px wide, median chroma {:.4}, hue step {:.2}°, value step {:.4} ({} cells)",
+        look.face_width, look.face_chroma, look.face_steps.hue, look.face_steps.value, look.face_steps.cells
     );
     eprintln!("| layer | visible strokes | median length | median width | length / width |");
     let rows = look
@@ -68,6 +70,73 @@ fn the_default_portrait_hatches_its_face() {
         "hair and beard strokes {:.1} px, under 1.5 × the skin's {:.1} px",
         look.hair.length,
         look.skin.length
+    );
+}
+
+/// Issue 15's range of the paintings' faces' hue step (degrees) and value step (HSV V) between
+/// neighbouring stroke-sized cells.
+const HUE_STEP: std::ops::RangeInclusive<f32> = 4.2..=6.4;
+const VALUE_STEP: std::ops::RangeInclusive<f32> = 0.046..=0.083;
+
+#[test]
+fn the_default_portraits_face_breaks_its_colour_as_the_paintings_do() {
+    let look = measure_scene(&portrait(), "portrait");
+    let steps = look.face_steps;
+    assert!(steps.cells > 300, "only {} cells on the face", steps.cells);
+    assert!(
+        HUE_STEP.contains(&steps.hue) && VALUE_STEP.contains(&steps.value),
+        "the face's hue step {:.2}° and value step {:.4}, outside the paintings' {HUE_STEP:?} and {VALUE_STEP:?}",
+        steps.hue,
+        steps.value
+    );
+}
+
+/// The measure read on the paintings themselves (the reference photographs' previews in
+/// `../shared/reference/previews`, 800 px tall): the 1887 grey felt hat's face, from the brows
+/// to the moustache, measures within 10% of the range's ends; the Orsay 1889 face, painted in
+/// longer, calmer strokes, is calmer in hue.
+#[test]
+fn the_paintings_faces_measure_near_the_range() {
+    let Some(shared) = common::shared_dir() else {
+        return;
+    };
+    // The face's box in the preview (x, y, width, height) and the face's width, pixels.
+    let measure_painting = |name: &str, (x, y, w, h): (usize, usize, usize, usize), face: f32| {
+        let path = shared.join("reference/previews").join(name);
+        let image = image::open(&path).unwrap().to_rgb8();
+        let width = image.width() as usize;
+        let linear: Vec<glam::Vec3> = image
+            .pixels()
+            .map(|p| glam::Vec3::from(p.0.map(impasto::srgb::to_linear)))
+            .collect();
+        let inside: Vec<bool> = (0..linear.len())
+            .map(|i| (x..x + w).contains(&(i % width)) && (y..y + h).contains(&(i / width)))
+            .collect();
+        let cell = (face / measure::CELLS_PER_FACE).round() as usize;
+        let steps = measure::colour_steps(&linear, width, &inside, cell);
+        eprintln!(
+            "{name}: hue step {:.2}°, value step {:.4} ({} cells of {cell} px)",
+            steps.hue, steps.value, steps.cells
+        );
+        steps
+    };
+    let near = |range: &std::ops::RangeInclusive<f32>, v: f32| (range.start() * 0.9..=range.end() * 1.1).contains(&v);
+    let paris = measure_painting(
+        "van-gogh-self-portrait-grey-felt-hat-1887.png",
+        (195, 285, 250, 190),
+        270.0,
+    );
+    assert!(
+        near(&HUE_STEP, paris.hue) && near(&VALUE_STEP, paris.value),
+        "1887: hue step {:.2}°, value step {:.4}",
+        paris.hue,
+        paris.value
+    );
+    let orsay = measure_painting("van-gogh-self-portrait-1889-orsay.png", (240, 190, 190, 160), 230.0);
+    assert!(
+        orsay.hue < paris.hue,
+        "1889's hue step {:.2}° is not under 1887's",
+        orsay.hue
     );
 }
 
@@ -159,4 +228,70 @@ fn a_bare_real_head_without_colour_is_painted_in_flesh() {
         bare >= 0.8 * portrait,
         "the bare head's face has chroma {bare:.4}, under 80% of the portrait's {portrait:.4}"
     );
+}
+
+/// A cube in plain grey (`Kd 0.7 0.7 0.7`), written beside its material library in `dir`.
+fn grey_cube(dir: &Path) -> std::path::PathBuf {
+    let mut obj = String::from("mtllib cube.mtl\nusemtl grey\n");
+    for i in 0..8 {
+        let c = |bit: i32| if i & bit == 0 { -1 } else { 1 };
+        obj += &format!("v {} {} {}\n", c(1), c(2), c(4));
+    }
+    for f in [
+        [1, 3, 4, 2],
+        [5, 6, 8, 7],
+        [1, 2, 6, 5],
+        [3, 7, 8, 4],
+        [1, 5, 7, 3],
+        [2, 4, 8, 6],
+    ] {
+        obj += &format!("f {} {} {} {}\n", f[0], f[1], f[2], f[3]);
+    }
+    std::fs::write(dir.join("cube.obj"), obj).unwrap();
+    std::fs::write(dir.join("cube.mtl"), "newmtl grey\nKd 0.7 0.7 0.7\n").unwrap();
+    dir.join("cube.obj")
+}
+
+/// An uncoloured mesh is painted in the flesh palette: its strokes' colours are the flesh's
+/// regions (OKLab chroma of flesh, where the grey has none) broken in the flesh's painter's mix.
+/// `flesh` picks the preset, following `palette` when unset; `flesh = "off"` paints the grey.
+#[test]
+fn an_uncoloured_mesh_gets_the_flesh_palette() {
+    use impasto::shade::color::{self, FLESH_MIX_AMOUNT};
+    use impasto::vocab::Flesh;
+    let dir = common::scratch("grey-cube");
+    let cube = grey_cube(&dir);
+    let model_with = |sets: &[&str]| {
+        let sets: Vec<String> = sets.iter().map(|s| s.to_string()).collect();
+        prepare(&Scene::for_mesh(&cube, &Overrides::sets(&sets)).unwrap(), &|_| {}).unwrap()
+    };
+    let median_chroma = |model: &impasto::Model| {
+        measure::median(
+            model
+                .layers
+                .iter()
+                .flat_map(|l| l.albedo.iter().map(|c| measure::chroma(*c))),
+        )
+    };
+    let mix_of = |flesh: Flesh| Some(color::flesh(flesh).unwrap().mix(FLESH_MIX_AMOUNT));
+
+    let flesh = model_with(&[]);
+    let chroma = median_chroma(&flesh);
+    assert!(chroma > 0.05, "the grey cube's strokes have chroma {chroma:.4}");
+    assert!(flesh.layers.iter().all(|l| l.spec.mix == mix_of(Flesh::Paris1887)));
+
+    for sets in [&["flesh=1889"][..], &["palette=1889"]] {
+        let orsay = model_with(sets);
+        assert!(
+            orsay.layers.iter().all(|l| l.spec.mix == mix_of(Flesh::Orsay1889)),
+            "{sets:?}"
+        );
+        assert!(median_chroma(&orsay) > 0.02, "{sets:?}");
+    }
+    let explicit = model_with(&["palette=1889", "flesh=1887"]);
+    assert!(explicit.layers.iter().all(|l| l.spec.mix == mix_of(Flesh::Paris1887)));
+
+    let plaster = model_with(&["flesh=off"]);
+    assert!(median_chroma(&plaster) < 0.005, "flesh = off keeps the grey");
+    assert!(plaster.layers.iter().all(|l| l.spec.mix.is_none()));
 }

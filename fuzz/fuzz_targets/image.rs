@@ -1,6 +1,6 @@
 //! Bytes as a brush PNG through `Brush::from_png_file`. Bytes after the first PNG's `IEND` chunk
 //! become its height profile (`NAME.height.png`), so both images and their size check are reached.
-//! The same bytes also go through the mask-texture loader (`render::read_mask_texture`).
+//! The same bytes also go through the mask-texture loader (`Texture::read`).
 #![no_main]
 
 mod common;
@@ -21,5 +21,5 @@ libfuzzer_sys::fuzz_target!(|data: &[u8]| {
         std::fs::write(&height_path, height).expect("write the height profile");
     }
     let _ = impasto::paint::brush::Brush::from_png_file(&path);
-    let _ = impasto::render::read_mask_texture(&path);
+    let _ = impasto::surface::geometry::Texture::read(&path);
 });

@@ -1,6 +1,7 @@
 //! Reading a painted frame back, as a viewer of the painting would: the shape of each visible
 //! stroke (from the stroke-id buffer, the `stroke-id` AOV), the width of a region of the picture
-//! (the face), and the colour of a region (its median chroma in OKLab).
+//! (the face), and the colour of a region (its median chroma in OKLab, and its hue and value
+//! steps between stroke-sized cells, [`colour_steps`]).
 //!
 //! A stroke's visible shape is the set of pixels it tops; its length and width are those of the
 //! rectangle with the same second moments along its principal axes (√(12 λ + 1) px for each
@@ -14,9 +15,11 @@ use std::collections::HashMap;
 
 use glam::Vec3;
 
+use crate::output::tone;
 use crate::particles::seed::Particle;
 use crate::render::{Frame, Model};
 use crate::shade::color::to_oklab;
+use crate::srgb;
 use crate::vocab::LayerKind;
 
 /// The visible shape of one stroke, in pixels.
@@ -163,6 +166,86 @@ pub fn median_chroma(image: &[Vec3], inside: &[bool]) -> f32 {
     median(image.iter().zip(inside).filter(|(_, b)| **b).map(|(c, _)| chroma(*c)))
 }
 
+/// How broken a region's colour is, between neighbouring stroke-sized cells ([`colour_steps`]).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct ColourSteps {
+    /// Median circular difference of hue (the OKLab hue angle atan2(b, a) of each cell's mean
+    /// colour) between neighbouring cells, in degrees.
+    pub hue: f32,
+    /// Median |ΔV| between neighbouring cells, V being HSV value: the largest of a pixel's
+    /// sRGB-encoded channels, 0..1, averaged over the cell.
+    pub value: f32,
+    /// Cells measured.
+    pub cells: usize,
+}
+
+/// The paintings' faces' cells are this fraction of the face's width on a side: the width of
+/// one of their hatches, the superpixel their broken colour is laid in (14 px on the 1887 grey
+/// felt hat's face, 540 px wide at full size, whose strokes are 10–14 px wide). A rendered face's
+/// cells are its own visible strokes' median width instead (the stroke-id buffer gives it). The
+/// paintings' figures hardly depend on the choice: at 1/20 of the face the 1887 hue step reads
+/// 6.9°, at 1/80 5.9°, its value step 0.050 at both.
+pub const CELLS_PER_FACE: f32 = 40.0;
+
+/// The hue and value steps of the region `inside` of `image` (linear RGB as displayed, after any
+/// tone curve; row-major, `width` pixels a row), on a grid of square cells `cell` pixels a side:
+/// each cell at least 90% inside the region is one superpixel, its colour the mean of its
+/// pixels (OKLab for the hue, HSV V for the value); the steps are the medians over every pair of
+/// such cells side by side or one above the other.
+///
+/// HSV V rather than OKLab L is the value because it is the one that puts the 1887 portrait's
+/// face inside issue 15's range (0.046–0.083): on cells of 1/40 of the face it reads 0.048 in V
+/// and 0.044 in L (a saturated yellow stroke is light in V, middling in L). Measured on the
+/// reference photographs' faces at full size: 1887 grey felt hat hue 6.4°, value 0.048; Orsay
+/// 1889 hue 3.0°, value 0.028, a calmer face than the range.
+pub fn colour_steps(image: &[Vec3], width: usize, inside: &[bool], cell: usize) -> ColourSteps {
+    let cell = cell.max(1);
+    let height = image.len() / width.max(1);
+    let (cols, rows) = (width / cell, height / cell);
+    // Per cell: the mean OKLab colour (its a, b give the hue) and the mean HSV value.
+    let mut means: Vec<Option<(Vec3, f32)>> = vec![None; cols * rows];
+    for (r, row) in means.chunks_mut(cols.max(1)).enumerate().take(rows) {
+        for (c, mean) in row.iter_mut().enumerate() {
+            let (mut lab, mut value, mut n) = (Vec3::ZERO, 0.0, 0usize);
+            for y in r * cell..(r + 1) * cell {
+                for x in c * cell..(c + 1) * cell {
+                    let i = y * width + x;
+                    if inside[i] {
+                        lab += to_oklab(image[i]);
+                        value += srgb::from_linear(image[i].max_element());
+                        n += 1;
+                    }
+                }
+            }
+            if n * 10 >= cell * cell * 9 {
+                *mean = Some((lab / n as f32, value / n as f32));
+            }
+        }
+    }
+    let (mut hues, mut values) = (Vec::new(), Vec::new());
+    let mut pair = |(a, va): (Vec3, f32), (b, vb): (Vec3, f32)| {
+        let turn = (b.z.atan2(b.y) - a.z.atan2(a.y)).to_degrees().rem_euclid(360.0);
+        hues.push(turn.min(360.0 - turn));
+        values.push((vb - va).abs());
+    };
+    for r in 0..rows {
+        for c in 0..cols {
+            let Some(a) = means[r * cols + c] else { continue };
+            if let Some(Some(b)) = (c + 1 < cols).then(|| means[r * cols + c + 1]) {
+                pair(a, b);
+            }
+            if let Some(Some(b)) = (r + 1 < rows).then(|| means[(r + 1) * cols + c]) {
+                pair(a, b);
+            }
+        }
+    }
+    ColourSteps {
+        hue: median(hues),
+        value: median(values),
+        cells: means.iter().flatten().count(),
+    }
+}
+
 /// A frame's look, by the figures the paintings are compared with.
 #[derive(Debug, Clone)]
 pub struct Look {
@@ -176,6 +259,9 @@ pub struct Look {
     pub face_width: f32,
     /// The face's median OKLab chroma in the final image.
     pub face_chroma: f32,
+    /// The face's hue and value steps in the final image as the PNG shows it (after the tone
+    /// curve), on cells as wide as its visible strokes' median width.
+    pub face_steps: ColourSteps,
 }
 
 /// Parts that are the face: the one named `skin`, or every part of a model without one (a bare
@@ -229,18 +315,24 @@ pub fn look(model: &Model, frame: &Frame) -> Look {
         )
     };
     let inside: Vec<bool> = frame.view.part.iter().map(|&p| p > 0 && face[p as usize - 1]).collect();
+    let face_width = region_width(&inside, width);
+    let skin = on(&face);
+    let cell = skin.width.round().max(1.0) as usize;
+    let displayed: Vec<Vec3> = frame.image.iter().map(|c| c.map(tone)).collect();
     Look {
         layers,
-        skin: on(&face),
+        skin,
         hair: on(&hair),
-        face_width: region_width(&inside, width),
+        face_width,
         face_chroma: median_chroma(frame.image, &inside),
+        face_steps: colour_steps(&displayed, width, &inside, cell),
     }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::shade::color::from_oklab;
 
     /// A buffer `w` × `h` with a rectangle of id `id` drawn at (x0, y0) of size (rw, rh).
     fn rect(ids: &mut [u32], w: usize, id: u32, (x0, y0, rw, rh): (usize, usize, usize, usize)) {
@@ -314,6 +406,32 @@ mod tests {
         ];
         let s = summarise(&shapes);
         assert_eq!((s.count, s.length, s.width, s.ratio), (3, 8.0, 4.0, 2.0));
+    }
+
+    #[test]
+    fn colour_steps_read_stripes_of_known_hue_and_value() {
+        // Vertical stripes 4 px wide alternating two colours of known OKLab hue and lightness,
+        // measured on 4-px cells: every pair side by side differs by the full step, every pair
+        // one above the other by none, so the medians are over equal counts of each.
+        let lab = |l: f32, h: f32| from_oklab(Vec3::new(l, 0.1 * h.to_radians().cos(), 0.1 * h.to_radians().sin()));
+        let (a, b) = (lab(0.6, 40.0), lab(0.7, 60.0));
+        let v = |c: Vec3| srgb::from_linear(c.max_element());
+        let step = (v(b) - v(a)).abs();
+        let (w, h) = (32, 33);
+        let image: Vec<Vec3> = (0..w * h).map(|i| if (i % w) / 4 % 2 == 0 { a } else { b }).collect();
+        let inside = vec![true; w * h];
+        let s = colour_steps(&image, w, &inside, 4);
+        assert_eq!(s.cells, 64);
+        // 56 pairs side by side differ, 56 one above the other do not: the median is their mean.
+        assert!((s.hue - 10.0).abs() < 0.05, "{s:?}");
+        assert!((s.value - 0.5 * step).abs() < 1e-4 && step > 0.05, "{s:?} {step}");
+        // Stripes twice as narrow as the cells average out.
+        let fine: Vec<Vec3> = (0..w * h).map(|i| if (i % w) % 2 == 0 { a } else { b }).collect();
+        let s = colour_steps(&fine, w, &inside, 4);
+        assert!(s.hue < 0.05 && s.value < 1e-3, "{s:?}");
+        // Cells mostly outside the region are not measured.
+        let none = colour_steps(&image, w, &vec![false; w * h], 4);
+        assert_eq!((none.cells, none.hue), (0, 0.0));
     }
 
     #[test]

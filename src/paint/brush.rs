@@ -4,6 +4,7 @@ use image::{DynamicImage, GrayImage, ImageEncoder, Luma};
 
 use crate::noise::{hash2, lerp, smoothstep, unit, value_noise1, value_noise2};
 use crate::paint::lanes::{LANES, Lanes};
+use crate::surface::geometry::read_image;
 use std::path::{Path, PathBuf};
 
 // Why procedural bristles: a smooth ellipse reads as airbrush, not as Van Gogh. Each
@@ -740,30 +741,6 @@ impl Brush {
 /// Sides of a brush profile, in pixels: the catalogue's are 64 × 160, and a stroke is rarely
 /// drawn more than a few hundred pixels long.
 const MAX_BRUSH_SIDE: u32 = 4096;
-
-/// Decodes a regular image file of any format `image` reads, guessing the format from its bytes,
-/// and refuses one with a side over `max_side` pixels before decoding it.
-pub(crate) fn read_image(path: &Path, max_side: u32) -> Result<DynamicImage, String> {
-    // A FIFO or device would block or never end: only regular files are images.
-    match std::fs::metadata(path) {
-        Ok(m) if !m.is_file() => return Err("not a regular file".into()),
-        Err(e) => return Err(e.to_string()),
-        Ok(_) => {}
-    }
-    let open = || {
-        image::ImageReader::open(path)
-            .map_err(|e| e.to_string())?
-            .with_guessed_format()
-            .map_err(|e| e.to_string())
-    };
-    let (w, h) = open()?.into_dimensions().map_err(|e| e.to_string())?;
-    if w > max_side || h > max_side {
-        return Err(format!(
-            "it is {w}×{h} pixels, more than the {max_side}×{max_side} it may be"
-        ));
-    }
-    open()?.decode().map_err(|e| e.to_string())
-}
 
 /// A brush laid out for sampling many pixels at once: texel `i` packs the four bilinear taps of
 /// the square whose top-left is `i` (`i`, `i + 1`, `i + w`, `i + w + 1`) as 8-bit values in one

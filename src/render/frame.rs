@@ -266,8 +266,8 @@ pub fn render_frame<'a>(model: &Model, spec: &FrameSpec, buffers: &'a mut FrameB
 }
 
 /// The paint colour of particle `k` of layer `i`: its reference colour (lit, unless the layer paints
-/// the unlit colour), broken by the palette's grade, its own jitter and, in shadow, a
-/// complementary accent.
+/// the unlit colour), broken in the layer's painter's mix by its lit value, then by its own jitter
+/// and the palette's grade and, in shadow, a complementary accent.
 fn paint_color(model: &Model, i: usize, k: usize, lighting: &Lighting, reach: f32) -> Vec3 {
     let layer = &model.layers[i];
     let p = &layer.particles[k];
@@ -284,10 +284,16 @@ fn paint_color(model: &Model, i: usize, k: usize, lighting: &Lighting, reach: f3
             reach,
         ),
     };
-    let mut s = p.stream(model.seed, Purpose::StrokeColor);
-    let c = model.grade.apply(color::jitter(lit, layer.spec.color_jitter, &mut s));
-    // How far in shadow: lit luminance against the albedo under full light.
+    // The lit value against the albedo under full light: 0 in black shadow, about 1 in full light.
     let lum = |v: Vec3| v.dot(Vec3::new(0.2126, 0.7152, 0.0722));
+    let value = lum(lit) / lum(albedo).max(1e-4);
+    let mixed = match &layer.spec.mix {
+        Some(mix) => color::mix(lit, value, mix, &mut p.stream(model.seed, Purpose::StrokeMix)),
+        None => lit,
+    };
+    let mut s = p.stream(model.seed, Purpose::StrokeColor);
+    let c = model.grade.apply(color::jitter(mixed, layer.spec.color_jitter, &mut s));
+    // How far in shadow: lit luminance against the albedo under full light.
     let shade = 1.0 - (lum(c) / (1.2 * lum(albedo)).max(1e-4)).min(1.0);
     color::accent(c, shade, layer.spec.accents, &mut s)
 }

@@ -231,7 +231,7 @@ fn build(spec: Spec, plans: Vec<LayerPlan>, width: u32, height: u32, mut stages:
 /// index into `flows`).
 fn seed_layers(spec: &Spec, plans: Vec<LayerPlan>, flows: &[(FlowMode, FlowField)]) -> Vec<Layer> {
     let seeded = spec.seed(plans);
-    let flesh: Vec<Vec3> = color::FLESH.iter().map(|c| c.linear()).collect();
+    let flesh: Option<Vec<Vec3>> = spec.flesh.map(|f| f.field.iter().map(|c| c.linear()).collect());
     spec.layers
         .iter()
         .zip(seeded)
@@ -248,10 +248,12 @@ fn seed_layers(spec: &Spec, plans: Vec<LayerPlan>, flows: &[(FlowMode, FlowField
                     ColorSource::Field { colors, scale } => {
                         color::field(colors, p.position / *scale, spec.seed as u32 ^ i as u32)
                     }
-                    ColorSource::Reference | ColorSource::Base if spec.flesh => {
-                        color::field(&flesh, p.position / color::FLESH_SCALE, spec.seed as u32 ^ i as u32)
-                    }
-                    ColorSource::Reference | ColorSource::Base => spec.surface.albedo(p.triangle as usize, p.bary),
+                    ColorSource::Reference | ColorSource::Base => match &flesh {
+                        Some(flesh) => {
+                            color::field(flesh, p.position / color::FLESH_SCALE, spec.seed as u32 ^ i as u32)
+                        }
+                        None => spec.surface.albedo(p.triangle as usize, p.bary),
+                    },
                 })
                 .collect();
             Layer {

@@ -12,12 +12,12 @@ use crate::field::flow::{self, FeaturePoints, Guide, GuideShape, Guides, Topolog
 use crate::paint::brush::{Brush, BrushKind};
 use crate::particles::seed::{self, Count, Density, LayerPlan, Mask, Placement, Region, Shape};
 use crate::scene::{LayerSpec, LightingSpec, Scene, Seg, SelectSpec};
-use crate::shade::color::{self, Grade};
+use crate::shade::color::{self, FleshPreset, Grade, Mix};
 use crate::shade::light::{Rig, RigLight};
 use crate::surface::geometry::{self, MeshData, Surface, Texture};
 use crate::surface::walk::Adjacency;
 use crate::surface::{head, load};
-use crate::vocab::{Bulge, Channel, FlowMode, LayerColor, LayerKind, UpAxis};
+use crate::vocab::{Bulge, Channel, Flesh, FlowMode, LayerColor, LayerKind, Palette, UpAxis};
 
 /// Grid cell of the built-in head in metres (~1.6 mm: 100k+ triangles).
 pub const HEAD_CELL: f32 = head::DEFAULT_CELL;
@@ -26,9 +26,6 @@ pub const HEAD_CELL: f32 = head::DEFAULT_CELL;
 /// of a cross product of edges, whose square (up to 1.6e37 for edges of 2e9) must stay inside
 /// f32; at 1e30 the BVH builder runs for minutes.
 const MAX_COORDINATE: f32 = 1e9;
-
-/// Sides of a mask texture, in pixels: 16k × 16k RGBA is 1 GiB.
-const MAX_TEXTURE_SIDE: u32 = 16384;
 
 /// Parts a model may have: each costs a few hundred bytes per layer and frame, and no real head
 /// has more than a few hundred.
@@ -60,8 +57,9 @@ pub struct Spec {
     pub grade: Grade,
     /// Flow guides, resolved against the model.
     pub guides: Guides,
-    /// Whether the model is painted in the flesh mix ([`color::FLESH`]): it brought no colour.
-    pub flesh: bool,
+    /// The flesh the model is painted in ([`color::flesh`]), when it brought no colour of its own
+    /// and the scene's `flesh` is not "off".
+    pub flesh: Option<FleshPreset>,
     /// The layers of paint, in painting order.
     pub layers: Vec<PaintLayer>,
     /// Every brush the layers and the backdrop use; layers refer to them by index.
@@ -172,14 +170,18 @@ pub struct PaintLayer {
     pub color_jitter: f32,
     /// 0..1: the share of shadowed strokes that take the complementary hue.
     pub accents: f32,
+    /// The painter's mix its strokes are broken in, if any.
+    pub mix: Option<Mix>,
 }
 
 /// When the model brings no colour of its own (every part a plain grey or white base colour or
-/// the loaders' clay for a missing material, no texture, no vertex colours), gives its parts the
-/// flesh mix's underpainting colour and returns true, so its strokes are painted in the flesh
-/// mix. A model with some colour keeps it all: the default portrait's white shirt stays white.
-fn paint_plain_parts_as_flesh(surface: &mut Surface) -> bool {
-    let plain = surface.colors.is_empty()
+/// the loaders' clay for a missing material, no texture, no vertex colours) and `flesh` is not
+/// off, gives its parts the flesh's underpainting colour and returns true, so its strokes are
+/// painted in the flesh. A model with some colour keeps it all: the default portrait's white
+/// shirt stays white.
+fn paint_plain_parts_as_flesh(surface: &mut Surface, flesh: Option<FleshPreset>) -> bool {
+    let plain = flesh.is_some()
+        && surface.colors.is_empty()
         && surface
             .parts
             .iter()
@@ -198,7 +200,10 @@ fn paint_plain_parts_as_flesh(surface: &mut Surface) -> bool {
 pub fn resolve(scene: &Scene) -> Result<Spec> {
     let f = &scene.file;
     let (mut surface, up) = load_surface(scene)?;
-    let flesh = paint_plain_parts_as_flesh(&mut surface);
+    let flesh = color::flesh(flesh_preset(f.flesh, f.palette));
+    let flesh = paint_plain_parts_as_flesh(&mut surface, flesh)
+        .then_some(flesh)
+        .flatten();
     let front = if up == Vec3::Z { -Vec3::Y } else { Vec3::Z };
     let camera = camera_rig(scene, &surface)?;
     let topology = Topology::new(&surface);
@@ -227,6 +232,7 @@ pub fn resolve(scene: &Scene) -> Result<Spec> {
             color: color_source(spec),
             color_jitter: spec.color_jitter,
             accents: spec.accents,
+            mix: layer_mix(spec, flesh.as_ref()),
         });
     }
     // The backdrop is always painted with the general brushes of the catalogue.
@@ -360,6 +366,31 @@ fn count_source(scene: &Scene, i: usize) -> String {
     let key = if spec.amount.is_some() { "amount" } else { "spacing" };
     let at = scene.locate(&[Seg::Key("layer"), Seg::Index(i), Seg::Key(key)]);
     format!("{at}: layer `{}`", spec.name)
+}
+
+/// The flesh a scene asks for: its `flesh`, else its palette's, else 1887's.
+fn flesh_preset(flesh: Option<Flesh>, palette: Option<Palette>) -> Flesh {
+    flesh.unwrap_or(match palette {
+        Some(Palette::Orsay1889) => Flesh::Orsay1889,
+        Some(Palette::Paris1887) | None => Flesh::Paris1887,
+    })
+}
+
+/// A layer's painter's mix: its own `mix` (none when its bands are empty), or, unset, the flesh's
+/// when the model is painted in flesh and the layer paints the model's colour.
+fn layer_mix(spec: &LayerSpec, flesh: Option<&FleshPreset>) -> Option<Mix> {
+    match &spec.mix {
+        Some(m) if m.light.is_empty() => None,
+        Some(m) => Some(Mix {
+            bands: [&m.light, &m.halftone, &m.shadow]
+                .map(|band| band.iter().map(|c| color::to_oklab(c.linear())).collect()),
+            amount: m.amount,
+        }),
+        None => match spec.color {
+            LayerColor::Reference | LayerColor::Base => flesh.map(|f| f.mix(color::FLESH_MIX_AMOUNT)),
+            LayerColor::Field | LayerColor::Fixed(_) => None,
+        },
+    }
 }
 
 fn color_source(spec: &LayerSpec) -> ColorSource {
@@ -689,8 +720,8 @@ fn placement(scene: &Scene, surface: &Surface, i: usize, spec: &LayerSpec) -> Re
                     "a texture mask is looked up with the mesh's UVs, and the model has none (the built-in head has none); use a region, `facing` or `curvature` mask",
                 ));
             }
-            let texture = read_mask_texture(&path)
-                .map_err(|e| scene.error(&at, format!("mask texture {}: {e}", path.display())))?;
+            let texture =
+                Texture::read(&path).map_err(|e| scene.error(&at, format!("mask texture {}: {e}", path.display())))?;
             Mask::Texture(std::sync::Arc::new(texture))
         } else if let Some(d) = m.facing {
             Mask::Facing {
@@ -714,17 +745,6 @@ fn placement(scene: &Scene, surface: &Surface, i: usize, spec: &LayerSpec) -> Re
         density,
         masks,
         size_variation: spec.size_variation,
-    })
-}
-
-/// Reads a mask texture (any format `image` reads, at most `MAX_TEXTURE_SIDE` a side) as RGBA.
-pub fn read_mask_texture(path: &std::path::Path) -> std::result::Result<Texture, String> {
-    let img = crate::paint::brush::read_image(path, MAX_TEXTURE_SIDE)?.to_rgba8();
-    let (width, height) = img.dimensions();
-    Ok(Texture {
-        width,
-        height,
-        rgba: img.into_raw(),
     })
 }
 

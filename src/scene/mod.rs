@@ -6,7 +6,9 @@ use glam::Vec3;
 use serde::{Deserialize, Serialize};
 
 use crate::error::{Error, Result};
-use crate::vocab::{Axis, Builtin, Bulge, Channel, FlowMode, LayerColor, LayerKind, Palette, Preset, Srgb, UpAxis};
+use crate::vocab::{
+    Axis, Builtin, Bulge, Channel, Flesh, FlowMode, LayerColor, LayerKind, Palette, Preset, Srgb, UpAxis,
+};
 
 /// A whole scene as written in TOML. Lengths are in world units (metres for the built-in head).
 #[derive(Debug, Clone, Serialize, Deserialize)]
@@ -38,6 +40,10 @@ pub struct SceneFile {
     /// `[canvas] background` is given, sets the background colours. A year may be written bare.
     #[serde(default)]
     pub palette: Option<Palette>,
+    /// The flesh a model without colour of its own is painted in: "1887", "1889" or "off"
+    /// (its own grey, as plaster). Unset, it follows `palette`, and is "1887" without one.
+    #[serde(default)]
+    pub flesh: Option<Flesh>,
     #[serde(default, rename = "layer")]
     /// The layers of paint (`[[layer]]`), painted in order.
     pub layers: Vec<LayerSpec>,
@@ -337,6 +343,33 @@ impl Default for CanvasSpec {
     }
 }
 
+/// A painter's mix (`mix = { light = [..], halftone = [..], shadow = [..], amount = 0.5 }`): each
+/// stroke takes one member of each band from its own random stream and blends them by its lit
+/// value. The three bands are given together, or none of them.
+#[derive(Debug, Clone, Default, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct MixSpec {
+    /// sRGB members of the lights ("#rrggbb").
+    #[serde(default)]
+    pub light: Vec<Srgb>,
+    /// sRGB members of the halftones.
+    #[serde(default)]
+    pub halftone: Vec<Srgb>,
+    /// sRGB members of the shadows.
+    #[serde(default)]
+    pub shadow: Vec<Srgb>,
+    /// 0..1: how far a stroke's colour goes from its lit colour toward its member.
+    #[serde(default = "default_mix_amount")]
+    pub amount: f32,
+}
+
+fn default_mix_amount() -> f32 {
+    0.5
+}
+
+/// Members a band of a mix may have: a painter's palette holds a dozen colours.
+const MAX_MIX_MEMBERS: usize = 64;
+
 /// One layer of paint: a set of strokes over some parts.
 #[derive(Debug, Clone, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -381,6 +414,11 @@ pub struct LayerSpec {
     /// Size of the field's regions, world units.
     #[serde(default = "default_field_scale")]
     pub field_scale: f32,
+    /// A painter's mix the strokes are broken in: sRGB members of its lights, halftones and
+    /// shadows, and how far each stroke goes toward its member. Unset, a model painted in flesh
+    /// takes its flesh's mix and any other none; `mix = {}` is none.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub mix: Option<MixSpec>,
     /// 0..1: how dry the driest strokes are (dry paint catches only on the bristles: chalky,
     /// broken, thin); each stroke draws its own dryness up to this.
     #[serde(default = "default_dryness")]
@@ -654,6 +692,7 @@ impl Scene {
             lighting: LightingSpec::default(),
             canvas: CanvasSpec::default(),
             palette: None,
+            flesh: None,
             layers: default_layers(MESH_FIT_HEIGHT),
             guides: Vec::new(),
             turntable: TurntableSpec::default(),
@@ -1099,6 +1138,30 @@ impl Scene {
             return Err(self.error(&at("field_colors"), "color = \"field\" needs `field_colors`"));
         }
         self.number(&at("field_scale"), l.field_scale, Range::Positive(WORLD_LIMIT))?;
+        if let Some(mix) = &l.mix {
+            let key = |k: &'static str| [Seg::Key("layer"), Seg::Index(i), Seg::Key("mix"), Seg::Key(k)];
+            self.number(&key("amount"), mix.amount, Range::Within(0.0, 1.0))?;
+            let bands = [
+                ("light", &mix.light),
+                ("halftone", &mix.halftone),
+                ("shadow", &mix.shadow),
+            ];
+            let given = bands.iter().filter(|(_, b)| !b.is_empty()).count();
+            for (name, band) in bands {
+                if band.is_empty() && given > 0 {
+                    return Err(self.error(
+                        &key(name),
+                        format!("a mix needs members in each of light, halftone and shadow: `{name}` has none"),
+                    ));
+                }
+                if band.len() > MAX_MIX_MEMBERS {
+                    return Err(self.error(
+                        &key(name),
+                        format!("{} members: a band holds at most {MAX_MIX_MEMBERS}", band.len()),
+                    ));
+                }
+            }
+        }
         for (kind, entries) in [("density", &l.density), ("mask", &l.masks)] {
             for (k, entry) in entries.iter().enumerate() {
                 let here = [Seg::Key("layer"), Seg::Index(i), Seg::Key(kind), Seg::Index(k)];
@@ -1296,6 +1359,7 @@ pub fn default_layers(extent: f32) -> Vec<LayerSpec> {
             accents: default_accents(),
             field_colors: Vec::new(),
             field_scale: default_field_scale(),
+            mix: None,
             dryness: default_dryness(),
             thickness,
             opacity: 1.0,

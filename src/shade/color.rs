@@ -4,7 +4,7 @@
 use glam::Vec3;
 
 use crate::rng::Stream;
-use crate::vocab::{Palette, Srgb};
+use crate::vocab::{Flesh, Palette, Srgb};
 
 /// Linear sRGB → OKLab (L, a, b).
 pub fn to_oklab(c: Vec3) -> Vec3 {
@@ -69,6 +69,49 @@ pub fn accent(c: Vec3, shade: f32, amount: f32, s: &mut Stream) -> Vec3 {
     ))
 }
 
+/// A painter's mix for a region: the colours its strokes are laid in, in three value bands
+/// (lights, halftones, shadows), each with its warm and cool members, as Van Gogh laid yellow
+/// and pale green in the lights of a cheek, ochre and green in its halftones, vermilion, red-brown
+/// and blue in its shadows (the 1887 self-portraits). Colours are OKLab.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Mix {
+    /// Members of the lights, halftones and shadows, in that order; none is empty.
+    pub bands: [Vec<Vec3>; 3],
+    /// 0..1: how far a stroke's colour goes from its lit colour to its member (hue, chroma and
+    /// value alike).
+    pub amount: f32,
+}
+
+/// A stroke's lit value against its colour under full light (see [`mix`]) at which its band turns
+/// from shadow to halftone and from halftone to light.
+const BAND_EDGES: [f32; 2] = [0.5, 0.85];
+
+/// How far each stroke moves its band edges, either way, so neighbouring strokes of one value
+/// fall in different bands and the band edges break up instead of drawing contours.
+const BAND_DITHER: f32 = 0.22;
+
+/// The value range over which a stroke blends from one band's member to the next, so its colour
+/// changes smoothly as its light does (a turntable turns it from shadow to light without a pop).
+const BAND_BLEND: f32 = 0.1;
+
+/// The colour a stroke takes from its region's painter's mix: its member of each band, drawn from
+/// its own stream (so never from the frame), blended by `value`, the stroke's lit value against
+/// its colour under full light (0 in black shadow, about 1 in full light); then `lit` goes
+/// `mix.amount` of the way to it in OKLab.
+pub fn mix(lit: Vec3, value: f32, mix: &Mix, s: &mut Stream) -> Vec3 {
+    let members = mix
+        .bands
+        .each_ref()
+        .map(|band| band[s.below(band.len() as u32) as usize]);
+    let value = value + BAND_DITHER * s.signed();
+    let above = |edge: f32| ((value - edge) / BAND_BLEND + 0.5).clamp(0.0, 1.0);
+    let [light, halftone, shadow] = members;
+    let member = shadow
+        .lerp(halftone, above(BAND_EDGES[0]))
+        .lerp(light, above(BAND_EDGES[1]));
+    from_oklab(to_oklab(lit).lerp(member, mix.amount))
+}
+
 /// An object-space colour field: `colors` laid in broad regions by 3D gradient noise at `p`
 /// (in units of the region size), blending smoothly from one colour to the next.
 pub fn field(colors: &[Vec3], p: Vec3, seed: u32) -> Vec3 {
@@ -84,18 +127,107 @@ pub fn field(colors: &[Vec3], p: Vec3, seed: u32) -> Vec3 {
     }
 }
 
-/// The painter's flesh mix a model without colour of its own is painted in (sRGB): yellow ochre,
-/// a vermilion pink, a pale light, a warm red-brown halftone and an olive-green one, after the
-/// 1887 portraits' cheeks. Laid as a colour field ([`field`]), its median OKLab chroma is about
-/// that of the default portrait's skin, so a bare head reads as flesh, not plaster; a palette
-/// preset grades it as it grades every colour.
-pub const FLESH: [Srgb; 5] = [
-    Srgb([0xd6, 0xa0, 0x64]),
-    Srgb([0xde, 0x8c, 0x6a]),
-    Srgb([0xec, 0xc4, 0x9c]),
-    Srgb([0xbc, 0x74, 0x50]),
-    Srgb([0xb4, 0x9c, 0x66]),
-];
+/// A flesh preset: what a model without colour of its own is painted in. `field` is laid over
+/// it in broad regions ([`field`], [`FLESH_SCALE`]) as its colour, and its strokes are broken
+/// in the painter's mix `light`, `halftone`, `shadow` ([`Mix`]), all sRGB.
+#[derive(Debug, Clone, Copy)]
+pub struct FleshPreset {
+    /// The colours of the flesh's broad regions.
+    pub field: &'static [Srgb],
+    /// The mix's lights, halftones and shadows, warm and cool members in each.
+    pub bands: [&'static [Srgb]; 3],
+}
+
+/// The flesh of a preset (`Flesh::Off` has none).
+///
+/// 1887, after the grey felt hat's cheeks: yellow ochre, a vermilion pink, a pale light, a warm
+/// red-brown halftone and an olive-green one in the regions; the default portrait's skin mix
+/// (`scenes/portrait.toml`): strokes of yellow, ochre, cream and pale green in the lights, orange
+/// ochre, vermilion, brown and green in the halftones, red-brown, vermilion and Prussian blue in
+/// the shadows, each band running from light to dark in one hue family. Its regions' median OKLab chroma is about that of the
+/// default portrait's skin, so a bare head reads as flesh, not plaster. 1889, after the Orsay
+/// portrait: paler and greener, grey-green and blue-grey in the shadows.
+pub fn flesh(preset: Flesh) -> Option<FleshPreset> {
+    match preset {
+        Flesh::Paris1887 => Some(FleshPreset {
+            field: &[
+                Srgb([0xd6, 0xa0, 0x64]),
+                Srgb([0xde, 0x8c, 0x6a]),
+                Srgb([0xec, 0xc4, 0x9c]),
+                Srgb([0xbc, 0x74, 0x50]),
+                Srgb([0xb4, 0x9c, 0x66]),
+            ],
+            bands: [
+                &[
+                    Srgb([0xf8, 0xe0, 0x8a]),
+                    Srgb([0xe8, 0xb8, 0x50]),
+                    Srgb([0xc8, 0x9a, 0x48]),
+                    Srgb([0xf8, 0xec, 0xc8]),
+                    Srgb([0xc0, 0xc8, 0x80]),
+                    Srgb([0xa8, 0x80, 0x38]),
+                ],
+                &[
+                    Srgb([0xe0, 0xa0, 0x40]),
+                    Srgb([0xb8, 0x78, 0x38]),
+                    Srgb([0xd0, 0x78, 0x48]),
+                    Srgb([0x8a, 0x5a, 0x30]),
+                    Srgb([0x7c, 0x8c, 0x50]),
+                    Srgb([0xf0, 0xc0, 0x70]),
+                ],
+                &[
+                    Srgb([0x6c, 0x2c, 0x1c]),
+                    Srgb([0xa8, 0x50, 0x30]),
+                    Srgb([0xc0, 0x46, 0x2a]),
+                    Srgb([0x3e, 0x5c, 0x8a]),
+                ],
+            ],
+        }),
+        Flesh::Orsay1889 => Some(FleshPreset {
+            field: &[
+                Srgb([0xd8, 0xc4, 0x90]),
+                Srgb([0xc8, 0xb0, 0x84]),
+                Srgb([0xe8, 0xdc, 0xb4]),
+                Srgb([0xb0, 0x90, 0x68]),
+                Srgb([0xa8, 0xb0, 0x88]),
+            ],
+            bands: [
+                &[
+                    Srgb([0xe8, 0xdc, 0xa4]),
+                    Srgb([0xd2, 0xdc, 0xb4]),
+                    Srgb([0xf0, 0xd0, 0x98]),
+                ],
+                &[
+                    Srgb([0xc8, 0xa8, 0x70]),
+                    Srgb([0x9c, 0xae, 0x88]),
+                    Srgb([0xd0, 0x98, 0x70]),
+                ],
+                &[
+                    Srgb([0xa0, 0x6a, 0x48]),
+                    Srgb([0x6c, 0x8c, 0x80]),
+                    Srgb([0x5a, 0x78, 0x98]),
+                ],
+            ],
+        }),
+        Flesh::Off => None,
+    }
+}
+
+impl FleshPreset {
+    /// The preset's painter's mix, at `amount`.
+    pub fn mix(&self, amount: f32) -> Mix {
+        Mix {
+            bands: self
+                .bands
+                .map(|band| band.iter().map(|c| to_oklab(c.linear())).collect()),
+            amount,
+        }
+    }
+}
+
+/// How far a bare model's strokes go toward their flesh mix's members ([`Mix::amount`]): less
+/// than the default portrait's 0.85, as a bare mesh's layers jitter their colour more (0.25–0.45
+/// against 0.04–0.05).
+pub const FLESH_MIX_AMOUNT: f32 = 0.7;
 
 /// Size, in world units, of the flesh mix's regions on a head (0.25 units tall): a few per cheek.
 pub const FLESH_SCALE: f32 = 0.03;
@@ -238,6 +370,54 @@ mod tests {
             let dh = (l.z.atan2(l.y) - h0).rem_euclid(std::f32::consts::TAU);
             assert!((dh - std::f32::consts::PI).abs() < 0.4, "hue turned by {dh}");
         }
+    }
+
+    #[test]
+    fn a_mix_gives_each_stroke_a_member_of_its_value_band() {
+        let lab = |c: Vec3| to_oklab(c);
+        let (light, halftone, shadow) = (
+            [Vec3::new(0.9, 0.8, 0.3), Vec3::new(0.7, 0.8, 0.5)],
+            [Vec3::new(0.7, 0.35, 0.1)],
+            [Vec3::new(0.3, 0.06, 0.03), Vec3::new(0.05, 0.1, 0.3)],
+        );
+        let mix = Mix {
+            bands: [
+                light.map(lab).to_vec(),
+                halftone.map(lab).to_vec(),
+                shadow.map(lab).to_vec(),
+            ],
+            amount: 1.0,
+        };
+        let near = |c: Vec3, members: &[Vec3]| members.iter().any(|m| (c - *m).abs().max_element() < 2e-3);
+        let lit = Vec3::splat(0.5);
+        // Far from the band edges (0.5, 0.85) by more than their dither, a stroke is in one band.
+        for (value, members) in [(0.1, &shadow[..]), (1.3, &light[..])] {
+            let picked: Vec<Vec3> = (0..200)
+                .map(|k| super::mix(lit, value, &mix, &mut Stream::new(k)))
+                .collect();
+            assert!(picked.iter().all(|&c| near(c, members)), "value {value}");
+            // Every member of the band is used: neighbouring strokes differ.
+            for m in members {
+                assert!(picked.iter().any(|&c| near(c, &[*m])), "value {value}: {m} unused");
+            }
+        }
+        // Between the edges most strokes take the halftone, some a light or a shadow member.
+        let middle: Vec<Vec3> = (0..400)
+            .map(|k| super::mix(lit, 0.675, &mix, &mut Stream::new(k)))
+            .collect();
+        let halftones = middle.iter().filter(|&&c| near(c, &halftone)).count();
+        assert!(halftones > 150 && halftones < 390, "{halftones} of 400 in the halftone");
+        // The same stream gives the same member: a stroke keeps its colour from frame to frame.
+        let once = super::mix(lit, 0.4, &mix, &mut Stream::new(9));
+        assert_eq!(once, super::mix(lit, 0.4, &mix, &mut Stream::new(9)));
+        // At amount 0 the lit colour passes.
+        let none = Mix { amount: 0.0, ..mix };
+        assert!(
+            (super::mix(lit, 0.4, &none, &mut Stream::new(9)) - lit)
+                .abs()
+                .max_element()
+                < 1e-3
+        );
     }
 
     #[test]

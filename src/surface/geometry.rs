@@ -6,6 +6,7 @@
 //! (corners, area, interpolated position, normal, UV, vertex colour, albedo).
 
 use std::collections::HashMap;
+use std::path::Path;
 use std::sync::Arc;
 
 use glam::{Mat4, Vec2, Vec3, Vec4};
@@ -13,7 +14,7 @@ use rayon::prelude::*;
 
 use crate::srgb;
 
-/// A colour texture a mesh brings (glTF base colour), kept as loaded (sRGB bytes).
+/// A colour texture a mesh brings (glTF base colour, OBJ `map_Kd`) or a mask texture, kept as loaded (sRGB bytes).
 #[derive(Debug)]
 pub struct Texture {
     /// Width in texels.
@@ -41,6 +42,47 @@ impl Texture {
     }
 }
 
+/// Sides of a colour or mask texture, in pixels: 16k × 16k RGBA is 1 GiB.
+pub const MAX_TEXTURE_SIDE: u32 = 16384;
+
+impl Texture {
+    /// Reads an image file (any format `image` reads, at most [`MAX_TEXTURE_SIDE`] a side) as
+    /// RGBA, as stored.
+    pub fn read(path: &Path) -> Result<Texture, String> {
+        let img = read_image(path, MAX_TEXTURE_SIDE)?.to_rgba8();
+        let (width, height) = img.dimensions();
+        Ok(Texture {
+            width,
+            height,
+            rgba: img.into_raw(),
+        })
+    }
+}
+
+/// Decodes a regular image file of any format `image` reads, guessing the format from its bytes,
+/// and refuses one with a side over `max_side` pixels before decoding it.
+pub(crate) fn read_image(path: &Path, max_side: u32) -> Result<image::DynamicImage, String> {
+    // A FIFO or device would block or never end: only regular files are images.
+    match std::fs::metadata(path) {
+        Ok(m) if !m.is_file() => return Err("not a regular file".into()),
+        Err(e) => return Err(e.to_string()),
+        Ok(_) => {}
+    }
+    let open = || {
+        image::ImageReader::open(path)
+            .map_err(|e| e.to_string())?
+            .with_guessed_format()
+            .map_err(|e| e.to_string())
+    };
+    let (w, h) = open()?.into_dimensions().map_err(|e| e.to_string())?;
+    if w > max_side || h > max_side {
+        return Err(format!(
+            "it is {w}×{h} pixels, more than the {max_side}×{max_side} it may be"
+        ));
+    }
+    open()?.decode().map_err(|e| e.to_string())
+}
+
 /// A named piece of the model (skin, hair, a glTF primitive, an OBJ group). Layers select parts by name.
 #[derive(Debug, Clone)]
 pub struct Part {
@@ -48,7 +90,7 @@ pub struct Part {
     pub name: String,
     /// Linear RGB base colour (glTF base colour factor, OBJ `Kd`, or the built-in head's palette).
     pub base_color: Vec3,
-    /// The base-colour texture it multiplies by, looked up with the mesh's UVs (glTF only).
+    /// The base-colour texture it multiplies by, looked up with the mesh's UVs (glTF base colour, OBJ `map_Kd`).
     pub texture: Option<Arc<Texture>>,
 }
 

@@ -93,7 +93,8 @@ pub fn builtin_head(cell: f32) -> MeshData {
     data
 }
 
-/// OBJ: every object/group becomes a part; `Kd` from the material library gives its colour.
+/// OBJ: every object/group becomes a part; `Kd` from the material library gives its colour and
+/// `map_Kd` (relative to the library) its texture, multiplied as in the MTL format.
 ///
 /// The file is read as bytes and decoded lossily, so Latin-1 names and comments load; a leading
 /// byte order mark is dropped. A material library that is missing leaves the parts clay-coloured
@@ -105,13 +106,21 @@ pub fn load_obj(path: &Path) -> Result<MeshData> {
     let text = strip_bom(&text);
     let dir = path.parent().unwrap_or(Path::new("."));
     let mtl_error: RefCell<Option<Error>> = RefCell::new(None);
+    // Each material library's folder and how many materials it brings, in the order tobj appends
+    // them, so a material's `map_Kd` is found relative to its own library.
+    let libraries: RefCell<Vec<(PathBuf, usize)>> = RefCell::new(Vec::new());
     let load_mtl = |lib: &Path| {
         let file = dir.join(lib);
-        load_mtl(&file).unwrap_or_else(|e| {
+        let loaded = load_mtl(&file).unwrap_or_else(|e| {
             let e = Error::mesh(path, format!("material library {}: {e}", file.display()));
             mtl_error.borrow_mut().get_or_insert(e);
             Err(tobj::LoadError::MaterialParseError)
-        })
+        });
+        if let Ok((materials, _)) = &loaded {
+            let folder = file.parent().unwrap_or(Path::new(".")).to_path_buf();
+            libraries.borrow_mut().push((folder, materials.len()));
+        }
+        loaded
     };
     let triangles = scan_obj(text).map_err(|(line, what)| Error::mesh(path, format!("line {line}: {what}")))?;
     check_triangle_budget(path, triangles)?;
@@ -121,6 +130,7 @@ pub fn load_obj(path: &Path) -> Result<MeshData> {
     }
     let (models, materials) = parsed.map_err(|e| obj_error(path, text, e))?;
     let materials = materials.unwrap_or_default();
+    let textures = obj_textures(path, &materials, &libraries.into_inner())?;
     let finite = |v: &[f32]| v.iter().all(|x| x.is_finite());
     if !models.iter().all(|m| {
         let m = &m.mesh;
@@ -137,12 +147,17 @@ pub fn load_obj(path: &Path) -> Result<MeshData> {
     let mut data = MeshData::new(Vec::new());
     for model in &models {
         let m = &model.mesh;
-        let color = m
-            .material_id
-            .and_then(|i| materials.get(i))
-            .and_then(|mat| mat.diffuse)
+        let material = m.material_id.filter(|&i| i < materials.len());
+        // A texture is looked up with the UVs; without them it cannot be, and the part keeps `Kd`.
+        let texture = material
+            .and_then(|i| textures[i].clone())
+            .filter(|_| !m.texcoords.is_empty());
+        // `map_Kd` without `Kd` is the texture as it is.
+        let plain = if texture.is_some() { Vec3::ONE } else { CLAY };
+        let color = material
+            .and_then(|i| materials[i].diffuse)
             .map(|kd| Vec3::from(kd).min(Vec3::ONE))
-            .unwrap_or(CLAY);
+            .unwrap_or(plain);
         let name = if model.name.is_empty() || model.name == "unnamed_object" {
             stem(path)
         } else {
@@ -152,7 +167,7 @@ pub fn load_obj(path: &Path) -> Result<MeshData> {
             parts.push(Part {
                 name: name.clone(),
                 base_color: color,
-                texture: None,
+                texture,
             });
             (parts.len() - 1) as u32
         });
@@ -184,6 +199,42 @@ pub fn load_obj(path: &Path) -> Result<MeshData> {
     data.parts = parts;
     data.orient_outward();
     Ok(data)
+}
+
+/// Each material's `map_Kd` texture, read from its path relative to the material library that
+/// names it (each file once); a texture named but missing or unreadable is an error naming the
+/// material and the file.
+fn obj_textures(
+    path: &Path,
+    materials: &[tobj::Material],
+    libraries: &[(PathBuf, usize)],
+) -> Result<Vec<Option<Arc<Texture>>>> {
+    let mut folders = libraries.iter().flat_map(|(folder, n)| std::iter::repeat_n(folder, *n));
+    let mut read: HashMap<PathBuf, Arc<Texture>> = HashMap::new();
+    let mut out = Vec::with_capacity(materials.len());
+    for material in materials {
+        let folder = folders.next().map_or(Path::new("."), |f| f.as_path());
+        let Some(name) = material.diffuse_texture.as_deref().filter(|n| !n.trim().is_empty()) else {
+            out.push(None);
+            continue;
+        };
+        let file = folder.join(name.trim());
+        let texture = match read.get(&file) {
+            Some(t) => t.clone(),
+            None => {
+                let t = Arc::new(Texture::read(&file).map_err(|e| {
+                    Error::mesh(
+                        path,
+                        format!("material `{}`: map_Kd {}: {e}", material.name, file.display()),
+                    )
+                })?);
+                read.insert(file, t.clone());
+                t
+            }
+        };
+        out.push(Some(texture));
+    }
+    Ok(out)
 }
 
 /// Reads a material library as bytes, like the OBJ. One that is missing gives no materials; one
