@@ -164,7 +164,8 @@ struct FrameArgs {
     #[arg(long, value_parser = words(UpAxis::ALL, UpAxis::word, &[]))]
     up: Option<String>,
     /// Palette after the self-portraits (the scene's `palette` key): 1889 pale and cool, 1887
-    /// warm yellow-orange; it grades every stroke's colour, a bare mesh's flesh mix too.
+    /// warm yellow-orange; it grades every stroke's colour and picks a bare mesh's flesh (unless
+    /// `--set flesh=1887|1889|off` does).
     #[arg(long, value_parser = words(Palette::ALL, Palette::word, &[]))]
     palette: Option<String>,
     /// Bits per channel of a PNG output (an .exr holds 32-bit floats).
