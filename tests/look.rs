@@ -206,28 +206,32 @@ fn a_bare_real_head_hatches_its_face() {
     assert_hatches(&look, "LeePerrySmith.glb");
 }
 
-/// A bare real head without colour is painted in the flesh mix, not as plaster: its face's
-/// median chroma is at least the default portrait's face's less 20%.
+/// Bare real heads without colour (the LeePerrySmith scan, the snowden bust) are painted in the
+/// flesh, not as plaster: each face's median chroma is at least the default portrait's face's
+/// less 20%.
 #[test]
 fn a_bare_real_head_without_colour_is_painted_in_flesh() {
-    let Some(mesh) = common::mesh("LeePerrySmith.glb") else {
+    let (Some(lee), Some(snowden)) = (common::mesh("LeePerrySmith.glb"), common::mesh("snowden.obj")) else {
         return;
     };
-    let scene = Scene::for_mesh(&mesh, &Overrides::default()).unwrap();
-    let model = prepare(&scene, &|_| {}).unwrap();
-    assert!(
-        model
-            .surface
-            .parts
-            .iter()
-            .all(|p| p.base_color == impasto::shade::color::flesh_base())
-    );
-    let bare = measure_scene(&scene, "LeePerrySmith.glb").face_chroma;
     let portrait = measure_scene(&portrait(), "portrait").face_chroma;
-    assert!(
-        bare >= 0.8 * portrait,
-        "the bare head's face has chroma {bare:.4}, under 80% of the portrait's {portrait:.4}"
-    );
+    for mesh in [lee, snowden] {
+        let scene = Scene::for_mesh(&mesh, &Overrides::default()).unwrap();
+        let model = prepare(&scene, &|_| {}).unwrap();
+        assert!(
+            model
+                .surface
+                .parts
+                .iter()
+                .all(|p| p.base_color == impasto::shade::color::flesh_base())
+        );
+        let name = mesh.file_name().unwrap().to_string_lossy();
+        let bare = measure_scene(&scene, &name).face_chroma;
+        assert!(
+            bare >= 0.8 * portrait,
+            "{name}: the bare head's face has chroma {bare:.4}, under 80% of the portrait's {portrait:.4}"
+        );
+    }
 }
 
 /// A cube in plain grey (`Kd 0.7 0.7 0.7`), written beside its material library in `dir`.
