@@ -135,7 +135,7 @@ pub fn read_mask(path: &Path) -> Result<Grid<1>> {
 }
 
 fn read(path: &Path, what: &str) -> Result<image::DynamicImage> {
-    crate::paint::brush::read_image(path, crate::resolve::MAX_TEXTURE_SIDE)
+    crate::surface::geometry::read_image(path, crate::surface::geometry::MAX_TEXTURE_SIDE)
         .map_err(|e| Error::image(path, format!("cannot read the {what}: {e}")))
 }
 
