@@ -24,11 +24,10 @@
 //!   in t, the share visible anywhere in t+1.
 //!
 //! The warped positions fall between pixel centres, so a painting that only moves by a fraction
-//! of a pixel reads as changing: the default portrait at 480 × 600 with the camera moved 0.25,
-//! 0.5 and 1 pixel sideways, nothing else changing, reads `painting` 0.028, 0.030 and 0.012 and
-//! `same stroke` 75%, 66% and 93%. Most visible pieces of stroke there cover under 20 pixels, so
-//! many pixels lie within half a pixel of another stroke's edge: the floor of these two numbers
-//! at that size.
+//! of a pixel reads as changing: on the default portrait's 5° turntable at 480 × 600 (frames 5
+//! and 6) 83.1% of the pixels keep their stroke, 12.6% find it within one pixel (an edge the
+//! rounding moved across) and 4.2% lose it. The near misses are the floor of `same stroke` at
+//! that size, and they fall as the visible pieces of stroke grow.
 
 mod compare;
 mod read;
