@@ -8,7 +8,7 @@ use clap::builder::PossibleValuesParser;
 use clap::{Parser, Subcommand};
 use impasto::output::{self, BitDepth};
 use impasto::scene::{Input, Overrides};
-use impasto::vocab::{Aov, Axis, FlowMode, Palette, Show, UpAxis};
+use impasto::vocab::{Aov, Axis, FlowMode, Palette, Preset, Show, UpAxis};
 use impasto::{Error, FrameBuffers, FrameSpec, Scene};
 
 /// The words of a vocabulary, for clap's value checking and `--help`.
@@ -137,6 +137,15 @@ enum Command {
         /// Print the report as JSON.
         #[arg(long)]
         json: bool,
+    },
+    /// Print a lighting preset as the TOML of its lights and environment, to paste into a scene and edit.
+    #[command(
+        after_help = "Example:\n  impasto lights back >> my-scene.toml   (then delete the scene's own [lighting] table)"
+    )]
+    Lights {
+        /// The preset.
+        #[arg(value_parser = words(Preset::ALL, Preset::word, &[]))]
+        preset: String,
     },
     /// Write the built-in brush catalogue (9 brushes: an opacity and a height PNG profile each) into a folder.
     Brushes {
@@ -278,6 +287,11 @@ fn run(cli: Cli) -> Result<(), Error> {
         Command::Coherence { frames, json } => {
             let report = impasto::coherence::measure(&impasto::coherence::Frames::from_args(&frames))?;
             print!("{}", if json { report.json() } else { report.table() });
+            Ok(())
+        }
+        Command::Lights { preset } => {
+            let preset = Preset::from_word(&preset).expect("clap checked the word");
+            print!("{}", impasto::scene::preset_toml(preset));
             Ok(())
         }
         Command::Brushes { out } => {

@@ -152,6 +152,35 @@ vocabulary! {
 }
 
 vocabulary! {
+    /// What shape of light a `[[lighting.light]]` is.
+    LightKind, "light kind" {
+        /// Parallel light from a direction, with an angular radius for soft shadows (the sun, a
+        /// distant window).
+        Directional = "directional",
+        /// Light from one point, falling off with the square of the distance: hard shadows.
+        Point = "point",
+        /// A point light confined to a cone round its aim, fading toward the cone's edge.
+        Spot = "spot",
+        /// A rectangle facing its target (a softbox): soft shadows from samples over its area.
+        Rect = "rect",
+        /// A disc facing its target (a round softbox, a reflector).
+        Disk = "disk",
+    }
+}
+
+vocabulary! {
+    /// How the environment round the model shines.
+    EnvironmentKind, "environment" {
+        /// One colour from every direction.
+        Uniform = "uniform",
+        /// A sky: a zenith colour fading to the horizon's, the ground's below.
+        Gradient = "gradient",
+        /// An equirectangular image (PNG or EXR), its centre straight ahead of the camera.
+        Image = "image",
+    }
+}
+
+vocabulary! {
     /// A palette after one of the self-portraits: a colour grade and background colours.
     Palette, "palette" {
         /// The Orsay self-portrait: pale, cool, grey-blue swirls; flesh greener and paler.

@@ -634,3 +634,48 @@ fn layer_flag_on_a_bare_mesh_is_refused() {
         &["--layer nope", "tri.obj", "bare mesh", "scene file"],
     );
 }
+
+/// `impasto lights PRESET` prints TOML that, pasted in place of a scene's `[lighting]`, paints
+/// the same bytes as the preset.
+#[test]
+fn a_printed_preset_pasted_into_a_scene_paints_as_the_preset_does() {
+    let dir = common::scratch("cli-lights");
+    let out = impasto().args(["lights", "back"]).output().unwrap();
+    assert!(out.status.success());
+    let printed = String::from_utf8(out.stdout).unwrap();
+    assert!(
+        printed.contains("[[lighting.light]]") && printed.contains("kind = \"rect\""),
+        "{printed}"
+    );
+    let portrait = std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/portrait.toml")).unwrap();
+    let scene = portrait.replace("[lighting]\npreset = \"broad\"\n", &printed);
+    assert_ne!(scene, portrait, "the portrait's [lighting] table moved");
+    let pasted = dir.join("pasted.toml");
+    std::fs::write(&pasted, scene).unwrap();
+    let render = |input: &Path, name: &str, sets: &[&str]| {
+        let png = dir.join(name);
+        let mut cmd = impasto();
+        cmd.arg("render")
+            .arg(input)
+            .arg("-o")
+            .arg(&png)
+            .args(["--width", "96", "--height", "120"]);
+        for s in sets {
+            cmd.args(["--set", s]);
+        }
+        let out = cmd.output().unwrap();
+        assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+        std::fs::read(png).unwrap()
+    };
+    let preset = render(
+        &Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/portrait.toml"),
+        "preset.png",
+        &["lighting.preset=back"],
+    );
+    assert!(
+        preset == render(&pasted, "pasted.png", &[]),
+        "the pasted lights paint differently"
+    );
+    let unknown = impasto().args(["lights", "rembrandt"]).output().unwrap();
+    assert!(!unknown.status.success() && String::from_utf8_lossy(&unknown.stderr).contains("butterfly"));
+}

@@ -293,6 +293,30 @@ fn every_number_is_finite_and_in_range_with_its_line() {
             "size = 100",
             "size must be 0..90",
         ),
+        bad(
+            "",
+            "[[lighting.light]]\nkind = \"point\"\nposition = [2, 1, 2]\nangle = 20",
+            "angle = 20",
+            "a point light takes no `angle` (it takes `position`)",
+        ),
+        bad(
+            "",
+            "[[lighting.light]]\nkind = \"spot\"\nposition = [2, 1, 2]\ntarget = [2, 1, 2]",
+            "target = [2, 1, 2]",
+            "position and target coincide",
+        ),
+        bad(
+            "",
+            "[[lighting.light]]\nkind = \"disk\"\nposition = [0, 3, 1]\nradius = 0",
+            "radius = 0",
+            "radius must be positive",
+        ),
+        bad(
+            "",
+            "[lighting.environment]\nkind = \"uniform\"\nzenith = [1, 1, 1]",
+            "zenith",
+            "a uniform environment takes no `zenith` (it takes `color`)",
+        ),
         bad("", "[canvas]\nweave = nan", "weave", "weave must be 0..10, not NaN"),
         bad(
             "",

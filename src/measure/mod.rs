@@ -14,9 +14,11 @@ use std::collections::HashMap;
 
 use glam::Vec3;
 
+use crate::output;
 use crate::particles::seed::Particle;
 use crate::render::{Frame, Model};
 use crate::shade::color::to_oklab;
+use crate::srgb;
 use crate::vocab::LayerKind;
 
 /// The visible shape of one stroke, in pixels.
@@ -323,5 +325,110 @@ mod tests {
         assert!(chroma(flesh) > 0.05, "{}", chroma(flesh));
         let img = [Vec3::splat(0.5), flesh, flesh, Vec3::ZERO];
         assert_eq!(median_chroma(&img, &[true, true, true, false]), chroma(flesh));
+    }
+}
+
+/// How the light falls on a frame's face, in mean 8-bit luminance (Rec. 709 weights on the PNG's
+/// sRGB values) of the final image over four regions of the face crop ([`face_crop`]).
+#[derive(Debug, Clone, Copy)]
+pub struct FaceLight {
+    /// The crop's half on camera-left of its centroid.
+    pub left: f32,
+    /// The half on camera-right.
+    pub right: f32,
+    /// The crop within a quarter of its width of its centroid.
+    pub centre: f32,
+    /// The figure's silhouette rim beside the face: figure pixels of the crop's rows within 2% of
+    /// the image height of the bare background.
+    pub rim: f32,
+}
+
+impl FaceLight {
+    /// Left over right: below 1 when the light falls on camera-right.
+    pub fn ratio(&self) -> f32 {
+        self.left / self.right.max(1e-6)
+    }
+}
+
+/// The face as a viewer would crop it, on any model: pixels of its face parts ([`face_parts`])
+/// whose normal turns toward the model's front (cosine above 0.25) and that lie in the top 45% of
+/// the figure's rows (the head above the neck, on the default portrait and on a bare bust).
+pub fn face_crop(model: &Model, frame: &Frame) -> Vec<bool> {
+    let face = face_parts(model);
+    let view = frame.view;
+    let w = view.width as usize;
+    let rows: Vec<usize> = (0..view.height as usize)
+        .filter(|y| view.part[y * w..(y + 1) * w].iter().any(|&p| p > 0))
+        .collect();
+    let (top, bottom) = (rows.first().copied().unwrap_or(0), rows.last().copied().unwrap_or(0));
+    let last_row = top + (bottom - top) * 45 / 100;
+    (0..view.part.len())
+        .map(|i| {
+            let p = view.part[i];
+            p > 0 && face[p as usize - 1] && i / w <= last_row && view.normal[i].dot(model.front) > 0.25
+        })
+        .collect()
+}
+
+/// Measures [`FaceLight`] on a frame of `model` painted with its own scene's object placement.
+pub fn face_light(model: &Model, frame: &Frame) -> FaceLight {
+    let crop = face_crop(model, frame);
+    let view = frame.view;
+    let (w, h) = (view.width as usize, view.height as usize);
+    let luma: Vec<f32> = frame
+        .image
+        .iter()
+        .map(|c| {
+            let s = c
+                .to_array()
+                .map(|v| (srgb::from_linear(output::tone(v)) * 255.0 + 0.5).floor());
+            0.2126 * s[0] + 0.7152 * s[1] + 0.0722 * s[2]
+        })
+        .collect();
+    let mean = |inside: &dyn Fn(usize) -> bool| {
+        let (sum, n) = (0..luma.len())
+            .filter(|&i| inside(i))
+            .fold((0.0, 0usize), |(s, n), i| (s + luma[i], n + 1));
+        sum / n.max(1) as f32
+    };
+    let n = crop.iter().filter(|&&b| b).count().max(1) as f32;
+    let cx = crop
+        .iter()
+        .enumerate()
+        .filter(|(_, b)| **b)
+        .map(|(i, _)| (i % w) as f32)
+        .sum::<f32>()
+        / n;
+    let cy = crop
+        .iter()
+        .enumerate()
+        .filter(|(_, b)| **b)
+        .map(|(i, _)| (i / w) as f32)
+        .sum::<f32>()
+        / n;
+    let radius = 0.25 * region_width(&crop, w);
+    let rows = crop
+        .chunks(w)
+        .enumerate()
+        .filter(|(_, r)| r.contains(&true))
+        .map(|(y, _)| y);
+    let (first, last) = rows.fold((usize::MAX, 0), |(a, b), y| (a.min(y), b.max(y)));
+    // Distance to the bare background, in pixels, up to `reach` (a chessboard distance).
+    let reach = (0.02 * h as f32).ceil().max(2.0) as usize;
+    let near_background = |i: usize| {
+        let (x, y) = (i % w, i / w);
+        let (x0, x1) = (x.saturating_sub(reach), (x + reach).min(w - 1));
+        let (y0, y1) = (y.saturating_sub(reach), (y + reach).min(h - 1));
+        (y0..=y1).any(|yy| view.part[yy * w + x0] == 0 || view.part[yy * w + x1] == 0)
+            || (x0..=x1).any(|xx| view.part[y0 * w + xx] == 0 || view.part[y1 * w + xx] == 0)
+    };
+    FaceLight {
+        left: mean(&|i| crop[i] && ((i % w) as f32) < cx),
+        right: mean(&|i| crop[i] && ((i % w) as f32) >= cx),
+        centre: mean(&|i| crop[i] && ((i % w) as f32 - cx).hypot((i / w) as f32 - cy) < radius),
+        rim: mean(&|i| {
+            let y = i / w;
+            view.part[i] > 0 && (first..=last).contains(&y) && near_background(i)
+        }),
     }
 }

@@ -154,7 +154,7 @@ pub fn render_frame<'a>(model: &Model, spec: &FrameSpec, buffers: &'a mut FrameB
         Lights::WithCamera => camera,
         Lights::Around(fixed) => object_camera(fixed, &spec.object),
     };
-    let lighting = Lighting::new(&model.lighting, &light_camera);
+    let lighting = Lighting::new(&model.lighting, &light_camera, model.bounds);
     let reach = super::occlusion_reach(model.bounds);
     // The thin underpainting under the figure, a little darker than the strokes that carry the light.
     lit_surface(view, &lighting, &camera, model.canvas.ground, under, base);
@@ -233,7 +233,10 @@ pub fn render_frame<'a>(model: &Model, spec: &FrameSpec, buffers: &'a mut FrameB
     model.painter.paint(strokes, canvas, scratch);
     stages.lap("paint");
 
-    let key = lighting.lights.first().map_or(DEFAULT_KEY, |l| l.direction);
+    let key = lighting
+        .lights
+        .first()
+        .map_or(DEFAULT_KEY, |l| l.toward(lighting.centre).0);
     let (r, u, b) = camera.basis();
     let paint_light = PaintLight {
         direction: Vec3::new(key.dot(r), key.dot(u), key.dot(b).max(0.0) + 0.8).normalize(),
@@ -292,7 +295,8 @@ fn paint_color(model: &Model, i: usize, k: usize, lighting: &Lighting, reach: f3
     color::accent(c, shade, layer.spec.accents, &mut s)
 }
 
-/// The smooth surface lit by the scene's lights and its sky and ground bounce, two-sided (the
+/// The smooth surface lit by the scene's lights (each seen from the rig's centre) and its
+/// environment, two-sided (the
 /// inside of a shell seen past its rim is not black), in one pass into both pictures a frame
 /// needs: `under`, the underpainting (direct light × 0.6 plus a flat 0.15, black off the
 /// figure), and `base`, the `base` AOV (full light, the bare `ground` off the figure). No
@@ -319,15 +323,9 @@ fn lit_surface(
                 return;
             }
             let n = if n.dot(back) < 0.0 { -n } else { n };
-            let key: Vec3 = lighting
-                .lights
-                .iter()
-                .map(|l| l.color * n.dot(l.direction).max(0.0))
-                .sum();
-            let h = 0.5 + 0.5 * n.dot(lighting.up);
-            let lit = |direct: f32, floor: f32| {
-                albedo * (key * direct + lighting.sky * h + lighting.ground * (1.0 - h) + Vec3::splat(floor))
-            };
+            let key = lighting.unshadowed(lighting.centre, n);
+            let environment = lighting.environment(n);
+            let lit = |direct: f32, floor: f32| albedo * (key * direct + environment + Vec3::splat(floor));
             (*under, *base) = (lit(0.6, 0.15), lit(1.0, 0.0));
         });
 }

@@ -201,7 +201,7 @@ fn build(spec: Spec, plans: Vec<LayerPlan>, width: u32, height: u32, mut stages:
     stages.timings.push(("bvh", bvh_time));
     stages.timings.extend(beside.timings);
     let bounds = spec.surface.bounds();
-    Model {
+    let mut model = Model {
         seed: spec.seed,
         width,
         height,
@@ -217,14 +217,16 @@ fn build(spec: Spec, plans: Vec<LayerPlan>, width: u32, height: u32, mut stages:
         up: spec.up,
         front: spec.front,
         camera_rig: spec.camera,
-        lighting: spec.lighting,
+        lighting: Rig::default(),
         canvas: spec.canvas,
         grade: spec.grade,
         camera_source: spec.camera_source,
         surface: spec.surface,
         timings: stages.timings,
         streaks: OnceLock::new(),
-    }
+    };
+    model.light_with(spec.lighting);
+    model
 }
 
 /// Seeds the layers' particles as `plans` say and gives each its unlit colours and its field (an
@@ -267,6 +269,16 @@ fn seed_layers(spec: &Spec, plans: Vec<LayerPlan>, flows: &[(FlowMode, FlowField
 }
 
 impl Model {
+    /// Lights the model with `rig` (as `resolve::lighting` gives it). The rig's x is the broad
+    /// side of the face: camera-right unless the scene's camera sees the face turned toward
+    /// camera-right, when the rig is mirrored. Decided once here, from the scene's camera, so a
+    /// turntable's lights never jump sides.
+    pub fn light_with(&mut self, mut rig: Rig) {
+        let (right, _, _) = self.camera().basis();
+        rig.mirror ^= self.front.dot(right) > 1e-3;
+        self.lighting = rig;
+    }
+
     /// Particle `k` of layer `layer`: its stroke on the surface, traced the first time it is
     /// asked for.
     pub fn stroke(&self, layer: usize, k: usize) -> &SurfaceStroke {

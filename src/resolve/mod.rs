@@ -11,13 +11,13 @@ use crate::error::{Error, Result};
 use crate::field::flow::{self, FeaturePoints, Guide, GuideShape, Guides, Topology};
 use crate::paint::brush::{Brush, BrushKind};
 use crate::particles::seed::{self, Count, Density, LayerPlan, Mask, Placement, Region, Shape};
-use crate::scene::{LayerSpec, LightingSpec, Scene, Seg, SelectSpec};
+use crate::scene::{EnvironmentSpec, LayerSpec, LightSpec, Scene, Seg, SelectSpec};
 use crate::shade::color::{self, Grade};
-use crate::shade::light::{Rig, RigLight};
+use crate::shade::light::{Environment, Rig, RigLight, Shape as LightShape};
 use crate::surface::geometry::{self, MeshData, Surface, Texture};
 use crate::surface::walk::Adjacency;
 use crate::surface::{head, load};
-use crate::vocab::{Bulge, Channel, FlowMode, LayerColor, LayerKind, UpAxis};
+use crate::vocab::{Bulge, Channel, EnvironmentKind, FlowMode, LayerColor, LayerKind, LightKind, UpAxis};
 
 /// Grid cell of the built-in head in metres (~1.6 mm: 100k+ triangles).
 pub const HEAD_CELL: f32 = head::DEFAULT_CELL;
@@ -244,7 +244,7 @@ pub fn resolve(scene: &Scene) -> Result<Spec> {
     Ok(Spec {
         seed: f.seed,
         camera,
-        lighting: light_rig(&f.lighting),
+        lighting: lighting(scene)?,
         canvas: CanvasLook {
             ground: c.ground.linear(),
             background: background.iter().map(|c| c.linear()).collect(),
@@ -307,22 +307,100 @@ impl Spec {
     }
 }
 
-/// The scene's lighting, relative to the camera.
-fn light_rig(spec: &LightingSpec) -> Rig {
-    Rig {
-        preset: spec.preset,
+/// The scene's lighting in the rig frame: its preset's lights and its own, the scene's
+/// environment (an image loaded here) or the preset's. `mirror` is the scene's; `prepare` flips
+/// it when the face turns the other way.
+pub fn lighting(scene: &Scene) -> Result<Rig> {
+    let spec = &scene.file.lighting;
+    let (preset_lights, preset_environment) = crate::scene::preset(spec.preset);
+    let lights = preset_lights.iter().chain(&spec.lights).map(rig_light).collect();
+    let env = spec.environment.as_ref().unwrap_or(&preset_environment);
+    let scaled = |c: Option<[f32; 3]>, default: [f32; 3]| Vec3::from(c.unwrap_or(default)) * env.intensity;
+    let environment = match env.kind {
+        EnvironmentKind::Uniform => Environment::uniform(scaled(env.color, EnvironmentSpec::COLOR)),
+        EnvironmentKind::Gradient => Environment::gradient(
+            scaled(env.zenith, EnvironmentSpec::ZENITH),
+            scaled(env.horizon, EnvironmentSpec::HORIZON),
+            scaled(env.ground, EnvironmentSpec::GROUND),
+        ),
+        EnvironmentKind::Image => {
+            let at = [Seg::Key("lighting"), Seg::Key("environment"), Seg::Key("image")];
+            let path = scene.resolve(env.image.as_deref().unwrap_or_default());
+            let (pixels, w, h) = environment_image(&path).map_err(|why| scene.error(&at, why))?;
+            let pixels: Vec<Vec3> = pixels.into_iter().map(|c| c * env.intensity).collect();
+            Environment::image(&pixels, w, h, env.rotate.unwrap_or(0.0).to_radians())
+        }
+    };
+    Ok(Rig {
         mirror: spec.mirror,
         exposure: spec.exposure,
-        lights: spec
-            .lights
-            .iter()
-            .map(|l| RigLight {
-                direction: Vec3::from(l.direction),
-                color: Vec3::from(l.color) * l.intensity,
-                size: l.size,
-            })
-            .collect(),
+        lights,
+        environment,
+    })
+}
+
+/// One `[[lighting.light]]` (checked: its kind's keys and only those), defaults filled in.
+fn rig_light(l: &LightSpec) -> RigLight {
+    let v = |p: Option<[f32; 3]>| Vec3::from(p.unwrap_or_default());
+    let position = v(l.position);
+    let target = v(l.target);
+    let shape = match l.kind {
+        LightKind::Directional => LightShape::Directional {
+            direction: v(l.direction),
+            radius: l.size.unwrap_or(LightSpec::SIZE).to_radians(),
+        },
+        LightKind::Point => LightShape::Point { position },
+        LightKind::Spot => {
+            let outer = l.angle.unwrap_or(LightSpec::ANGLE).to_radians();
+            LightShape::Spot {
+                position,
+                target,
+                outer,
+                inner: outer * (1.0 - l.falloff.unwrap_or(LightSpec::FALLOFF)),
+            }
+        }
+        LightKind::Rect => LightShape::Rect {
+            position,
+            target,
+            width: l.width.unwrap_or(LightSpec::SIDE),
+            height: l.height.unwrap_or(LightSpec::SIDE),
+        },
+        LightKind::Disk => LightShape::Disk {
+            position,
+            target,
+            radius: l.radius.unwrap_or(LightSpec::RADIUS),
+        },
+    };
+    RigLight {
+        shape,
+        color: Vec3::from(l.color) * l.intensity,
     }
+}
+
+/// An environment image's pixels in linear RGB with its size: an EXR as it is, any other
+/// format (PNG) decoded from sRGB.
+fn environment_image(path: &std::path::Path) -> std::result::Result<(Vec<Vec3>, usize, usize), String> {
+    let (w, h) = image::image_dimensions(path).map_err(|e| format!("cannot read {}: {e}", path.display()))?;
+    if w.max(h) > MAX_TEXTURE_SIDE || w == 0 || h == 0 {
+        return Err(format!(
+            "{} is {w} × {h} pixels: an environment image must be 1..{MAX_TEXTURE_SIDE} pixels a side",
+            path.display()
+        ));
+    }
+    let img = image::open(path).map_err(|e| format!("cannot read {}: {e}", path.display()))?;
+    let exr = path.extension().is_some_and(|e| e.eq_ignore_ascii_case("exr"));
+    let pixels = if exr {
+        img.to_rgb32f()
+            .pixels()
+            .map(|p| Vec3::from(p.0).max(Vec3::ZERO))
+            .collect()
+    } else {
+        img.to_rgb8()
+            .pixels()
+            .map(|p| Vec3::from(p.0.map(crate::srgb::to_linear)))
+            .collect()
+    };
+    Ok((pixels, w as usize, h as usize))
 }
 
 /// Plans the seeding of `layers` (each with where its count is set) on `surface` and checks their

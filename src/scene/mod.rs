@@ -5,6 +5,10 @@ use std::path::{Path, PathBuf};
 use glam::Vec3;
 use serde::{Deserialize, Serialize};
 
+mod lights;
+
+pub use lights::{EnvironmentSpec, LightSpec, preset, preset_toml};
+
 use crate::error::{Error, Result};
 use crate::vocab::{Axis, Builtin, Bulge, Channel, FlowMode, LayerColor, LayerKind, Palette, Preset, Srgb, UpAxis};
 
@@ -228,7 +232,8 @@ fn one() -> f32 {
     1.0
 }
 
-/// Lighting: a preset (`broad`, `short`, `back`, `butterfly`, `studio`) and/or explicit lights.
+/// Lighting: a preset (`broad`, `short`, `back`, `butterfly`, `studio`) and/or explicit lights
+/// and an environment, all placed in the rig frame (`lights`'s header).
 #[derive(Debug, Clone, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct LightingSpec {
@@ -238,9 +243,12 @@ pub struct LightingSpec {
     /// Mirror the preset left ↔ right (for a face turned the other way).
     #[serde(default)]
     pub mirror: bool,
-    /// Scales every light of the preset.
+    /// Scales every light, the preset's, the scene's and the environment.
     #[serde(default = "one")]
     pub exposure: f32,
+    /// The environment, in place of the preset's (`[lighting.environment]`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub environment: Option<EnvironmentSpec>,
     #[serde(default, rename = "light")]
     /// Explicit lights besides the preset's (`[[lighting.light]]`).
     pub lights: Vec<LightSpec>,
@@ -256,35 +264,14 @@ impl Default for LightingSpec {
             preset: default_preset(),
             mirror: false,
             exposure: 1.0,
+            environment: None,
             lights: Vec::new(),
         }
     }
 }
 
-/// An explicit light. Directions are in the camera frame (x right, y up, z toward the camera),
-/// so a light set up for a portrait stays put when the camera is moved.
-#[derive(Debug, Clone, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct LightSpec {
-    /// Direction from the subject toward the light, camera frame.
-    #[serde(deserialize_with = "vec3::exact")]
-    pub direction: [f32; 3],
-    /// Linear RGB colour.
-    #[serde(default = "white", deserialize_with = "vec3::exact")]
-    pub color: [f32; 3],
-    #[serde(default = "one")]
-    /// Multiplies the colour.
-    pub intensity: f32,
-    /// Angular radius in degrees (0 = a point light with hard shadows).
-    #[serde(default = "default_light_size")]
-    pub size: f32,
-}
-
 fn white() -> [f32; 3] {
     [1.0, 1.0, 1.0]
-}
-fn default_light_size() -> f32 {
-    12.0
 }
 
 /// The canvas: its ground colour shows where no paint lands; the background is painted in swirls.
@@ -991,26 +978,6 @@ impl Scene {
         {
             let keys: &[&[Seg]] = &[&at("position"), &at("target"), &at("up")];
             return Err(self.error(self.blame(keys), problem));
-        }
-        Ok(())
-    }
-
-    fn check_lighting(&self) -> Result<()> {
-        let l = &self.file.lighting;
-        self.number(
-            &[Seg::Key("lighting"), Seg::Key("exposure")],
-            l.exposure,
-            Range::Within(0.0, LIGHT_LIMIT),
-        )?;
-        for (i, light) in l.lights.iter().enumerate() {
-            let at = |k: &'static str| [Seg::Key("lighting"), Seg::Key("light"), Seg::Index(i), Seg::Key(k)];
-            self.direction(&at("direction"), light.direction)?;
-            for c in light.color {
-                self.number(&at("color"), c, Range::Within(0.0, LIGHT_LIMIT))?;
-            }
-            self.number(&at("intensity"), light.intensity, Range::Within(0.0, LIGHT_LIMIT))?;
-            // An angular radius of 90° already spreads the light over the whole hemisphere.
-            self.number(&at("size"), light.size, Range::Within(0.0, 90.0))?;
         }
         Ok(())
     }
