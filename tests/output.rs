@@ -118,7 +118,7 @@ fn exr_output_is_the_linear_image_before_tone_and_srgb() {
         };
         assert!(linear.iter().any(|&v| v > 0.0) && linear.iter().all(|v| v.is_finite()));
         for (i, &v) in linear.iter().enumerate() {
-            let srgb = impasto::srgb::from_linear(impasto::output::tone(v));
+            let srgb = impasto::srgb::from_linear(impasto::output::display(v));
             let eight = (srgb * 255.0 + 0.5) as u8;
             worst = worst.max(eight.abs_diff(png.as_raw()[i * 3 + k]));
         }

@@ -381,7 +381,7 @@ pub fn face_light(model: &Model, frame: &Frame) -> FaceLight {
         .map(|c| {
             let s = c
                 .to_array()
-                .map(|v| (srgb::from_linear(output::tone(v)) * 255.0 + 0.5).floor());
+                .map(|v| (srgb::from_linear(output::display(v)) * 255.0 + 0.5).floor());
             0.2126 * s[0] + 0.7152 * s[1] + 0.0722 * s[2]
         })
         .collect();

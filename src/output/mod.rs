@@ -29,14 +29,10 @@ pub enum BitDepth {
     Sixteen,
 }
 
-/// Colour correction: a soft shoulder above 0.8 so lights roll off like paint instead of clipping.
-pub fn tone(x: f32) -> f32 {
-    let x = x.max(0.0);
-    if x < 0.8 {
-        x
-    } else {
-        0.8 + 0.2 * (1.0 - (-(x - 0.8) / 0.2).exp())
-    }
+/// A display-linear value as the display takes it, 0..1: the frame's grade
+/// (`shade::impasto::grade`) has already rolled its highlights off, so this only clamps.
+pub fn display(x: f32) -> f32 {
+    x.clamp(0.0, 1.0)
 }
 
 /// Reads the PNG frames at `paths`, in order, into an animated GIF at `fps` frames a second that
@@ -70,7 +66,10 @@ pub fn encode_png(pixels: &[Vec3], width: u32, height: u32, depth: BitDepth) -> 
         BitDepth::Eight => {
             let data: Vec<u8> = pixels
                 .iter()
-                .flat_map(|c| c.to_array().map(|v| (srgb::from_linear(tone(v)) * 255.0 + 0.5) as u8))
+                .flat_map(|c| {
+                    c.to_array()
+                        .map(|v| (srgb::from_linear(display(v)) * 255.0 + 0.5) as u8)
+                })
                 .collect();
             encoder.write_image(&data, width, height, image::ExtendedColorType::Rgb8)
         }
@@ -79,7 +78,7 @@ pub fn encode_png(pixels: &[Vec3], width: u32, height: u32, depth: BitDepth) -> 
                 .iter()
                 .flat_map(|c| {
                     c.to_array()
-                        .map(|v| (srgb::from_linear(tone(v)) * 65535.0 + 0.5) as u16)
+                        .map(|v| (srgb::from_linear(display(v)) * 65535.0 + 0.5) as u16)
                 })
                 // The encoder takes native-endian samples and writes them big-endian itself.
                 .flat_map(u16::to_ne_bytes)
@@ -213,7 +212,7 @@ pub fn beside(out: &Path, suffix: &str) -> PathBuf {
 pub enum Format {
     /// Display-referred sRGB, 8 or 16 bits per channel.
     Png,
-    /// The linear image as 32-bit float `R G B`, before tone mapping and sRGB.
+    /// The graded, display-linear image as 32-bit float `R G B`, before sRGB.
     Exr,
     /// Binary little-endian PLY (particles, flow fields).
     Ply,
@@ -418,14 +417,9 @@ mod tests {
     use super::*;
 
     #[test]
-    fn srgb_round_trip_and_tone_is_monotonic() {
+    fn srgb_round_trip_and_the_display_clamps() {
         assert!((srgb::from_linear(0.5) - 0.7354).abs() < 1e-3);
-        let mut last = 0.0;
-        for i in 0..200 {
-            let t = tone(i as f32 * 0.02);
-            assert!(t >= last && t <= 1.0);
-            last = t;
-        }
+        assert_eq!((display(-0.5), display(0.3), display(1.7)), (0.0, 0.3, 1.0));
     }
 
     #[test]
@@ -494,7 +488,7 @@ mod tests {
             pixels
                 .iter()
                 .flat_map(|c| c.to_array())
-                .map(|v| (srgb::from_linear(tone(v)) * scale + 0.5) as u32)
+                .map(|v| (srgb::from_linear(display(v)) * scale + 0.5) as u32)
                 .collect()
         };
         let eight = image::load_from_memory(&encode_png(&pixels, 2, 1, BitDepth::Eight)).unwrap();

@@ -15,15 +15,12 @@ use crate::paint::view::{self, ScreenStroke, ScreenStyle, SurfaceView};
 use crate::resolve::ColorSource;
 use crate::rng::Purpose;
 use crate::shade::color;
-use crate::shade::impasto::{self, PaintLight};
+use crate::shade::impasto::{self, Shader};
 use crate::shade::light::{self, Lighting};
 use crate::vocab::{LayerKind, Show};
 
 /// Colour of the flow streaks of `Show::Flow`.
 const STREAK_COLOR: Vec3 = Vec3::new(0.02, 0.015, 0.03);
-
-/// The light the impasto pass takes when the scene has none: above left, toward the viewer.
-const DEFAULT_KEY: Vec3 = Vec3::new(-0.4, 0.6, 0.7);
 
 /// What one frame shows: the camera, where the model is, and what to draw.
 #[derive(Debug, Clone, Copy)]
@@ -57,6 +54,7 @@ pub struct FrameBuffers {
     under: Vec<Vec3>,
     canvas: Canvas,
     image: Vec<Vec3>,
+    levelled: Vec<f32>,
     base: Vec<Vec3>,
     strokes: Vec<ScreenStroke>,
     scratch: PaintScratch,
@@ -80,6 +78,7 @@ impl FrameBuffers {
             at(&self.canvas.height_map),
             at(&self.canvas.stroke_id),
             at(&self.image),
+            at(&self.levelled),
             at(&self.base),
             at(&self.ids),
         ]
@@ -96,11 +95,15 @@ pub struct Frame<'a> {
     pub view: &'a SurfaceView,
     /// The painted canvas: colour, paint height, stroke ids.
     pub canvas: &'a Canvas,
-    /// The light the impasto pass used (for the `normal` AOV).
-    pub paint_light: PaintLight,
-    /// Linear RGB after the impasto pass.
+    /// The frame's camera in the model's frame, as the view was traced (for the `normal` AOV).
+    pub object_camera: Camera,
+    /// The lights the impasto pass used, in the model's frame.
+    pub lighting: Lighting,
+    /// The impasto pass's settings.
+    pub shader: Shader,
+    /// Display-linear RGB (0..1) after the impasto pass and the grade.
     pub image: &'a [Vec3],
-    /// The smooth lit surface without strokes, over the bare ground, linear RGB.
+    /// The smooth lit surface without strokes, over the bare ground, graded as `image` is.
     pub base: &'a [Vec3],
     /// Strokes painted, the backdrop's included.
     pub strokes_drawn: usize,
@@ -142,6 +145,7 @@ pub fn render_frame<'a>(model: &Model, spec: &FrameSpec, buffers: &'a mut FrameB
         under,
         canvas,
         image,
+        levelled,
         base,
         strokes,
         scratch,
@@ -233,22 +237,23 @@ pub fn render_frame<'a>(model: &Model, spec: &FrameSpec, buffers: &'a mut FrameB
     model.painter.paint(strokes, canvas, scratch);
     stages.lap("paint");
 
-    let key = lighting
-        .lights
-        .first()
-        .map_or(DEFAULT_KEY, |l| l.toward(lighting.centre).0);
-    let (r, u, b) = camera.basis();
-    let paint_light = PaintLight {
-        direction: Vec3::new(key.dot(r), key.dot(u), key.dot(b).max(0.0) + 0.8).normalize(),
-        ..Default::default()
-    };
     match spec.show {
-        Show::Paint => impasto::shade(canvas, &paint_light, image),
+        Show::Paint => {
+            let scene = impasto::Scene {
+                view,
+                camera: &camera,
+                lighting: &lighting,
+            };
+            impasto::shade(canvas, &scene, &model.shader, levelled, image);
+        }
         Show::Flow => {
             image.clear();
             image.extend_from_slice(&canvas.color);
         }
     }
+    // Every picture a frame shows goes through the same grade.
+    impasto::grade(image, &model.shader);
+    impasto::grade(base, &model.shader);
     stages.lap("impasto");
     ids.clear();
     ids.extend(canvas.stroke_id.iter().copied().filter(|&i| i != 0));
@@ -259,7 +264,9 @@ pub fn render_frame<'a>(model: &Model, spec: &FrameSpec, buffers: &'a mut FrameB
         object: spec.object,
         view,
         canvas,
-        paint_light,
+        object_camera: camera,
+        lighting,
+        shader: model.shader,
         image,
         base,
         strokes_drawn: strokes.len(),

@@ -38,6 +38,7 @@ use crate::particles::seed::{ID_RANK_BITS, LayerPlan, Particle};
 use crate::resolve::{self, CameraRig, CanvasLook, ColorSource, PaintLayer, Spec};
 use crate::scene::{Scene, Seg};
 use crate::shade::color::{self, Grade};
+use crate::shade::impasto::Shader;
 use crate::shade::light::{self, Rig};
 use crate::surface::geometry::Surface;
 use crate::surface::trace::Tracer;
@@ -111,6 +112,8 @@ pub struct Model {
     pub camera_rig: CameraRig,
     /// The lighting, relative to the camera.
     pub lighting: Rig,
+    /// The impasto pass's settings.
+    pub shader: Shader,
     /// The canvas and backdrop.
     pub canvas: CanvasLook,
     /// The palette's colour grade.
@@ -218,6 +221,7 @@ fn build(spec: Spec, plans: Vec<LayerPlan>, width: u32, height: u32, mut stages:
         front: spec.front,
         camera_rig: spec.camera,
         lighting: Rig::default(),
+        shader: spec.shader,
         canvas: spec.canvas,
         grade: spec.grade,
         camera_source: spec.camera_source,

@@ -28,7 +28,12 @@ fn encode_aov(aov: Aov, frame: &Frame, depth: BitDepth) -> Vec<u8> {
         Aov::Depth => encode_exr(w, h, vec![Channel::F32("Z", frame.depth())]),
         Aov::Height => encode_exr(w, h, vec![Channel::F32("Y", frame.canvas.height_map.clone())]),
         Aov::Normal => {
-            let normals = impasto::normals(frame.canvas, &frame.paint_light);
+            let scene = impasto::Scene {
+                view: frame.view,
+                camera: &frame.object_camera,
+                lighting: &frame.lighting,
+            };
+            let normals = impasto::normals(frame.canvas, &scene, &frame.shader);
             encode_exr(w, h, vec3_channels(&normals, ["R", "G", "B"]))
         }
         Aov::Albedo => encode_exr(w, h, vec3_channels(&frame.canvas.color, ["R", "G", "B"])),

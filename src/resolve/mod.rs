@@ -13,6 +13,7 @@ use crate::paint::brush::{Brush, BrushKind};
 use crate::particles::seed::{self, Count, Density, LayerPlan, Mask, Placement, Region, Shape};
 use crate::scene::{EnvironmentSpec, LayerSpec, LightSpec, Scene, Seg, SelectSpec};
 use crate::shade::color::{self, Grade};
+use crate::shade::impasto::Shader;
 use crate::shade::light::{Environment, Rig, RigLight, Shape as LightShape};
 use crate::surface::geometry::{self, MeshData, Surface, Texture};
 use crate::surface::walk::Adjacency;
@@ -54,6 +55,8 @@ pub struct Spec {
     pub camera: CameraRig,
     /// The lighting, relative to the camera.
     pub lighting: Rig,
+    /// The impasto pass's settings.
+    pub shader: Shader,
     /// The bare canvas and the painted backdrop.
     pub canvas: CanvasLook,
     /// The palette's colour grade (or none).
@@ -245,6 +248,7 @@ pub fn resolve(scene: &Scene) -> Result<Spec> {
         seed: f.seed,
         camera,
         lighting: lighting(scene)?,
+        shader: f.shader.shader(),
         canvas: CanvasLook {
             ground: c.ground.linear(),
             background: background.iter().map(|c| c.linear()).collect(),

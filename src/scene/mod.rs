@@ -6,8 +6,10 @@ use glam::Vec3;
 use serde::{Deserialize, Serialize};
 
 mod lights;
+mod shader;
 
 pub use lights::{EnvironmentSpec, LightSpec, preset, preset_toml};
+pub use shader::ShaderSpec;
 
 use crate::error::{Error, Result};
 use crate::vocab::{Axis, Builtin, Bulge, Channel, FlowMode, LayerColor, LayerKind, Palette, Preset, Srgb, UpAxis};
@@ -37,6 +39,9 @@ pub struct SceneFile {
     #[serde(default)]
     /// The bare canvas and the painted backdrop.
     pub canvas: CanvasSpec,
+    /// The impasto pass (`[shader]`): relief, specular, reflection, subsurface and the grade.
+    #[serde(default)]
+    pub shader: ShaderSpec,
     /// A palette preset after the self-portraits: "1889" (pale, grey-blue, cool) or "1887"
     /// (warm yellow-orange with red accents). It grades every stroke's colour and, unless
     /// `[canvas] background` is given, sets the background colours. A year may be written bare.
@@ -91,7 +96,7 @@ impl Default for TurntableSpec {
 
 impl SceneFile {
     /// The plain tables a `--set SECTION.KEY` can reach.
-    const SECTIONS: [&'static str; 4] = ["camera", "lighting", "canvas", "turntable"];
+    const SECTIONS: [&'static str; 5] = ["camera", "lighting", "canvas", "shader", "turntable"];
 }
 
 /// A flow guide: exactly one of `direction`, `curve`, `around`, `from` or `isolines`, with where it applies.
@@ -640,6 +645,7 @@ impl Scene {
             }],
             lighting: LightingSpec::default(),
             canvas: CanvasSpec::default(),
+            shader: ShaderSpec::default(),
             palette: None,
             layers: default_layers(MESH_FIT_HEIGHT),
             guides: Vec::new(),
@@ -930,6 +936,7 @@ impl Scene {
         }
         self.check_camera()?;
         self.check_lighting()?;
+        self.check_shader()?;
         let c = &f.canvas;
         self.number(
             &[Seg::Key("canvas"), Seg::Key("background_size")],

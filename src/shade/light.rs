@@ -265,6 +265,11 @@ pub struct Light {
     pub emitter: Emitter,
     /// Linear RGB irradiance at the rig's origin, exposure applied.
     pub color: Vec3,
+    /// Shadow rays per particle: 4 for a light with an extent and at least a fifth of the
+    /// strongest light's irradiance; 1 otherwise (a weak fill's penumbra moves a value by under
+    /// a fifth of what the key's does, and its 3 extra rays per particle cost the broad preset
+    /// a quarter of its reference shading).
+    pub rays: usize,
 }
 
 /// A light's shape in world space.
@@ -304,12 +309,12 @@ pub enum Emitter {
 }
 
 impl Light {
-    /// Shadow rays per particle: 2 × 2 strata for a light with an extent, one otherwise.
-    fn samples(&self) -> usize {
+    /// Whether the light has an extent to sample for soft shadows.
+    fn extended(&self) -> bool {
         match self.emitter {
-            Emitter::Distant { radius, .. } if radius > 0.0 => 4,
-            Emitter::Area { .. } => 4,
-            _ => 1,
+            Emitter::Distant { radius, .. } => radius > 0.0,
+            Emitter::Area { .. } => true,
+            Emitter::Point { .. } => false,
         }
     }
 
@@ -469,7 +474,20 @@ impl Lighting {
                 Some(Light {
                     emitter,
                     color: l.color * rig.exposure,
+                    rays: 1,
                 })
+            })
+            .collect::<Vec<Light>>();
+        let strongest = lights.iter().map(|l| l.color.max_element()).fold(0.0, f32::max);
+        let lights = lights
+            .into_iter()
+            .map(|l| Light {
+                rays: if l.extended() && l.color.max_element() >= 0.2 * strongest {
+                    4
+                } else {
+                    1
+                },
+                ..l
             })
             .collect();
         Lighting {
@@ -576,7 +594,7 @@ fn irradiance(p: Vec3, n: Vec3, key: u64, openness: f32, lighting: &Lighting, tr
     let origin = p + n * reach * 1e-3;
     let mut light = Vec3::ZERO;
     for (k, l) in lighting.lights.iter().enumerate() {
-        let count = l.samples();
+        let count = l.rays;
         let mut s = Stream::new(hash(&[key, k as u64]));
         let mut sum = 0.0;
         for j in 0..count {
