@@ -103,7 +103,8 @@ pub struct Frame<'a> {
     pub shader: Shader,
     /// Display-linear RGB (0..1) after the impasto pass and the grade.
     pub image: &'a [Vec3],
-    /// The smooth lit surface without strokes, over the bare ground, graded as `image` is.
+    /// The smooth lit surface without strokes, over the bare ground, linear RGB before the grade
+    /// (the `base` AOV grades it as `image` is, when it is written).
     pub base: &'a [Vec3],
     /// Strokes painted, the backdrop's included.
     pub strokes_drawn: usize,
@@ -251,9 +252,7 @@ pub fn render_frame<'a>(model: &Model, spec: &FrameSpec, buffers: &'a mut FrameB
             image.extend_from_slice(&canvas.color);
         }
     }
-    // Every picture a frame shows goes through the same grade.
     impasto::grade(image, &model.shader);
-    impasto::grade(base, &model.shader);
     stages.lap("impasto");
     ids.clear();
     ids.extend(canvas.stroke_id.iter().copied().filter(|&i| i != 0));

@@ -38,7 +38,11 @@ fn encode_aov(aov: Aov, frame: &Frame, depth: BitDepth) -> Vec<u8> {
         }
         Aov::Albedo => encode_exr(w, h, vec3_channels(&frame.canvas.color, ["R", "G", "B"])),
         Aov::StrokeId => encode_exr(w, h, vec![Channel::U32("id", &frame.canvas.stroke_id)]),
-        Aov::Base => output::encode_png(frame.base, w, h, depth),
+        Aov::Base => {
+            let mut base = frame.base.to_vec();
+            impasto::grade(&mut base, &frame.shader);
+            output::encode_png(&base, w, h, depth)
+        }
     }
 }
 
