@@ -45,6 +45,23 @@ pub struct Particle {
     pub size: f32,
 }
 
+#[cfg(test)]
+impl Particle {
+    /// A particle of layer 0 and size 1 at `position` facing `normal`, for tests.
+    pub(crate) fn at(position: Vec3, normal: Vec3, id: u32) -> Particle {
+        Particle {
+            position,
+            normal,
+            triangle: 0,
+            bary: Vec2::ZERO,
+            id,
+            layer: 0,
+            part: 0,
+            size: 1.0,
+        }
+    }
+}
+
 /// The bits of `Particle::id` that hold the rank within a layer.
 pub const ID_RANK_BITS: u32 = 24;
 

@@ -87,19 +87,9 @@ fn crowds(p: &Particle, f: Vec3, q: &Particle, across: f32, along: f32) -> bool 
 #[cfg(test)]
 mod tests {
     use super::*;
-    use glam::Vec2;
 
     fn particle(id: u32, x: f32, y: f32) -> Particle {
-        Particle {
-            position: Vec3::new(x, y, 0.0),
-            normal: Vec3::Z,
-            triangle: 0,
-            bary: Vec2::ZERO,
-            id,
-            layer: 0,
-            part: 0,
-            size: 1.0,
-        }
+        Particle::at(Vec3::new(x, y, 0.0), Vec3::Z, id)
     }
 
     /// A jittered grid at spacing 1 on the plane z = 0.

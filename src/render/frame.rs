@@ -15,15 +15,12 @@ use crate::paint::view::{self, ScreenStroke, ScreenStyle, SurfaceView};
 use crate::resolve::ColorSource;
 use crate::rng::Purpose;
 use crate::shade::color;
-use crate::shade::impasto::{self, PaintLight};
+use crate::shade::impasto::{self, Shader};
 use crate::shade::light::{self, Lighting};
 use crate::vocab::{LayerKind, Show};
 
 /// Colour of the flow streaks of `Show::Flow`.
 const STREAK_COLOR: Vec3 = Vec3::new(0.02, 0.015, 0.03);
-
-/// The light the impasto pass takes when the scene has none: above left, toward the viewer.
-const DEFAULT_KEY: Vec3 = Vec3::new(-0.4, 0.6, 0.7);
 
 /// What one frame shows: the camera, where the model is, and what to draw.
 #[derive(Debug, Clone, Copy)]
@@ -57,6 +54,7 @@ pub struct FrameBuffers {
     under: Vec<Vec3>,
     canvas: Canvas,
     image: Vec<Vec3>,
+    levelled: Vec<f32>,
     base: Vec<Vec3>,
     strokes: Vec<ScreenStroke>,
     scratch: PaintScratch,
@@ -80,6 +78,7 @@ impl FrameBuffers {
             at(&self.canvas.height_map),
             at(&self.canvas.stroke_id),
             at(&self.image),
+            at(&self.levelled),
             at(&self.base),
             at(&self.ids),
         ]
@@ -96,11 +95,16 @@ pub struct Frame<'a> {
     pub view: &'a SurfaceView,
     /// The painted canvas: colour, paint height, stroke ids.
     pub canvas: &'a Canvas,
-    /// The light the impasto pass used (for the `normal` AOV).
-    pub paint_light: PaintLight,
-    /// Linear RGB after the impasto pass.
+    /// The frame's camera in the model's frame, as the view was traced (for the `normal` AOV).
+    pub object_camera: Camera,
+    /// The lights the impasto pass used, in the model's frame.
+    pub lighting: Lighting,
+    /// The impasto pass's settings.
+    pub shader: Shader,
+    /// Display-linear RGB (0..1) after the impasto pass and the grade.
     pub image: &'a [Vec3],
-    /// The smooth lit surface without strokes, over the bare ground, linear RGB.
+    /// The smooth lit surface without strokes, over the bare ground, linear RGB before the grade
+    /// (the `base` AOV grades it as `image` is, when it is written).
     pub base: &'a [Vec3],
     /// Strokes painted, the backdrop's included.
     pub strokes_drawn: usize,
@@ -142,6 +146,7 @@ pub fn render_frame<'a>(model: &Model, spec: &FrameSpec, buffers: &'a mut FrameB
         under,
         canvas,
         image,
+        levelled,
         base,
         strokes,
         scratch,
@@ -154,7 +159,7 @@ pub fn render_frame<'a>(model: &Model, spec: &FrameSpec, buffers: &'a mut FrameB
         Lights::WithCamera => camera,
         Lights::Around(fixed) => object_camera(fixed, &spec.object),
     };
-    let lighting = Lighting::new(&model.lighting, &light_camera);
+    let lighting = Lighting::new(&model.lighting, &light_camera, model.bounds);
     let reach = super::occlusion_reach(model.bounds);
     // The thin underpainting under the figure, a little darker than the strokes that carry the light.
     lit_surface(view, &lighting, &camera, model.canvas.ground, under, base);
@@ -233,19 +238,21 @@ pub fn render_frame<'a>(model: &Model, spec: &FrameSpec, buffers: &'a mut FrameB
     model.painter.paint(strokes, canvas, scratch);
     stages.lap("paint");
 
-    let key = lighting.lights.first().map_or(DEFAULT_KEY, |l| l.direction);
-    let (r, u, b) = camera.basis();
-    let paint_light = PaintLight {
-        direction: Vec3::new(key.dot(r), key.dot(u), key.dot(b).max(0.0) + 0.8).normalize(),
-        ..Default::default()
-    };
     match spec.show {
-        Show::Paint => impasto::shade(canvas, &paint_light, image),
+        Show::Paint => {
+            let scene = impasto::Scene {
+                view,
+                camera: &camera,
+                lighting: &lighting,
+            };
+            impasto::shade(canvas, &scene, &model.shader, levelled, image);
+        }
         Show::Flow => {
             image.clear();
             image.extend_from_slice(&canvas.color);
         }
     }
+    impasto::grade(image, &model.shader);
     stages.lap("impasto");
     ids.clear();
     ids.extend(canvas.stroke_id.iter().copied().filter(|&i| i != 0));
@@ -256,7 +263,9 @@ pub fn render_frame<'a>(model: &Model, spec: &FrameSpec, buffers: &'a mut FrameB
         object: spec.object,
         view,
         canvas,
-        paint_light,
+        object_camera: camera,
+        lighting,
+        shader: model.shader,
         image,
         base,
         strokes_drawn: strokes.len(),
@@ -298,7 +307,8 @@ fn paint_color(model: &Model, i: usize, k: usize, lighting: &Lighting, reach: f3
     color::accent(c, shade, layer.spec.accents, &mut s)
 }
 
-/// The smooth surface lit by the scene's lights and its sky and ground bounce, two-sided (the
+/// The smooth surface lit by the scene's lights (each seen from the rig's centre) and its
+/// environment, two-sided (the
 /// inside of a shell seen past its rim is not black), in one pass into both pictures a frame
 /// needs: `under`, the underpainting (direct light × 0.6 plus a flat 0.15, black off the
 /// figure), and `base`, the `base` AOV (full light, the bare `ground` off the figure). No
@@ -325,15 +335,9 @@ fn lit_surface(
                 return;
             }
             let n = if n.dot(back) < 0.0 { -n } else { n };
-            let key: Vec3 = lighting
-                .lights
-                .iter()
-                .map(|l| l.color * n.dot(l.direction).max(0.0))
-                .sum();
-            let h = 0.5 + 0.5 * n.dot(lighting.up);
-            let lit = |direct: f32, floor: f32| {
-                albedo * (key * direct + lighting.sky * h + lighting.ground * (1.0 - h) + Vec3::splat(floor))
-            };
+            let key = lighting.unshadowed(lighting.centre, n);
+            let environment = lighting.environment(n);
+            let lit = |direct: f32, floor: f32| albedo * (key * direct + environment + Vec3::splat(floor));
             (*under, *base) = (lit(0.6, 0.15), lit(1.0, 0.0));
         });
 }

@@ -40,6 +40,7 @@ use crate::particles::stripes;
 use crate::resolve::{self, CameraRig, CanvasLook, ColorSource, PaintLayer, Spec};
 use crate::scene::{Scene, Seg};
 use crate::shade::color::{self, Grade};
+use crate::shade::impasto::Shader;
 use crate::shade::light::{self, Rig};
 use crate::surface::geometry::Surface;
 use crate::surface::trace::Tracer;
@@ -113,6 +114,8 @@ pub struct Model {
     pub camera_rig: CameraRig,
     /// The lighting, relative to the camera.
     pub lighting: Rig,
+    /// The impasto pass's settings.
+    pub shader: Shader,
     /// The canvas and backdrop.
     pub canvas: CanvasLook,
     /// The palette's colour grade.
@@ -203,7 +206,7 @@ fn build(spec: Spec, plans: Vec<LayerPlan>, width: u32, height: u32, mut stages:
     stages.timings.push(("bvh", bvh_time));
     stages.timings.extend(beside.timings);
     let bounds = spec.surface.bounds();
-    Model {
+    let mut model = Model {
         seed: spec.seed,
         width,
         height,
@@ -219,14 +222,17 @@ fn build(spec: Spec, plans: Vec<LayerPlan>, width: u32, height: u32, mut stages:
         up: spec.up,
         front: spec.front,
         camera_rig: spec.camera,
-        lighting: spec.lighting,
+        lighting: Rig::default(),
+        shader: spec.shader,
         canvas: spec.canvas,
         grade: spec.grade,
         camera_source: spec.camera_source,
         surface: spec.surface,
         timings: stages.timings,
         streaks: OnceLock::new(),
-    }
+    };
+    model.light_with(spec.lighting);
+    model
 }
 
 /// Seeds the layers' particles as `plans` say and gives each its unlit colours and its field (an
@@ -282,6 +288,16 @@ fn seed_layers(spec: &Spec, plans: Vec<LayerPlan>, flows: &[(FlowMode, FlowField
 }
 
 impl Model {
+    /// Lights the model with `rig` (as `resolve::lighting` gives it). The rig's x is the broad
+    /// side of the face: camera-right unless the scene's camera sees the face turned toward
+    /// camera-right, when the rig is mirrored. Decided once here, from the scene's camera, so a
+    /// turntable's lights never jump sides.
+    pub fn light_with(&mut self, mut rig: Rig) {
+        let (right, _, _) = self.camera().basis();
+        rig.mirror ^= self.front.dot(right) > 1e-3;
+        self.lighting = rig;
+    }
+
     /// Particle `k` of layer `layer`: its stroke on the surface, traced the first time it is
     /// asked for.
     pub fn stroke(&self, layer: usize, k: usize) -> &SurfaceStroke {

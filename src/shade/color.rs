@@ -77,8 +77,8 @@ pub fn accent(c: Vec3, shade: f32, amount: f32, s: &mut Stream) -> Vec3 {
 pub struct Mix {
     /// Members of the lights, halftones and shadows, in that order; none is empty.
     pub bands: [Vec<Vec3>; 3],
-    /// 0..1: how far a stroke's colour goes from its lit colour to its member (hue, chroma and
-    /// value alike).
+    /// 0..1: how far a stroke's colour goes from its lit colour to its member's hue and chroma,
+    /// and how much of the member's value step from its band's mean it takes.
     pub amount: f32,
 }
 
@@ -105,11 +105,24 @@ pub fn mix(lit: Vec3, value: f32, mix: &Mix, s: &mut Stream) -> Vec3 {
         .map(|band| band[s.below(band.len() as u32) as usize]);
     let value = value + BAND_DITHER * s.signed();
     let above = |edge: f32| ((value - edge) / BAND_BLEND + 0.5).clamp(0.0, 1.0);
-    let [light, halftone, shadow] = members;
-    let member = shadow
-        .lerp(halftone, above(BAND_EDGES[0]))
-        .lerp(light, above(BAND_EDGES[1]));
-    from_oklab(to_oklab(lit).lerp(member, mix.amount))
+    let blend = |[light, halftone, shadow]: [Vec3; 3]| {
+        shadow
+            .lerp(halftone, above(BAND_EDGES[0]))
+            .lerp(light, above(BAND_EDGES[1]))
+    };
+    let member = blend(members);
+    let band_value = blend(
+        mix.bands
+            .each_ref()
+            .map(|band| band.iter().sum::<Vec3>() / band.len() as f32),
+    )
+    .x;
+    let lit = to_oklab(lit);
+    let mut out = lit.lerp(member, mix.amount);
+    // The light keeps the value: a member steps above or below its band's mean, not to its own
+    // value, so the lit side stays lighter than the shadowed one by what the light says.
+    out.x = (lit.x + mix.amount * (member.x - band_value)).max(0.0);
+    from_oklab(out)
 }
 
 /// An object-space colour field: `colors` laid in broad regions by 3D gradient noise at `p`
@@ -388,8 +401,16 @@ mod tests {
             ],
             amount: 1.0,
         };
-        let near = |c: Vec3, members: &[Vec3]| members.iter().any(|m| (c - *m).abs().max_element() < 2e-3);
         let lit = Vec3::splat(0.5);
+        // A stroke of a band takes a member's hue and chroma, and the lit value stepped by the
+        // member's difference from the band's mean value.
+        let is_member = |c: Vec3, band: &[Vec3], m: Vec3| {
+            let (c, m) = (to_oklab(c), to_oklab(m));
+            let mean = band.iter().map(|&b| to_oklab(b).x).sum::<f32>() / band.len() as f32;
+            let value = to_oklab(lit).x + m.x - mean;
+            (c.y - m.y).abs() < 2e-3 && (c.z - m.z).abs() < 2e-3 && (c.x - value).abs() < 2e-3
+        };
+        let near = |c: Vec3, band: &[Vec3]| band.iter().any(|&m| is_member(c, band, m));
         // Far from the band edges (0.5, 0.85) by more than their dither, a stroke is in one band.
         for (value, members) in [(0.1, &shadow[..]), (1.3, &light[..])] {
             let picked: Vec<Vec3> = (0..200)
@@ -398,7 +419,10 @@ mod tests {
             assert!(picked.iter().all(|&c| near(c, members)), "value {value}");
             // Every member of the band is used: neighbouring strokes differ.
             for m in members {
-                assert!(picked.iter().any(|&c| near(c, &[*m])), "value {value}: {m} unused");
+                assert!(
+                    picked.iter().any(|&c| is_member(c, members, *m)),
+                    "value {value}: {m} unused"
+                );
             }
         }
         // Between the edges most strokes take the halftone, some a light or a shadow member.
