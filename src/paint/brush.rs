@@ -848,11 +848,11 @@ impl BrushLevels {
 }
 
 impl Brush {
-    /// The brush at half its resolution, each texel the mean of a 2 × 2 block (an odd last row
-    /// or column averaged with the one before it).
-    fn halved(&self) -> Brush {
+    /// The brush at half its resolution (sizes rounded up), each texel the mean of a 2 × 2
+    /// block (an odd last row or column averaged with itself).
+    pub(crate) fn halved(&self) -> Brush {
         let (w, h) = (self.width as usize, self.height as usize);
-        let (hw, hh) = (w / 2, h / 2);
+        let (hw, hh) = (w.div_ceil(2), h.div_ceil(2));
         let half = |plane: &[f32]| -> Vec<f32> {
             (0..hw * hh)
                 .map(|i| {

@@ -41,36 +41,13 @@ impl AlphaImage {
         self.width.max(self.height)
     }
 
-    /// The 2×2 box average, sizes rounded up (an odd last row or column averages with itself).
-    fn halved(&self) -> AlphaImage {
-        let (w, h) = (self.width.div_ceil(2), self.height.div_ceil(2));
-        let at = |x: u32, y: u32| self.alpha[(y.min(self.height - 1) * self.width + x.min(self.width - 1)) as usize];
-        let alpha = (0..h)
-            .flat_map(|y| (0..w).map(move |x| (x, y)))
-            .map(|(x, y)| {
-                let sum = at(2 * x, 2 * y) as u32
-                    + at(2 * x + 1, 2 * y) as u32
-                    + at(2 * x, 2 * y + 1) as u32
-                    + at(2 * x + 1, 2 * y + 1) as u32;
-                ((sum + 2) / 4) as u8
-            })
-            .collect();
-        AlphaImage {
-            width: w,
-            height: h,
-            alpha,
-        }
-    }
-}
-
-impl StampBrush {
-    /// The brush's opacity turned so that its long axis lies along +x: a brush taller than wide
-    /// (the catalogue's, which land at the bottom row) turns a quarter clockwise, so it lands at
-    /// −x and lifts at +x and a stroke runs the way its flow points.
-    pub fn new(brush: &Brush) -> StampBrush {
+    /// The brush's opacity as 8-bit alpha, turned so that its long axis lies along +x: a brush
+    /// taller than wide (the catalogue's, which land at the bottom row) turns a quarter
+    /// clockwise, so it lands at −x and lifts at +x and a stroke runs the way its flow points.
+    fn of(brush: &Brush) -> AlphaImage {
         let (w, h) = (brush.width, brush.height);
         let byte = |i: usize| (brush.opacity.get(i).copied().unwrap_or(0.0).clamp(0.0, 1.0) * 255.0 + 0.5) as u8;
-        let base = if h > w {
+        if h > w {
             // New (x', y') is old (y', h - 1 - x').
             AlphaImage {
                 width: h,
@@ -86,11 +63,19 @@ impl StampBrush {
                 height: h,
                 alpha: (0..(w * h) as usize).map(byte).collect(),
             }
-        };
-        let mut levels = vec![base];
-        while levels.last().is_some_and(|l| l.width > 4 && l.height > 4) {
-            let next = levels.last().map(AlphaImage::halved).expect("a level");
-            levels.push(next);
+        }
+    }
+}
+
+impl StampBrush {
+    /// The brush, its long axis along +x ([`AlphaImage::of`]), and its halvings
+    /// ([`Brush::halved`]) down to a few texels a side.
+    pub fn new(brush: &Brush) -> StampBrush {
+        let mut levels = vec![AlphaImage::of(brush)];
+        let mut level = brush.clone();
+        while level.width > 4 && level.height > 4 {
+            level = level.halved();
+            levels.push(AlphaImage::of(&level));
         }
         StampBrush {
             name: brush.name.clone(),
