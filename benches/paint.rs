@@ -157,6 +157,8 @@ fn fresh_canvas() -> Canvas {
         surface_part: vec![0.0; n],
         paint_depth: vec![OFF_FIGURE; n],
         paint_part: vec![0.0; n],
+        paint_alpha: vec![0.0; n],
+        fringe: Vec::new(),
     }
 }
 

@@ -25,7 +25,7 @@ use rayon::prelude::*;
 use crate::paint::brush::{Brush, BrushLevels, HEIGHT_RANGE, PackedBrush};
 use crate::paint::lanes::{LANES, Lanes, Order, Portable};
 use crate::paint::stroke::MAX_POINTS;
-use crate::paint::view::{ScreenStroke, SurfaceView};
+use crate::paint::view::{Fringe, ScreenStroke, SurfaceView};
 use crate::rng::{Purpose, Stream, hash};
 
 /// Tile edge in pixels; also the row stride of a tile's planes.
@@ -62,6 +62,13 @@ pub struct Canvas {
     pub paint_depth: Vec<f32>,
     /// The part of the paint on top, as `surface_part`.
     pub paint_part: Vec<f32>,
+    /// The opacity of the paint on top (0 for the bare surface): a farther stroke of its part is
+    /// held back by it, from none at opacity 0.5 to all at 0.75, so the border where it passes
+    /// under that paint follows the paint's soft edge instead of the pixels it covers more than half.
+    pub paint_alpha: Vec<f32>,
+    /// The view's sub-pixel samples at occlusion and part borders, sorted by pixel: there the
+    /// depth test is the mean of the four samples' (elsewhere all four see what the centre sees).
+    pub fringe: Vec<Fringe>,
 }
 
 /// The depth of the bare ground and of the backdrop's strokes: finite, so depth differences stay
@@ -91,6 +98,9 @@ impl Canvas {
         self.surface_part.par_extend(view.part.par_iter().map(|&p| p as f32));
         self.paint_depth.clone_from(&self.surface_depth);
         self.paint_part.clone_from(&self.surface_part);
+        self.paint_alpha.clear();
+        self.paint_alpha.resize(n, 0.0);
+        self.fringe.clone_from(&view.fringe);
         let w = width as usize;
         self.color
             .par_chunks_mut(w)
@@ -100,21 +110,54 @@ impl Canvas {
             .for_each(|(y, ((color, height), id))| {
                 let row = y * w;
                 for x in 0..w {
-                    let i = row + x;
-                    let (xf, yf) = (x as f32, y as f32);
-                    // A plain weave: two crossing sinusoids, a little irregular per thread.
-                    let wx = (xf * 1.9).sin() * (0.8 + 0.2 * ((yf * 0.37).sin()));
-                    let wy = (yf * 1.9).sin() * (0.8 + 0.2 * ((xf * 0.41).sin()));
+                    let (wx, wy) = weave_at(x, y);
                     height[x] = weave * 0.15 * (wx * wy + 0.5 * (wx + wy));
-                    color[x] = if view.part[i] != 0 {
-                        under[i]
+                    color[x] = if view.part[row + x] != 0 {
+                        under[row + x]
                     } else {
                         ground * (1.0 + 0.05 * (wx + wy))
                     };
                     id[x] = 0;
                 }
             });
+        // At a border the underpainting is the mean of what each sub-pixel sample sees: the
+        // colour of the nearest pixel seeing the sample's part, or the ground.
+        let fringe_colors: Vec<Vec3> = view
+            .fringe
+            .par_iter()
+            .map(|f| {
+                let (x, y) = (f.pixel as usize % w, f.pixel as usize / w);
+                let sample = |k: usize| {
+                    if f.part[k] == 0 {
+                        let (wx, wy) = weave_at(x, y);
+                        return ground * (1.0 + 0.05 * (wx + wy));
+                    }
+                    let neighbours = (y.saturating_sub(1)..(y + 2).min(height as usize))
+                        .flat_map(|ny| (x.saturating_sub(1)..(x + 2).min(w)).map(move |nx| ny * w + nx));
+                    neighbours
+                        .filter(|&j| view.part[j] == f.part[k])
+                        .min_by(|&a, &b| {
+                            (view.depth[a] - f.depth[k])
+                                .abs()
+                                .total_cmp(&(view.depth[b] - f.depth[k]).abs())
+                        })
+                        .map_or(under[f.pixel as usize], |j| under[j])
+                };
+                ((sample(0) + sample(1)) + (sample(2) + sample(3))) * 0.25
+            })
+            .collect();
+        for (f, c) in view.fringe.iter().zip(fringe_colors) {
+            self.color[f.pixel as usize] = c;
+        }
     }
+}
+
+/// The canvas weave at pixel (`x`, `y`): two crossing sinusoids, a little irregular per thread.
+fn weave_at(x: usize, y: usize) -> (f32, f32) {
+    let (xf, yf) = (x as f32, y as f32);
+    let wx = (xf * 1.9).sin() * (0.8 + 0.2 * ((yf * 0.37).sin()));
+    let wy = (yf * 1.9).sin() * (0.8 + 0.2 * ((xf * 0.41).sin()));
+    (wx, wy)
 }
 
 /// Background strokes over the whole frame where the figure is not: a jittered grid of strokes
@@ -322,10 +365,15 @@ struct TileBuf {
     blue: Vec<f32>,
     height: Vec<f32>,
     id: Vec<u32>,
-    surface_depth: Vec<f32>,
-    surface_part: Vec<f32>,
+    /// Depth and part seen at each sub-pixel sample (`view::SUBSAMPLES`).
+    sample_depth: [Vec<f32>; 4],
+    sample_part: [Vec<f32>; 4],
     paint_depth: Vec<f32>,
     paint_part: Vec<f32>,
+    paint_alpha: Vec<f32>,
+    /// Per row, bit g set: lane group g (pixels `g * LANES..`) holds a border pixel, whose four
+    /// samples differ.
+    fringe_groups: [u8; TILE],
 }
 
 /// A stroke ready to sweep across a tile: its centre line as segments, and its constants per pixel.
@@ -526,10 +574,12 @@ impl TileBuf {
             blue: vec![0.0; n],
             height: vec![0.0; n],
             id: vec![0; n],
-            surface_depth: vec![0.0; n],
-            surface_part: vec![0.0; n],
+            sample_depth: std::array::from_fn(|_| vec![0.0; n]),
+            sample_part: std::array::from_fn(|_| vec![0.0; n]),
             paint_depth: vec![0.0; n],
             paint_part: vec![0.0; n],
+            paint_alpha: vec![0.0; n],
+            fringe_groups: [0; TILE],
         }
     }
 
@@ -541,15 +591,15 @@ impl TileBuf {
         self.blue.fill(0.0);
         self.height.fill(0.0);
         self.id.fill(0);
-        for plane in [
-            &mut self.surface_depth,
-            &mut self.surface_part,
+        for plane in self.sample_depth.iter_mut().chain(&mut self.sample_part).chain([
             &mut self.paint_depth,
             &mut self.paint_part,
-        ] {
+            &mut self.paint_alpha,
+        ]) {
             plane.fill(0.0);
         }
         let t = self;
+        t.fringe_groups = [0; TILE];
         for y in 0..h {
             let (row, at) = ((y0 + y) * c.width as usize + x0, y * TILE);
             for x in 0..w {
@@ -557,10 +607,23 @@ impl TileBuf {
                 (t.red[at + x], t.green[at + x], t.blue[at + x]) = (color.x, color.y, color.z);
                 t.height[at + x] = c.height_map[row + x];
                 t.id[at + x] = c.stroke_id[row + x];
-                t.surface_depth[at + x] = c.surface_depth[row + x];
-                t.surface_part[at + x] = c.surface_part[row + x];
+                for k in 0..4 {
+                    t.sample_depth[k][at + x] = c.surface_depth[row + x];
+                    t.sample_part[k][at + x] = c.surface_part[row + x];
+                }
                 t.paint_depth[at + x] = c.paint_depth[row + x];
                 t.paint_part[at + x] = c.paint_part[row + x];
+                t.paint_alpha[at + x] = c.paint_alpha[row + x];
+            }
+            let first = c.fringe.partition_point(|f| (f.pixel as usize) < row);
+            for f in c.fringe[first..].iter().take_while(|f| (f.pixel as usize) < row + w) {
+                let x = f.pixel as usize - row;
+                t.fringe_groups[y] |= 1 << (x / LANES);
+                let at = at + x;
+                for k in 0..4 {
+                    t.sample_depth[k][at] = if f.depth[k].is_finite() { f.depth[k] } else { OFF_FIGURE };
+                    t.sample_part[k][at] = f.part[k] as f32;
+                }
             }
         }
     }
@@ -575,6 +638,7 @@ impl TileBuf {
                 c.stroke_id[row + x] = self.id[i];
                 c.paint_depth[row + x] = self.paint_depth[i];
                 c.paint_part[row + x] = self.paint_part[i];
+                c.paint_alpha[row + x] = self.paint_alpha[i];
             }
         }
     }
@@ -622,16 +686,40 @@ impl TileBuf {
                 continue;
             };
             let xs = (lo_x - 0.5).floor().max(x_start as f32) as usize;
-            let xe = ((hi_x - 0.5).ceil() + 1.0).min(x_end as f32).max(xs as f32) as usize;
-            for x in (xs..xe).step_by(LANES) {
-                self.paint_lanes::<V>(s, sweep, brush, x, y, xe);
+            let xe = ((hi_x - 0.5).ceil() + 1.0).min(x_end as f32) as usize;
+            if xs >= xe {
+                continue;
+            }
+            // Lane groups start on the tile's multiples of LANES, so each is wholly a border
+            // group or not; the pixels before `xs` lie outside the stroke and take no paint.
+            let groups = self.fringe_groups[y - self.y0];
+            for x in (self.x0 + (xs - self.x0) / LANES * LANES..xe).step_by(LANES) {
+                // A group without border pixels sees what its centres see at every sample: one will do.
+                if groups >> ((x - self.x0) / LANES) & 1 == 1 {
+                    self.paint_lanes::<V, 4>(s, sweep, brush, x, y, xe);
+                } else {
+                    self.paint_lanes::<V, 1>(s, sweep, brush, x, y, xe);
+                }
             }
         }
     }
 
-    /// Pixels `x..x + LANES` of row `y` (those before `end`) under the stroke.
+    /// How much of a stroke at `depth` on `part` sub-pixel sample `k` of lanes `i..` lets through:
+    /// full paint up to one margin behind the surface seen there, none past two.
     #[inline(always)]
-    fn paint_lanes<V: Lanes>(
+    fn sample_seen<V: Lanes>(&mut self, k: usize, i: usize, depth: V, part: V, sweep: &Sweep) -> V {
+        let margin = V::select(
+            same_part(V::load(lanes(&mut self.sample_part[k], i)), part),
+            V::splat(sweep.inv_margin),
+            V::splat(sweep.inv_part_margin),
+        );
+        within_margin(V::load(lanes(&mut self.sample_depth[k], i)), depth, margin)
+    }
+
+    /// Pixels `x..x + LANES` of row `y` (those before `end`) under the stroke, depth-tested at
+    /// `SAMPLES` (1 or 4) sub-pixel samples.
+    #[inline(always)]
+    fn paint_lanes<V: Lanes, const SAMPLES: usize>(
         &mut self,
         s: &ScreenStroke,
         sweep: &Sweep,
@@ -653,24 +741,33 @@ impl TileBuf {
         let (opacity, relief) = brush.sample_lanes(u, v);
         let paint = ((opacity - V::splat(sweep.dry_floor)) * V::splat(sweep.dry_gain)).max(zero);
         let i = (y - self.y0) * TILE + (x - self.x0);
-        // Full paint up to one margin behind the surface seen (and behind the paint on top, if it
-        // is of the stroke's part), none past two: a stroke sliding behind a form fades over the
-        // margin instead of popping.
+        // Full paint up to one margin behind the surface seen (at each sub-pixel sample) and behind
+        // the paint on top, if it is of the stroke's part; none past two: a stroke sliding behind
+        // a form fades over the margin instead of popping.
         let part = V::splat(s.part as f32);
-        let surface_part = V::load(lanes(&mut self.surface_part, i));
-        let surface_margin = V::select(
-            same_part(surface_part, part),
-            V::splat(sweep.inv_margin),
-            V::splat(sweep.inv_part_margin),
-        );
-        let surface = within_margin(V::load(lanes(&mut self.surface_depth, i)), depth, surface_margin);
+        let mut surface = self.sample_seen(0, i, depth, part, sweep);
+        if SAMPLES == 4 {
+            let s1 = self.sample_seen(1, i, depth, part, sweep);
+            let (s2, s3) = (
+                self.sample_seen(2, i, depth, part, sweep),
+                self.sample_seen(3, i, depth, part, sweep),
+            );
+            // Paired so that four equal samples average to exactly the one, as a row without
+            // border pixels takes it.
+            surface = ((surface + s1) + (s2 + s3)) * V::splat(0.25);
+        }
         let (paint_depth, paint_part) = (
             V::load(lanes(&mut self.paint_depth, i)),
             V::load(lanes(&mut self.paint_part, i)),
         );
+        let paint_alpha = V::load(lanes(&mut self.paint_alpha, i));
+        // Held back by the paint on top from none where it is half opaque (as a pixel it covers
+        // less is not its) to all where it is three quarters opaque, so brushes of opacity 0.8
+        // and more hide what lies behind them in full.
+        let held = ((paint_alpha - V::splat(0.5)) * V::splat(4.0)).max(zero).min(one);
         let under_paint = V::select(
             same_part(paint_part, part),
-            within_margin(paint_depth, depth, V::splat(sweep.inv_margin)),
+            one - (one - within_margin(paint_depth, depth, V::splat(sweep.inv_margin))) * held,
             one,
         );
         let seen = surface * under_paint;
@@ -694,6 +791,7 @@ impl TileBuf {
         V::select(on, old * keep + a * (top + V::splat(0.5) * old), old).store(lanes(&mut self.height, i));
         let covers = on & a.compare(Order::Gt, V::splat(0.5));
         V::select(covers, depth, paint_depth).store(lanes(&mut self.paint_depth, i));
+        V::select(covers, a, paint_alpha).store(lanes(&mut self.paint_alpha, i));
         V::select(covers, part, paint_part).store(lanes(&mut self.paint_part, i));
         let id = lanes(&mut self.id, i);
         *id = V::select_u32(covers, s.id, id);
@@ -787,6 +885,8 @@ mod tests {
             surface_part: vec![0.0; n],
             paint_depth: vec![OFF_FIGURE; n],
             paint_part: vec![0.0; n],
+            paint_alpha: vec![0.0; n],
+            fringe: Vec::new(),
         }
     }
 
@@ -938,6 +1038,120 @@ mod tests {
         }
     }
 
+    /// A far quad (part 1 as the view numbers it) filling a 64 × 48 view at depth 10 and a near
+    /// one (part 2) at depth 9.5 over its left half, its right edge slanted 1 in 8 from the
+    /// vertical; the view traced through them.
+    fn occluded_view() -> SurfaceView {
+        use crate::paint::camera::Camera;
+        use crate::surface::geometry::{MeshData, Part, Surface, Vertices};
+        use crate::surface::trace::Tracer;
+        let part = |name: &str| Part {
+            name: name.into(),
+            base_color: Vec3::ONE,
+            texture: None,
+        };
+        let mut m = MeshData::new(vec![part("far"), part("near")]);
+        let far = [[-9.0, -9.0, 0.0], [9.0, -9.0, 0.0], [9.0, 9.0, 0.0], [-9.0, 9.0, 0.0]].map(Vec3::from);
+        m.append(0, Vertices::new(&far), [[0, 1, 2], [0, 2, 3]]);
+        let near = [[-9.0, -9.0, 0.5], [0.5, -9.0, 0.5], [-0.5, 9.0, 0.5], [-9.0, 9.0, 0.5]].map(Vec3::from);
+        m.append(1, Vertices::new(&near), [[0, 1, 2], [0, 2, 3]]);
+        let surface = Surface::assemble(vec![("quads".into(), glam::Mat4::IDENTITY, m)]);
+        let camera = Camera {
+            eye: Vec3::new(0.0, 0.0, 10.0),
+            target: Vec3::ZERO,
+            up: Vec3::Y,
+            fov_y: 0.4,
+            width: 64,
+            height: 48,
+        };
+        let mut view = SurfaceView::default();
+        view.trace(&surface, &Tracer::new(&surface), &camera);
+        view
+    }
+
+    #[test]
+    fn a_stroke_clipped_by_an_occluder_covers_the_border_pixels_in_part() {
+        let view = occluded_view();
+        assert!(!view.fringe.is_empty());
+        let mut c = Canvas::default();
+        c.prime(Vec3::ZERO, 0.0, &view, &vec![Vec3::ZERO; 64 * 48]);
+        // An opaque green stroke on the far quad, across the whole view, under the near quad's edge.
+        let mut s = across(10.0, 1, Vec3::Y, 1);
+        (s.path[0], s.path[1], s.half_width, s.opacity) = (Vec2::new(-4.0, 24.0), Vec2::new(68.0, 24.0), 20.0, 1.0);
+        paint_all(&[s], &mut c);
+        let (mut fractional, mut rows) = (0, 0);
+        for y in 8..40 {
+            let row: Vec<f32> = (0..64).map(|x| c.color[y * 64 + x].y).collect();
+            // Hidden under the near quad on the left, painted in full on the right, and rising
+            // monotonically between.
+            assert!(
+                row[..20].iter().all(|&g| g < 1e-3) && row[44..].iter().all(|&g| g > 0.999),
+                "{row:?}"
+            );
+            assert!(row.windows(2).all(|p| p[1] >= p[0] - 1e-6), "{row:?}");
+            fractional += row.iter().filter(|&&g| g > 0.1 && g < 0.9).count();
+            rows += 1;
+        }
+        // A hard clip at pixel centres leaves no pixel in part; a 1-in-8 slant through four
+        // sub-pixel samples leaves one in most rows.
+        assert!(
+            fractional * 4 >= rows * 3,
+            "{fractional} pixels in part over {rows} rows"
+        );
+    }
+
+    #[test]
+    fn four_samples_that_agree_paint_as_one() {
+        let view = occluded_view();
+        let mut c = Canvas::default();
+        c.prime(Vec3::ZERO, 0.0, &view, &vec![Vec3::splat(0.3); 64 * 48]);
+        c.fringe.clear();
+        let mut everywhere = c.clone();
+        everywhere.fringe = (0..64 * 48)
+            .map(|pixel| Fringe {
+                pixel,
+                depth: [view.depth[pixel as usize]; 4],
+                part: [view.part[pixel as usize]; 4],
+            })
+            .collect();
+        let mut s = Stream::new(3);
+        let strokes: Vec<ScreenStroke> = (0..60)
+            .map(|i| ScreenStroke {
+                depths: [9.4 + 0.7 * s.f32(); MAX_POINTS],
+                part: 1 + i % 2,
+                margin: 0.1,
+                part_margin: 0.05,
+                ..stroke(
+                    &polyline(&mut s).iter().map(|p| *p * 0.6).collect::<Vec<_>>(),
+                    2.0 + 4.0 * s.f32(),
+                    Vec3::new(s.f32(), s.f32(), s.f32()),
+                    0.0,
+                    i + 1,
+                )
+            })
+            .collect();
+        paint_all(&strokes, &mut c);
+        assert!(c.stroke_id.iter().filter(|&&i| i != 0).count() > 500);
+        paint_all(&strokes, &mut everywhere);
+        assert!(
+            c.color == everywhere.color && c.height_map == everywhere.height_map && c.stroke_id == everywhere.stroke_id
+        );
+    }
+
+    #[test]
+    fn the_underpainting_at_a_border_mixes_both_sides() {
+        let view = occluded_view();
+        let under: Vec<Vec3> = view
+            .part
+            .iter()
+            .map(|&p| if p == 2 { Vec3::ONE } else { Vec3::ZERO })
+            .collect();
+        let mut c = Canvas::default();
+        c.prime(Vec3::ZERO, 0.0, &view, &under);
+        let between = c.color.iter().filter(|v| v.x > 0.1 && v.x < 0.9).count();
+        assert!(between >= 24, "{between} pixels between the two sides' colours");
+    }
+
     #[cfg(target_arch = "x86_64")]
     #[test]
     fn portable_and_avx2_builds_paint_the_same_bytes() {
@@ -977,6 +1191,15 @@ mod tests {
         }
         surface.paint_depth.clone_from(&surface.surface_depth);
         surface.paint_part.clone_from(&surface.surface_part);
+        // Every seventh pixel a border pixel with samples on either part.
+        surface.fringe = (0..150 * 130)
+            .step_by(7)
+            .map(|pixel| Fringe {
+                pixel,
+                depth: std::array::from_fn(|_| 1.0 + 0.2 * s.f32()),
+                part: std::array::from_fn(|k| 1 + (pixel + k as u32) % 2),
+            })
+            .collect();
         let (mut plain, mut avx2) = (surface.clone(), surface);
         paint_with(
             Isa::Portable,
@@ -989,7 +1212,12 @@ mod tests {
         let bits = |c: &Canvas| {
             let colors = c.color.iter().flat_map(|v| v.to_array()).map(f32::to_bits);
             let heights = c.height_map.iter().map(|h| h.to_bits());
-            let tops = c.paint_depth.iter().chain(&c.paint_part).map(|d| d.to_bits());
+            let tops = c
+                .paint_depth
+                .iter()
+                .chain(&c.paint_part)
+                .chain(&c.paint_alpha)
+                .map(|d| d.to_bits());
             colors
                 .chain(heights)
                 .chain(tops)
@@ -1000,6 +1228,8 @@ mod tests {
             plain.stroke_id.iter().filter(|&&i| i != 0).count() > 5000,
             "too little painted"
         );
-        assert!(bits(&plain) == bits(&avx2), "the two builds differ");
+        let (bp, ba) = (bits(&plain), bits(&avx2));
+        let first = bp.iter().zip(&ba).position(|(a, b)| a != b);
+        assert!(first.is_none(), "the two builds differ at {first:?} of {}", bp.len());
     }
 }

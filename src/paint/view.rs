@@ -31,7 +31,37 @@ pub struct SurfaceView {
     pub part: Vec<u32>,
     /// Unlit surface colour, linear RGB: part colour × vertex colour × texture (zero where no surface).
     pub albedo: Vec<Vec3>,
+    /// The pixels at an occlusion or part border, sorted by pixel, with sub-pixel samples: the
+    /// compositor's depth test averages them, so a stroke clipped there covers the pixel in part.
+    pub fringe: Vec<Fringe>,
 }
+
+/// A pixel where the part or the depth seen changes within a pixel, sampled at [`SUBSAMPLES`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Fringe {
+    /// Row-major pixel index.
+    pub pixel: u32,
+    /// Depth seen at each sub-pixel sample, as [`SurfaceView::depth`].
+    pub depth: [f32; 4],
+    /// Part seen at each sub-pixel sample, as [`SurfaceView::part`].
+    pub part: [u32; 4],
+}
+
+/// Sub-pixel sample offsets from the pixel centre: a rotated grid, which resolves near-horizontal
+/// and near-vertical borders (the collar, the hairline) into four levels of coverage where a
+/// square grid gives two.
+pub const SUBSAMPLES: [Vec2; 4] = [
+    Vec2::new(0.125, -0.375),
+    Vec2::new(0.375, 0.125),
+    Vec2::new(-0.125, 0.375),
+    Vec2::new(-0.375, -0.125),
+];
+
+/// A depth step between neighbouring pixels larger than this many pixel footprints, times one
+/// plus the surface's slope, is an occlusion border: a smaller one lies within every stroke's
+/// depth margin (a stroke's width, 6-12 footprints at 1024 px, times one plus the slope), so it
+/// clips nothing. The nose over the cheek at 1024 px steps about 40.
+const FRINGE_DEPTH_STEP: f32 = 4.0;
 
 impl SurfaceView {
     /// Casts one ray per pixel centre into this view's buffers, which keep their allocation
@@ -66,6 +96,55 @@ impl SurfaceView {
                     };
                 }
             });
+        self.trace_fringe(surface, tracer, camera);
+    }
+
+    /// Finds the pixels whose right or lower neighbour sees another part or a depth step (both
+    /// pixels of such a pair are fringe) and casts their sub-pixel rays.
+    fn trace_fringe(&mut self, surface: &Surface, tracer: &Tracer, camera: &Camera) {
+        let (w, h) = (self.width as usize, self.height as usize);
+        let footprint = 1.0 / camera.focal();
+        let (_, _, back) = camera.basis();
+        let (depth, part, normal) = (&self.depth, &self.part, &self.normal);
+        let slope_at = |i: usize| slope(normal[i].dot(back).abs());
+        let step = |i: usize, j: usize| {
+            let (a, b) = (depth[i], depth[j]);
+            part[i] != part[j]
+                || (a - b).abs() > FRINGE_DEPTH_STEP * footprint * a.min(b) * (1.0 + slope_at(i).min(slope_at(j)))
+        };
+        let rows: Vec<Vec<u32>> = (0..h)
+            .into_par_iter()
+            .map(|y| {
+                (0..w)
+                    .filter(|&x| {
+                        let i = y * w + x;
+                        (x + 1 < w && step(i, i + 1))
+                            || (x > 0 && step(i, i - 1))
+                            || (y + 1 < h && step(i, i + w))
+                            || (y > 0 && step(i, i - w))
+                    })
+                    .map(|x| (y * w + x) as u32)
+                    .collect()
+            })
+            .collect();
+        let pixels: Vec<u32> = rows.into_iter().flatten().collect();
+        self.fringe.clear();
+        self.fringe.par_extend(pixels.into_par_iter().map(|pixel| {
+            let centre = Vec2::new((pixel as usize % w) as f32 + 0.5, (pixel as usize / w) as f32 + 0.5);
+            let mut fringe = Fringe {
+                pixel,
+                depth: [f32::INFINITY; 4],
+                part: [0; 4],
+            };
+            for (k, offset) in SUBSAMPLES.iter().enumerate() {
+                let dir = camera.ray(centre + *offset);
+                if let Some(hit) = tracer.closest(camera.eye, dir, 0.0) {
+                    fringe.depth[k] = hit.t * -dir.dot(back);
+                    fringe.part[k] = surface.triangle_part[hit.triangle as usize] + 1;
+                }
+            }
+            fringe
+        }));
     }
 
     /// Depth and part at a pixel position (nearest pixel); `None` outside the image.
@@ -353,8 +432,13 @@ pub fn project<'s>(
 /// at a slant its depth across half the stroke's width runs ahead of the centre line's by half
 /// the width times the slope; bumps (locks of the beard, the lips) add as much again.
 pub fn depth_margins(width: f32, facing: f32) -> (f32, f32) {
-    let slope = (1.0 - facing * facing).sqrt() / facing.max(0.25);
-    (width * (1.0 + slope), 0.25 * width)
+    (width * (1.0 + slope(facing)), 0.25 * width)
+}
+
+/// How far the depth of a surface facing the camera by `facing` (n·v) runs per unit across
+/// the screen, capped at 4 (76° from the view).
+fn slope(facing: f32) -> f32 {
+    (1.0 - facing * facing).sqrt() / facing.max(0.25)
 }
 
 /// Whether a point of a stroke on `part` at pixel `px` and camera depth `depth` lies beyond the

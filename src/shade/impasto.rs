@@ -398,6 +398,8 @@ mod tests {
             surface_part: vec![0.0; n],
             paint_depth: vec![OFF_FIGURE; n],
             paint_part: vec![0.0; n],
+            paint_alpha: vec![0.0; n],
+            fringe: Vec::new(),
         }
     }
 
@@ -411,6 +413,7 @@ mod tests {
             normal: vec![Vec3::ZERO; n],
             part: vec![0; n],
             albedo: vec![Vec3::ZERO; n],
+            fringe: Vec::new(),
         };
         let camera = Camera {
             eye: Vec3::new(0.0, 0.0, 10.0),
