@@ -112,6 +112,18 @@ vocabulary! {
 }
 
 vocabulary! {
+    /// Where a layer's strokes live: on the surface (particles seeded by area, as impasto paints),
+    /// or in the mesh's UV space (a pattern map stamped once and looked up with the UVs, as the
+    /// original workflow paints, with its seams and its dependence on UV density).
+    LayerPlacement, "layer placement" {
+        /// Particles on the surface: strokes the same size wherever the UVs are dense.
+        Surface = "surface",
+        /// A pattern map on the mesh's UVs.
+        Uv = "uv",
+    }
+}
+
+vocabulary! {
     /// The world's up axis; `auto` takes Z only when the model is clearly tallest along Z.
     UpAxis, "up axis" {
         /// +Y up (glTF's rule and most OBJ exporters').

@@ -5,8 +5,7 @@ mod common;
 
 use std::path::Path;
 
-use impasto::output::{BitDepth, encode_png};
-use impasto::{FrameBuffers, Scene, prepare, render_frame};
+use impasto::{Scene, prepare};
 
 fn small_portrait() -> Scene {
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/portrait.toml");
@@ -14,13 +13,7 @@ fn small_portrait() -> Scene {
 }
 
 fn render_png(scene: &Scene, threads: usize) -> (Vec<u8>, usize, usize) {
-    let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
-    pool.install(|| {
-        let model = prepare(scene, &|_| {}).unwrap();
-        let spec = model.frame_spec();
-        let mut buffers = FrameBuffers::default();
-        let frame = render_frame(&model, &spec, &mut buffers);
-        let png = encode_png(frame.image, spec.camera.width, spec.camera.height, BitDepth::Eight);
+    common::render_scene(scene, threads, |frame, png| {
         (png, frame.strokes_visible, frame.strokes_drawn)
     })
 }

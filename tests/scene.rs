@@ -95,7 +95,7 @@ fn set_overrides_layer_and_section_keys() {
     ]
     .map(String::from);
     let s = Scene::load(&path, &sets).unwrap();
-    assert_eq!(s.file.layers[0].size, 0.02);
+    assert_eq!(s.file.layers[0].size, Some(0.02));
     assert_eq!(s.file.lighting.preset, Preset::Short);
     assert_eq!(s.file.seed, 42);
     assert_eq!(s.file.camera.fov, 35.0);
@@ -524,13 +524,26 @@ fn every_number_is_finite_and_in_range_with_its_line() {
 
 #[test]
 fn a_missing_layer_key_names_the_layer_and_its_line() {
-    for (missing, key) in [("name = \"skin\"\n", "name"), ("size = 0.01\n", "size")] {
-        let e = parse_err(&MINIMAL.replace(missing, ""));
-        assert!(
-            e.starts_with("portrait.toml:5:1:") && e.contains(&format!("missing key `{key}` in [[layer]]")),
-            "{e}"
-        );
-    }
+    let e = parse_err(&MINIMAL.replace("name = \"skin\"\n", ""));
+    assert!(
+        e.starts_with("portrait.toml:5:1:") && e.contains("missing key `name` in [[layer]]"),
+        "{e}"
+    );
+    // `size` is a surface layer's only (a uv layer's strokes are its pattern's): the check, not
+    // the parse, asks for it.
+    let dir = std::env::temp_dir().join(format!("impasto-missing-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join("portrait.toml");
+    std::fs::write(&path, MINIMAL.replace("size = 0.01\n", "")).unwrap();
+    let e = match Scene::load(&path, &[]) {
+        Ok(_) => panic!("a surface layer without `size` is refused"),
+        Err(e) => e.to_string(),
+    };
+    let _ = std::fs::remove_dir_all(&dir);
+    assert!(
+        e.contains("portrait.toml:5:1:") && e.contains("missing key `size` in [[layer]] `skin`"),
+        "{e}"
+    );
 }
 
 #[test]

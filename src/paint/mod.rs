@@ -1,6 +1,7 @@
 //! From particles to a painted canvas: the camera, its view of the surface, stroke paths traced
 //! along the flow and projected to the screen, contour lines along the silhouettes, brushes, and
-//! the compositor that sweeps them into colour, paint height and stroke ids.
+//! the compositor that sweeps them into colour, paint height and stroke ids; and a uv layer's
+//! pattern map looked up with the mesh's UVs at the points the camera sees.
 
 pub mod brush;
 pub mod camera;
@@ -8,5 +9,6 @@ pub mod compositor;
 pub mod contour;
 /// The compositor's lanes; crate-private because the AVX2 build is sound only behind detection.
 mod lanes;
+pub mod pattern;
 pub mod stroke;
 pub mod view;

@@ -31,6 +31,10 @@ pub struct SurfaceView {
     pub part: Vec<u32>,
     /// Unlit surface colour, linear RGB: part colour × vertex colour × texture (zero where no surface).
     pub albedo: Vec<Vec3>,
+    /// The triangle hit (`u32::MAX` where no surface), for lookups at the point seen (a uv layer's).
+    pub triangle: Vec<u32>,
+    /// Barycentric (u, v) of the point seen in `triangle` (weights 1 − u − v, u, v).
+    pub bary: Vec<Vec2>,
 }
 
 impl SurfaceView {
@@ -45,14 +49,17 @@ impl SurfaceView {
         self.normal.resize(n, Vec3::ZERO);
         self.part.resize(n, 0);
         self.albedo.resize(n, Vec3::ZERO);
+        self.triangle.resize(n, u32::MAX);
+        self.bary.resize(n, Vec2::ZERO);
         let (_, _, back) = camera.basis();
         self.depth
             .par_chunks_mut(w)
             .zip(self.normal.par_chunks_mut(w))
             .zip(self.part.par_chunks_mut(w))
             .zip(self.albedo.par_chunks_mut(w))
+            .zip(self.triangle.par_chunks_mut(w).zip(self.bary.par_chunks_mut(w)))
             .enumerate()
-            .for_each(|(y, (((depth, normal), part), albedo))| {
+            .for_each(|(y, ((((depth, normal), part), albedo), (triangle, bary)))| {
                 for x in 0..w {
                     let dir = camera.ray(Vec2::new(x as f32 + 0.5, y as f32 + 0.5));
                     (depth[x], normal[x], part[x], albedo[x]) = match tracer.closest(camera.eye, dir, 0.0) {
@@ -60,9 +67,13 @@ impl SurfaceView {
                             let t = hit.triangle as usize;
                             let (_, n, _) = surface.point(t, hit.bary);
                             let d = hit.t * -dir.dot(back);
+                            (triangle[x], bary[x]) = (hit.triangle, hit.bary);
                             (d, n, surface.triangle_part[t] + 1, surface.albedo(t, hit.bary))
                         }
-                        None => (f32::INFINITY, Vec3::ZERO, 0, Vec3::ZERO),
+                        None => {
+                            (triangle[x], bary[x]) = (u32::MAX, Vec2::ZERO);
+                            (f32::INFINITY, Vec3::ZERO, 0, Vec3::ZERO)
+                        }
                     };
                 }
             });

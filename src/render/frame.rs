@@ -4,14 +4,16 @@
 
 use std::time::Duration;
 
-use glam::{Mat4, Vec3};
+use glam::{Mat4, Vec2, Vec3};
 use rayon::prelude::*;
 
 use super::{Model, STREAK_WIDTH, Stages};
 use crate::paint::camera::Camera;
 use crate::paint::compositor::{self, Canvas, PaintScratch};
 use crate::paint::contour;
+use crate::paint::pattern::{self, SeenPoint, UvPaint};
 use crate::paint::view::{self, ScreenStroke, ScreenStyle, SurfaceView};
+use crate::particles::seed::{ID_RANK_BITS, Particle};
 use crate::resolve::ColorSource;
 use crate::rng::Purpose;
 use crate::shade::color;
@@ -73,6 +75,8 @@ impl FrameBuffers {
             at(&self.view.normal),
             at(&self.view.part),
             at(&self.view.albedo),
+            at(&self.view.triangle),
+            at(&self.view.bary),
             at(&self.under),
             at(&self.canvas.color),
             at(&self.canvas.height_map),
@@ -235,7 +239,10 @@ pub fn render_frame<'a>(model: &Model, spec: &FrameSpec, buffers: &'a mut FrameB
     stages.lap("strokes");
 
     canvas.prime(look.ground, look.weave, view, under);
-    model.painter.paint(strokes, canvas, scratch);
+    match spec.show {
+        Show::Paint => paint_in_order(model, strokes, &camera, view, &lighting, canvas, scratch),
+        Show::Flow => model.painter.paint(strokes, canvas, scratch),
+    }
     stages.lap("paint");
 
     match spec.show {
@@ -272,6 +279,65 @@ pub fn render_frame<'a>(model: &Model, spec: &FrameSpec, buffers: &'a mut FrameB
         strokes_visible: ids.len(),
         timings: stages.timings,
     }
+}
+
+/// Paints the ordered `strokes` and the uv layers' patterns, each uv layer over the strokes of the
+/// layers before it and under those after it, as the scene orders its layers.
+fn paint_in_order(
+    model: &Model,
+    strokes: &[ScreenStroke],
+    camera: &Camera,
+    view: &SurfaceView,
+    lighting: &Lighting,
+    canvas: &mut Canvas,
+    scratch: &mut PaintScratch,
+) {
+    let background = model.layers.len() as u16;
+    let reach = super::occlusion_reach(model.bounds);
+    let mut start = 0;
+    for (i, layer) in model.layers.iter().enumerate() {
+        let Some(texture) = &layer.spec.pattern else {
+            continue;
+        };
+        let end = start + strokes[start..].partition_point(|s| s.layer == background || (s.layer as usize) < i);
+        model.painter.paint(&strokes[start..end], canvas, scratch);
+        start = end;
+        let uv = UvPaint {
+            texture,
+            parts: &layer.spec.placement.parts,
+            id_base: (i as u32) << ID_RANK_BITS,
+            opacity: layer.spec.style.opacity,
+            thickness: layer.spec.style.thickness,
+        };
+        let light = |p: SeenPoint, albedo: Vec3| uv_color(model, i, p, albedo, lighting, reach);
+        pattern::paint_uv_layer(&uv, &model.surface, camera, view, &light, canvas);
+    }
+    model.painter.paint(&strokes[start..], canvas, scratch);
+}
+
+/// The colour of a uv layer `i`'s pattern (`albedo`, straight linear) at a point the camera sees:
+/// lit by the reference shading a particle there would get (the same lights, shadow rays and
+/// occlusion, sampled per pattern stroke), unless the layer paints the unlit colour, then graded
+/// by the palette. The pattern's colours are already broken: no mix, jitter or accents.
+fn uv_color(model: &Model, i: usize, p: SeenPoint, albedo: Vec3, lighting: &Lighting, reach: f32) -> Vec3 {
+    let lit = match model.layers[i].spec.color {
+        ColorSource::Base => albedo,
+        _ => {
+            let particle = Particle {
+                position: p.position,
+                normal: p.normal,
+                triangle: 0,
+                bary: Vec2::ZERO,
+                id: p.stroke,
+                layer: i as u16,
+                part: 0,
+                size: 1.0,
+            };
+            let openness = light::openness(&particle, &model.tracer, model.seed, reach);
+            light::shade(&particle, albedo, openness, lighting, &model.tracer, model.seed, reach)
+        }
+    };
+    model.grade.apply(lit)
 }
 
 /// The paint colour of particle `k` of layer `i`: its reference colour (lit, unless the layer paints

@@ -4,13 +4,16 @@
 //! the scene key; the stages after it read no scene text and cannot fail. It is the only stage
 //! that sees `crate::scene`.
 
+use std::sync::Arc;
+
 use glam::{EulerRot, Mat4, Quat, Vec3};
 
 use crate::budget::{Budget, LayerDemand};
 use crate::error::{Error, Result};
 use crate::field::flow::{self, FeaturePoints, Guide, GuideShape, Guides, Topology};
 use crate::paint::brush::Brush;
-use crate::particles::seed::{self, Count, Density, LayerPlan, Mask, Placement, Region, Shape};
+use crate::paint::pattern::PatternTexture;
+use crate::particles::seed::{self, Count, Density, ID_RANK_BITS, LayerPlan, Mask, Placement, Region, Shape};
 use crate::scene::{EnvironmentSpec, LayerSpec, LightSpec, Scene, Seg, SelectSpec};
 use crate::shade::color::{self, FleshPreset, Grade, Mix};
 use crate::shade::impasto::Shader;
@@ -18,8 +21,9 @@ use crate::shade::light::{Environment, Rig, RigLight, Shape as LightShape};
 use crate::surface::geometry::{self, MAX_TEXTURE_SIDE, MeshData, Surface, Texture};
 use crate::surface::walk::Adjacency;
 use crate::surface::{head, load};
+use crate::uvmaps;
 use crate::vocab::{
-    Bulge, Channel, EnvironmentKind, Flesh, FlowMode, LayerColor, LayerKind, LightKind, Palette, UpAxis,
+    Bulge, Channel, EnvironmentKind, Flesh, FlowMode, LayerColor, LayerKind, LayerPlacement, LightKind, Palette, UpAxis,
 };
 
 /// Grid cell of the built-in head in metres (~1.6 mm: 100k+ triangles).
@@ -179,6 +183,68 @@ pub struct PaintLayer {
     pub spacing_along: f32,
     /// The painter's mix its strokes are broken in, if any.
     pub mix: Option<Mix>,
+    /// A `placement = "uv"` layer's pattern map, stamped when the scene loads (its `placement`
+    /// then seeds no particles).
+    pub pattern: Option<Arc<PatternTexture>>,
+}
+
+/// Layer `i`'s pattern (`spec.pattern`, a layers file), stamped with its displacement and stroke
+/// indices, after checking that every part it covers (`parts`, empty for all) has UVs to look it
+/// up with: a part whose triangles span no UV area (a mesh without UVs gets zero UVs) is refused.
+fn uv_pattern(scene: &Scene, surface: &Surface, i: usize, spec: &LayerSpec, parts: &[u32]) -> Result<PatternTexture> {
+    let mut uv_area = vec![0.0f32; surface.parts.len()];
+    if !surface.uvs.is_empty() {
+        for (tri, &part) in surface.triangles.iter().zip(&surface.triangle_part) {
+            let [a, b, c] = tri.map(|v| surface.uvs[v as usize]);
+            uv_area[part as usize] += (b - a).perp_dot(c - a).abs();
+        }
+    }
+    let covered: Vec<u32> = if parts.is_empty() {
+        (0..surface.parts.len() as u32).collect()
+    } else {
+        parts.to_vec()
+    };
+    let at = |k: &'static str| [Seg::Key("layer"), Seg::Index(i), Seg::Key(k)];
+    if let Some(&bare) = covered
+        .iter()
+        .find(|&&p| uv_area[p as usize] <= 0.0 || uv_area[p as usize].is_nan())
+    {
+        return Err(scene.error(
+            &at(if spec.parts.is_empty() { "placement" } else { "parts" }),
+            format!(
+                "layer `{}` has placement = \"uv\", and part `{}` has no UVs to look its pattern up with; paint that part with a surface layer, or leave it out of `parts`",
+                spec.name, surface.parts[bare as usize].name
+            ),
+        ));
+    }
+    let path = scene.resolve(spec.pattern.as_deref().unwrap_or_default());
+    let input = uvmaps::layers::read_layers_file(&path).map_err(|e| match e {
+        Error::Io { source, .. } => scene.error(
+            &at("pattern"),
+            format!("cannot read the pattern layers file {}: {source}", path.display()),
+        ),
+        other => other,
+    })?;
+    let (pattern_spec, relief) = uvmaps::layers::check(&input)?;
+    let strokes: u64 = pattern_spec.layers.iter().map(|l| l.amount as u64).sum();
+    if strokes >= 1 << ID_RANK_BITS {
+        return Err(scene.error(
+            &at("pattern"),
+            format!(
+                "the pattern has {strokes} strokes; a layer's stroke ids hold at most {}",
+                (1u64 << ID_RANK_BITS) - 1
+            ),
+        ));
+    }
+    let pattern = uvmaps::generate(&pattern_spec);
+    let displacement = uvmaps::displace::displacement(&pattern, &relief.levels);
+    Ok(PatternTexture::new(
+        pattern.width(),
+        pattern.height(),
+        pattern.premultiplied(),
+        &displacement.heights,
+        uvmaps::stroke_indices(&pattern_spec),
+    ))
 }
 
 /// When the model brings no colour of its own (every part a plain grey or white base colour or
@@ -220,8 +286,13 @@ pub fn resolve(scene: &Scene) -> Result<Spec> {
     let mut brushes: Vec<Brush> = Vec::new();
     let mut layers = Vec::new();
     for (i, spec) in f.layers.iter().enumerate() {
+        let placement = placement(scene, &surface, i, spec)?;
+        let pattern = match spec.placement {
+            LayerPlacement::Uv => Some(Arc::new(uv_pattern(scene, &surface, i, spec, &placement.parts)?)),
+            LayerPlacement::Surface => None,
+        };
         let style = StrokeStyle {
-            size: spec.size,
+            size: spec.size.unwrap_or(0.0),
             length: spec.length,
             opacity: spec.opacity,
             thickness: spec.thickness,
@@ -231,7 +302,8 @@ pub fn resolve(scene: &Scene) -> Result<Spec> {
         layers.push(PaintLayer {
             name: spec.name.clone(),
             kind: spec.kind,
-            placement: placement(scene, &surface, i, spec)?,
+            placement,
+            pattern,
             count_source: count_source(scene, i),
             size_source: scene.locate(&[Seg::Key("layer"), Seg::Index(i), Seg::Key("size")]),
             flow: spec.flow,

@@ -13,7 +13,8 @@ pub use shader::ShaderSpec;
 
 use crate::error::{Error, Result};
 use crate::vocab::{
-    Axis, Builtin, Bulge, Channel, Flesh, FlowMode, LayerColor, LayerKind, Palette, Preset, Srgb, UpAxis,
+    Axis, Builtin, Bulge, Channel, Flesh, FlowMode, LayerColor, LayerKind, LayerPlacement, Palette, Preset, Srgb,
+    UpAxis,
 };
 
 /// A whole scene as written in TOML. Lengths are in world units (metres for the built-in head).
@@ -371,6 +372,14 @@ pub struct LayerSpec {
     /// What it lays: "paint" (strokes along the flow) or "contour" (lines along the silhouettes).
     #[serde(default = "default_kind")]
     pub kind: LayerKind,
+    /// Where its strokes live: "surface" (particles on the surface) or "uv" (a pattern map on the
+    /// mesh's UVs, stamped at load from `pattern`).
+    #[serde(default = "default_placement")]
+    pub placement: LayerPlacement,
+    /// With `placement = "uv"`: the pattern layers file (`impasto pattern --layers`), relative to
+    /// the scene file, stamped when the scene loads.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub pattern: Option<String>,
     /// A brush kind of the catalogue (`general`, `long`, `short`: one of its three picked per
     /// stroke), one profile (`long-2`), or a PNG file relative to the scene file.
     #[serde(default = "default_brush")]
@@ -386,8 +395,9 @@ pub struct LayerSpec {
     /// in stripes, each about this many spacings from the next along the flow.
     #[serde(default = "default_spacing_along")]
     pub spacing_along: f32,
-    /// Stroke width in world units.
-    pub size: f32,
+    /// Stroke width in world units (a surface layer's; a uv layer's strokes are the pattern's).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub size: Option<f32>,
     /// Stroke length as a multiple of its width.
     #[serde(default = "default_length")]
     pub length: f32,
@@ -593,6 +603,10 @@ fn default_flow() -> FlowMode {
 
 fn default_kind() -> LayerKind {
     LayerKind::Paint
+}
+
+fn default_placement() -> LayerPlacement {
+    LayerPlacement::Surface
 }
 
 /// A scene as loaded: its file (for resolving relative paths and locating errors), its text, and
@@ -1091,6 +1105,12 @@ impl Scene {
                 "layer name is empty: expected a name (--set and --layer use it)",
             ));
         }
+        if l.placement == LayerPlacement::Uv {
+            return self.check_uv_layer(i);
+        }
+        if l.pattern.is_some() {
+            return Err(self.error(&at("pattern"), "`pattern` needs `placement = \"uv\"`"));
+        }
         match (l.amount, l.spacing) {
             (Some(0), _) => return Err(self.error(&at("amount"), "amount must be at least 1")),
             (Some(_), None) => {}
@@ -1107,7 +1127,16 @@ impl Scene {
         if l.spacing_along > 1.0 && l.spacing.is_none() {
             return Err(self.error(&at("spacing_along"), "spacing_along needs `spacing`, not `amount`"));
         }
-        self.number(&at("size"), l.size, Range::Positive(WORLD_LIMIT))?;
+        let Some(size) = l.size else {
+            return Err(self.error(
+                &[Seg::Key("layer"), Seg::Index(i)],
+                format!(
+                    "missing key `size` in [[layer]] `{}`: a surface layer needs its stroke width",
+                    l.name
+                ),
+            ));
+        };
+        self.number(&at("size"), size, Range::Positive(WORLD_LIMIT))?;
         // Longer strokes than 100 widths are lines, and their walk's cost grows with the length.
         self.number(&at("length"), l.length, Range::Within(0.5, 100.0))?;
         for (k, v) in [
@@ -1157,6 +1186,59 @@ impl Scene {
                 self.check_select(&here, entry)?;
             }
         }
+        if layers[..i].iter().any(|o| o.name == l.name) {
+            return Err(self.error(&at("name"), format!("two layers are named `{}`", l.name)));
+        }
+        Ok(())
+    }
+
+    /// A `placement = "uv"` layer: its pattern file, its opacity and thickness, and none of the
+    /// keys that only surface particles use (each would be silently ignored).
+    fn check_uv_layer(&self, i: usize) -> Result<()> {
+        let layers = &self.file.layers;
+        let l = &layers[i];
+        let at = |k: &'static str| [Seg::Key("layer"), Seg::Index(i), Seg::Key(k)];
+        let Some(pattern) = &l.pattern else {
+            return Err(self.error(
+                &at("placement"),
+                format!(
+                    "layer `{}` has placement = \"uv\" and needs `pattern`, a pattern layers file (impasto pattern --layers)",
+                    l.name
+                ),
+            ));
+        };
+        if !pattern.ends_with(".toml") {
+            return Err(self.error(
+                &at("pattern"),
+                "expected a pattern layers file (.toml, as `impasto pattern --layers` reads), stamped when the scene loads",
+            ));
+        }
+        if l.kind != LayerKind::Paint {
+            return Err(self.error(&at("kind"), "a uv layer paints its pattern: kind must be \"paint\""));
+        }
+        let surface_only = [
+            ("amount", l.amount.is_some()),
+            ("spacing", l.spacing.is_some()),
+            ("size", l.size.is_some()),
+            ("mix", l.mix.is_some()),
+            ("density", !l.density.is_empty()),
+            ("mask", !l.masks.is_empty()),
+            ("field_colors", !l.field_colors.is_empty()),
+        ];
+        if let Some((key, _)) = surface_only.iter().find(|(_, given)| *given) {
+            return Err(self.error(
+                &at(key),
+                format!("`{key}` is a surface layer's: a uv layer's strokes, colours and mask are its pattern's"),
+            ));
+        }
+        if !matches!(l.color, LayerColor::Reference | LayerColor::Base) {
+            return Err(self.error(
+                &at("color"),
+                "a uv layer paints its pattern's colours: color must be \"reference\" (lit) or \"base\" (unlit)",
+            ));
+        }
+        self.number(&at("opacity"), l.opacity, Range::Within(0.0, 1.0))?;
+        self.number(&at("thickness"), l.thickness, Range::Within(0.0, RELIEF_LIMIT))?;
         if layers[..i].iter().any(|o| o.name == l.name) {
             return Err(self.error(&at("name"), format!("two layers are named `{}`", l.name)));
         }
@@ -1338,12 +1420,14 @@ pub fn default_layers(extent: f32) -> Vec<LayerSpec> {
         |name: &str, brush: &str, spacing: f32, size: f32, length: f32, jitter: f32, thickness: f32| LayerSpec {
             name: name.into(),
             kind: LayerKind::Paint,
+            placement: LayerPlacement::Surface,
+            pattern: None,
             brush: brush.into(),
             parts: Vec::new(),
             amount: None,
             spacing: Some(spacing * s),
             spacing_along: BARE_SPACING_ALONG,
-            size: size * s,
+            size: Some(size * s),
             length,
             size_variation: 0.3,
             color: LayerColor::Reference,

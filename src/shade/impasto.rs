@@ -411,6 +411,8 @@ mod tests {
             normal: vec![Vec3::ZERO; n],
             part: vec![0; n],
             albedo: vec![Vec3::ZERO; n],
+            triangle: vec![u32::MAX; n],
+            bary: vec![glam::Vec2::ZERO; n],
         };
         let camera = Camera {
             eye: Vec3::new(0.0, 0.0, 10.0),

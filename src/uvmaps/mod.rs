@@ -14,4 +14,4 @@ pub mod stamp;
 
 pub use displace::{Displacement, Levels};
 pub use layers::{Given, LayerInput, MapValue, PatternInput, ReliefSpec};
-pub use stamp::{Pattern, PatternSpec, generate};
+pub use stamp::{Pattern, PatternSpec, generate, stroke_indices};

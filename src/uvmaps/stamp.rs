@@ -236,6 +236,58 @@ pub fn generate(spec: &PatternSpec) -> Pattern {
     Pattern { pixmap }
 }
 
+/// Per pixel of the pattern `generate` makes from `spec`, 1 + the index of the topmost stroke
+/// whose own alpha (brush × mask, at the nearest texel of its brush level) exceeds one half; 0
+/// where none does. Strokes are numbered in stamping order across the layers (the first layer's
+/// first stroke is 0): the stroke-id AOV of a uv layer, as the compositor's is for particles.
+pub fn stroke_indices(spec: &PatternSpec) -> Vec<u32> {
+    let (w, h) = (spec.width as usize, spec.height as usize);
+    let mut ids = vec![0u32; w * h];
+    let mut index = 0u32;
+    for (layer_index, layer) in spec.layers.iter().enumerate() {
+        let mask = layer.mask.as_ref().map(|m| m.data());
+        for stamp in plan(spec, layer_index) {
+            index += 1;
+            let brush = &layer.brushes[stamp.brush];
+            let level = &brush.levels[brush.level_for(stamp.length)];
+            let t = transform(&stamp, level);
+            let corners = [(0.0, 0.0), (level.width as f32, 0.0), (0.0, level.height as f32)]
+                .map(|(x, y)| Vec2::new(t.sx * x + t.kx * y + t.tx, t.ky * x + t.sy * y + t.ty));
+            let far = corners[1] + corners[2] - corners[0];
+            let (lo, hi) = corners
+                .iter()
+                .chain([&far])
+                .fold((Vec2::splat(f32::MAX), Vec2::splat(f32::MIN)), |(lo, hi), p| {
+                    (lo.min(*p), hi.max(*p))
+                });
+            let k2 = t.sx * t.sx + t.ky * t.ky;
+            let (x0, y0) = (lo.x.floor().max(0.0) as usize, lo.y.floor().max(0.0) as usize);
+            let (x1, y1) = (
+                (hi.x.ceil().max(0.0) as usize).min(w),
+                (hi.y.ceil().max(0.0) as usize).min(h),
+            );
+            for y in y0..y1 {
+                for x in x0..x1 {
+                    // The pixel centre back in the brush level's texels (the transform is a
+                    // rotation scaled by k, so its inverse is its transpose over k²).
+                    let (dx, dy) = (x as f32 + 0.5 - t.tx, y as f32 + 0.5 - t.ty);
+                    let bx = (t.sx * dx + t.ky * dy) / k2;
+                    let by = (t.kx * dx + t.sy * dy) / k2;
+                    if bx < 0.0 || by < 0.0 || bx >= level.width as f32 || by >= level.height as f32 {
+                        continue;
+                    }
+                    let a = level.alpha[by as usize * level.width as usize + bx as usize] as u32;
+                    let m = mask.map_or(255, |m| m[y * w + x] as u32);
+                    if a * m > 255 * 255 / 2 {
+                        ids[y * w + x] = index;
+                    }
+                }
+            }
+        }
+    }
+    ids
+}
+
 /// Writes `alpha` tinted with `colour` into `out` (same size) as premultiplied RGBA.
 fn tint(alpha: &AlphaImage, colour: [u8; 3], out: &mut Pixmap) {
     let times = |c: u8, a: u8| ((c as u32 * a as u32 + 127) / 255) as u8;

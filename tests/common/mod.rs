@@ -25,6 +25,31 @@ pub fn mesh(name: &str) -> Option<PathBuf> {
     shared_dir().map(|d| d.join("meshes").join(name))
 }
 
+/// Renders `scene`'s own frame on `threads` threads and hands the frame and its 8-bit PNG to `take`.
+pub fn render_scene<R>(
+    scene: &impasto::Scene,
+    threads: usize,
+    take: impl FnOnce(&impasto::Frame, Vec<u8>) -> R + Send,
+) -> R
+where
+    R: Send,
+{
+    let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+    pool.install(|| {
+        let model = impasto::prepare(scene, &|_| {}).unwrap();
+        let spec = model.frame_spec();
+        let mut buffers = impasto::FrameBuffers::default();
+        let frame = impasto::render_frame(&model, &spec, &mut buffers);
+        let png = impasto::output::encode_png(
+            frame.image,
+            spec.camera.width,
+            spec.camera.height,
+            impasto::output::BitDepth::Eight,
+        );
+        take(&frame, png)
+    })
+}
+
 /// A fresh scratch folder under the target directory.
 pub fn scratch(name: &str) -> PathBuf {
     let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join(name);
