@@ -188,6 +188,10 @@ pub struct PaintLayer {
     pub pattern: Option<Arc<PatternTexture>>,
 }
 
+/// The largest side of a uv layer's pattern: its lookup pyramid (five f32 a texel, a third more
+/// for the levels, and the stroke indices) takes 450 MB at 4096², 1.8 GB at 8192².
+const MAX_UV_PATTERN_SIDE: u32 = 4096;
+
 /// Layer `i`'s pattern (`spec.pattern`, a layers file), stamped with its displacement and stroke
 /// indices, after checking that every part it covers (`parts`, empty for all) has UVs to look it
 /// up with: a part whose triangles span no UV area (a mesh without UVs gets zero UVs) is refused.
@@ -226,6 +230,15 @@ fn uv_pattern(scene: &Scene, surface: &Surface, i: usize, spec: &LayerSpec, part
         other => other,
     })?;
     let (pattern_spec, relief) = uvmaps::layers::check(&input)?;
+    if pattern_spec.width.max(pattern_spec.height) > MAX_UV_PATTERN_SIDE {
+        return Err(scene.error(
+            &at("pattern"),
+            format!(
+                "the pattern is {} × {}: a uv layer's pattern may be at most {MAX_UV_PATTERN_SIDE} pixels a side (its lookup pyramid takes 27 bytes a pixel)",
+                pattern_spec.width, pattern_spec.height
+            ),
+        ));
+    }
     let strokes: u64 = pattern_spec.layers.iter().map(|l| l.amount as u64).sum();
     if strokes >= 1 << ID_RANK_BITS {
         return Err(scene.error(

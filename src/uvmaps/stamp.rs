@@ -341,6 +341,50 @@ mod tests {
     }
 
     #[test]
+    fn stroke_indices_mark_where_each_stroke_lays_over_half_its_paint_the_last_on_top() {
+        let layer = |amount: u32| PatternLayer {
+            name: "solid".into(),
+            colour: ColourMap::Flat([200, 100, 50]),
+            flow: FlowMap::Uniform(Vec2::X),
+            brushes: vec![StampBrush::new(&Brush::from_opacity("t", 8, 24, vec![1.0; 192]))],
+            mask: None,
+            amount,
+            stroke_size: 0.2,
+            stroke_size_variation: 0.2,
+        };
+        let spec = PatternSpec {
+            width: 128,
+            height: 128,
+            seed: 9,
+            layers: vec![layer(3), layer(2)],
+        };
+        let ids = stroke_indices(&spec);
+        let pattern = generate(&spec);
+        // Wherever a stroke covers more than half, the pattern is mostly opaque, and back.
+        let alpha: Vec<u8> = pattern.premultiplied().chunks_exact(4).map(|p| p[3]).collect();
+        let disagree = ids
+            .iter()
+            .zip(&alpha)
+            .filter(|&(&id, &a)| (id != 0) != (a > 127))
+            .count();
+        let covered = ids.iter().filter(|&&id| id != 0).count();
+        assert!(covered > 500, "{covered} pixels covered");
+        // Pixels on a stroke's edge may fall either side of one half between the two filters.
+        assert!(disagree * 10 < covered, "{disagree} of {covered} disagree");
+        // Strokes are numbered 1..=5 across both layers; the second layer's lie on top.
+        let mut seen: Vec<u32> = ids.iter().copied().filter(|&i| i != 0).collect();
+        seen.sort_unstable();
+        seen.dedup();
+        assert!(
+            seen.iter().all(|&i| (1..=5).contains(&i)) && seen.contains(&5),
+            "{seen:?}"
+        );
+        let last = plan(&spec, 1)[1];
+        let at = |p: Vec2| ids[p.y as usize * 128 + p.x as usize];
+        assert_eq!(at(last.centre), 5, "the last stroke is on top at its centre");
+    }
+
+    #[test]
     fn the_transform_centres_turns_and_scales() {
         let level = AlphaImage {
             width: 10,
