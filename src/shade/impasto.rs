@@ -413,6 +413,8 @@ mod tests {
             normal: vec![Vec3::ZERO; n],
             part: vec![0; n],
             albedo: vec![Vec3::ZERO; n],
+            triangle: vec![u32::MAX; n],
+            bary: vec![glam::Vec2::ZERO; n],
             fringe: Vec::new(),
         };
         let camera = Camera {
