@@ -8,7 +8,7 @@ use clap::builder::PossibleValuesParser;
 use clap::{Parser, Subcommand};
 use impasto::output::{self, BitDepth};
 use impasto::scene::{Input, Overrides};
-use impasto::vocab::{Aov, Axis, FlowMode, Palette, Preset, Show, UpAxis};
+use impasto::vocab::{Aov, Axis, BakeColor, FlowMode, Palette, Preset, Show, UpAxis};
 use impasto::{Error, FrameBuffers, FrameSpec, Scene};
 
 /// The words of a vocabulary, for clap's value checking and `--help`.
@@ -161,6 +161,28 @@ enum Command {
         #[arg(long = "set", value_name = "KEY=VALUE")]
         sets: Vec<String>,
     },
+    /// Bake the surface painting of a mesh with UVs (or a scene's model) into colour, height and normal textures, written as a glTF 2.0.
+    #[command(
+        after_help = "Writes DIR/NAME.gltf, NAME.bin, NAME.color.png (sRGB), NAME.height.png (16-bit paint height) and NAME.normal.png\n(tangent space, +Y up, as glTF reads it); NAME is the input's stem. The strokes are those a render paints (paint layers;\ncontour lines and the backdrop follow one camera and are left out), composited per texel from their 3D geometry.\n\nExamples:\n  impasto bake head.glb -o baked/ --size 2048\n  impasto bake scenes/head.toml -o baked/ --color reference --set seed=3"
+    )]
+    Bake {
+        /// Scene file or mesh (.obj, .gltf, .glb) with UVs.
+        input: PathBuf,
+        /// Output folder (made if missing).
+        #[arg(short, long, value_name = "DIR")]
+        output: PathBuf,
+        /// Side of the square textures, 16..8192 texels.
+        #[arg(long, default_value_t = 2048, allow_negative_numbers = true)]
+        size: u32,
+        /// Texels each UV chart is grown by past its border, 0..256.
+        #[arg(long, default_value_t = impasto::render::bake::DEFAULT_PADDING)]
+        padding: u32,
+        /// The strokes' colour: albedo (the paint under full light, for a viewer that lights the model) or reference (lit as the render lights it).
+        #[arg(long, default_value = "albedo", value_parser = words(BakeColor::ALL, BakeColor::word, &[]))]
+        color: String,
+        #[command(flatten)]
+        model: ModelArgs,
+    },
     /// Make a brushstroke pattern map in UV space (RGBA PNG) from a colour map, a flow map and a brush, or from a TOML file of layers.
     #[command(
         after_help = "Sizes are fractions of the pattern's width; the output size defaults to the first layer's colour map's. A flow map's red is x (right)\nand green y (up), each 0.5 + 0.5 v. --color takes an image or #rrggbb, --flow an image or X,Y. Paths in a layers file are relative to it.\n\nExamples:\n  impasto pattern --color c.png --flow f.png --brush long-2 --amount 4000 --stroke-size 0.05 --stroke-size-variation 0.03 -o p.png\n  impasto pattern --layers scenes/plane-3-layers.toml -o p.png --displacement p.height.png --normal p.normal.png"
@@ -240,7 +262,24 @@ struct FrameArgs {
     /// Image height in pixels, 16..16384 (default: the scene's, 1280).
     #[arg(long, allow_negative_numbers = true)]
     height: Option<u32>,
-    /// Random seed: the same seed gives the same image.
+    /// Bits per channel of a PNG output (an .exr holds 32-bit floats).
+    #[arg(long, default_value = "8", value_parser = ["8", "16"])]
+    depth: String,
+    /// Extra outputs beside OUT.png, comma-separated: depth, height, normal, albedo, stroke-id
+    /// (float/uint OpenEXR: OUT.<name>.exr), base (the smooth lit surface: OUT.base.png), or all.
+    #[arg(long, value_delimiter = ',', value_parser = words(Aov::ALL, Aov::word, &["all"]))]
+    aov: Vec<String>,
+    /// What to draw: the painting, or the flow field as streaks over the smooth surface.
+    #[arg(long, default_value = "paint", value_parser = words(Show::ALL, Show::word, &[]))]
+    show: String,
+    #[command(flatten)]
+    model: ModelArgs,
+}
+
+/// How the model is made and prepared: shared by `render`, `turntable` and `bake`.
+#[derive(clap::Args)]
+struct ModelArgs {
+    /// Random seed: the same seed gives the same result.
     #[arg(long, allow_negative_numbers = true)]
     seed: Option<u64>,
     /// Override a scene key: KEY=VALUE (repeatable).
@@ -254,17 +293,7 @@ struct FrameArgs {
     /// `--set flesh=1887|1889|off` does).
     #[arg(long, value_parser = words(Palette::ALL, Palette::word, &[]))]
     palette: Option<String>,
-    /// Bits per channel of a PNG output (an .exr holds 32-bit floats).
-    #[arg(long, default_value = "8", value_parser = ["8", "16"])]
-    depth: String,
-    /// Extra outputs beside OUT.png, comma-separated: depth, height, normal, albedo, stroke-id
-    /// (float/uint OpenEXR: OUT.<name>.exr), base (the smooth lit surface: OUT.base.png), or all.
-    #[arg(long, value_delimiter = ',', value_parser = words(Aov::ALL, Aov::word, &["all"]))]
-    aov: Vec<String>,
-    /// What to draw: the painting, or the flow field as streaks over the smooth surface.
-    #[arg(long, default_value = "paint", value_parser = words(Show::ALL, Show::word, &[]))]
-    show: String,
-    /// Worker threads, up to 256 or the core count (default or 0: all cores). The image does not depend on it.
+    /// Worker threads, up to 256 or the core count (default or 0: all cores). The output does not depend on it.
     #[arg(long, allow_negative_numbers = true)]
     threads: Option<usize>,
     /// Refuse scenes that would seed more particles than this, in all layers together.
@@ -273,6 +302,53 @@ struct FrameArgs {
     /// No progress display and no summary.
     #[arg(short, long)]
     quiet: bool,
+}
+
+/// The model's options, checked: the scene with the command line's overrides, its budget and
+/// the worker threads.
+struct ModelJob {
+    scene: Scene,
+    budget: impasto::budget::Budget,
+    pool: rayon::ThreadPool,
+    quiet: bool,
+}
+
+impl ModelArgs {
+    /// Loads the scene or mesh with these overrides, `flags` (scene keys set by a command's own
+    /// flags: the `KEY=VALUE` and the flag) and the image size, and checks the rest.
+    fn job(
+        self,
+        input: &Path,
+        mut flags: Vec<(String, String)>,
+        size: (Option<u32>, Option<u32>),
+    ) -> Result<ModelJob, Error> {
+        let threads = thread_count(self.threads)?;
+        if let Some(p) = &self.palette {
+            flags.push((format!("palette={p}"), format!("--palette {p}")));
+        }
+        let overrides = Overrides {
+            sets: self.sets,
+            flags,
+            width: size.0,
+            height: size.1,
+            seed: self.seed,
+            up: self.up.as_deref().and_then(UpAxis::from_word),
+        };
+        let scene = match Input::of(input)? {
+            Input::Mesh => Scene::for_mesh(input, &overrides)?,
+            Input::Scene => Scene::load_with(input, &overrides)?,
+        };
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .map_err(|e| Error::Usage(format!("--threads: {e}")))?;
+        Ok(ModelJob {
+            scene,
+            budget: impasto::budget::Budget::new(self.max_particles),
+            pool,
+            quiet: self.quiet,
+        })
+    }
 }
 
 /// A frame's options, checked: the scene with the command line's overrides, and how to write.
@@ -287,31 +363,12 @@ struct Job {
 }
 
 impl FrameArgs {
-    /// Loads the scene or mesh with these overrides and `flags` (scene keys set by a command's own
-    /// flags: the `KEY=VALUE` and the flag) and checks the rest.
-    fn job(self, input: &Path, mut flags: Vec<(String, String)>) -> Result<Job, Error> {
-        let threads = thread_count(self.threads)?;
-        if let Some(p) = &self.palette {
-            flags.push((format!("palette={p}"), format!("--palette {p}")));
-        }
-        let overrides = Overrides {
-            sets: self.sets,
-            flags,
-            width: self.width,
-            height: self.height,
-            seed: self.seed,
-            up: self.up.as_deref().and_then(UpAxis::from_word),
-        };
-        let scene = match Input::of(input)? {
-            Input::Mesh => Scene::for_mesh(input, &overrides)?,
-            Input::Scene => Scene::load_with(input, &overrides)?,
-        };
-        let pool = rayon::ThreadPoolBuilder::new()
-            .num_threads(threads)
-            .build()
-            .map_err(|e| Error::Usage(format!("--threads: {e}")))?;
+    /// Loads the scene or mesh with these overrides and `flags` (as [`ModelArgs::job`]) and checks
+    /// the rest.
+    fn job(self, input: &Path, flags: Vec<(String, String)>) -> Result<Job, Error> {
+        let model = self.model.job(input, flags, (self.width, self.height))?;
         Ok(Job {
-            scene,
+            scene: model.scene,
             depth: if self.depth == "16" {
                 BitDepth::Sixteen
             } else {
@@ -319,9 +376,9 @@ impl FrameArgs {
             },
             aovs: wanted_aovs(&self.aov),
             show: Show::from_word(&self.show).unwrap_or(Show::Paint),
-            budget: impasto::budget::Budget::new(self.max_particles),
-            pool,
-            quiet: self.quiet,
+            budget: model.budget,
+            pool: model.pool,
+            quiet: model.quiet,
         })
     }
 }
@@ -378,6 +435,33 @@ fn run(cli: Cli) -> Result<(), Error> {
                 println!("{}", p.display());
             }
             Ok(())
+        }
+        Command::Bake {
+            input,
+            output,
+            size,
+            padding,
+            color,
+            model,
+        } => {
+            if !impasto::render::bake::SIZES.contains(&size) {
+                let sizes = impasto::render::bake::SIZES;
+                return Err(Error::Usage(format!(
+                    "--size {size}: expected {} to {} texels a side",
+                    sizes.start(),
+                    sizes.end()
+                )));
+            }
+            if padding > 256 {
+                return Err(Error::Usage(format!("--padding {padding}: expected 0 to 256 texels")));
+            }
+            let spec = impasto::render::bake::BakeSpec {
+                size,
+                padding,
+                color: BakeColor::from_word(&color).expect("clap checked the word"),
+            };
+            let job = model.job(&input, Vec::new(), (None, None))?;
+            job.pool.install(|| bake(&job, &input, &output, &spec))
         }
         Command::Flowmap {
             input,
@@ -689,6 +773,58 @@ fn flow_field(
     } else {
         inspect::scene_flow(&Scene::load(input, sets)?, curvature)
     }
+}
+
+/// `impasto bake`: the model prepared, its paint layers composited in its texture space, written
+/// as a glTF with its textures into `dir`.
+fn bake(job: &ModelJob, input: &Path, dir: &Path, spec: &impasto::render::bake::BakeSpec) -> Result<(), Error> {
+    let quiet = job.quiet;
+    use impasto::render::bake;
+    if dir.exists() && !dir.is_dir() {
+        return Err(Error::Usage(format!(
+            "-o {}: is not a folder; bake writes NAME.gltf, NAME.bin and three PNGs into a folder",
+            dir.display()
+        )));
+    }
+    let start = Instant::now();
+    let spinner = progress_bar(quiet, None);
+    spinner.enable_steady_tick(std::time::Duration::from_millis(120));
+    let progress = |stage: &str| spinner.set_message(stage.to_string());
+    let model = impasto::prepare_within(&job.scene, &job.budget, &progress)?;
+    bake::check_uvs(&model.surface, input)?;
+    spinner.finish_and_clear();
+    let bar = if quiet {
+        indicatif::ProgressBar::hidden()
+    } else {
+        indicatif::ProgressBar::new(spec.size as u64).with_style(
+            indicatif::ProgressStyle::with_template("{bar:30} {pos}/{len} texel rows, {eta} left")
+                .expect("a valid template"),
+        )
+    };
+    let prepared = start.elapsed();
+    let maps = bake::bake(&model, spec, &|rows| bar.set_position(rows as u64));
+    bar.finish_and_clear();
+    let baked = start.elapsed() - prepared;
+    let name = bake::bake_name(input);
+    let files = bake::bake_files(&model, &maps, &name);
+    bake::write_bake(&model, &files, dir, &name, spec.size)?;
+    if !quiet {
+        let painted = maps.stroke_id.iter().filter(|&&i| i != 0).count();
+        let inside = maps.inside.iter().filter(|&&i| i).count();
+        eprintln!(
+            "{}: {}x{} textures, {:.1}% of the charts' {} texels under a stroke, {} triangles, {:.1}s (prepare {:.2}s, bake {:.2}s)",
+            dir.join(format!("{name}.gltf")).display(),
+            spec.size,
+            spec.size,
+            100.0 * painted as f64 / inside.max(1) as f64,
+            inside,
+            model.surface.triangles.len(),
+            start.elapsed().as_secs_f32(),
+            prepared.as_secs_f32(),
+            baked.as_secs_f32(),
+        );
+    }
+    Ok(())
 }
 
 /// `impasto flowmap`: the flow field baked into the model's UV charts as a flow map PNG.

@@ -234,6 +234,18 @@ vocabulary! {
 }
 
 vocabulary! {
+    /// The colour `impasto bake` gives each stroke.
+    BakeColor, "bake colour" {
+        /// The paint under full light: its unlit colour in the mix's lights, jittered and graded,
+        /// for a viewer that lights the model itself.
+        Albedo = "albedo",
+        /// The paint as the render lays it: lit by the scene's lights about its camera, shadows
+        /// and accents included.
+        Reference = "reference",
+    }
+}
+
+vocabulary! {
     /// What a frame draws.
     Show, "show" {
         /// The painting.

@@ -2,6 +2,7 @@
 //! JSON, each through one writer that never leaves a partial file and never replaces what it must not
 //! (a device, a FIFO, a read-only file, a symlink); and the numbered file names of a sequence.
 
+pub mod gltf;
 mod pattern;
 
 use std::io::{ErrorKind, Write};

@@ -191,7 +191,7 @@ pub fn render_frame<'a>(model: &Model, spec: &FrameSpec, buffers: &'a mut FrameB
                     min_half_width: 0.0,
                 };
                 // Reference colours cost shadow rays: they are shaded only for the strokes that show.
-                let color = |k: usize| paint_color(model, i, k, &lighting, reach);
+                let color = |k: usize| paint_color(model, i, k, Some((&lighting, reach)));
                 match layer.spec.kind {
                     LayerKind::Paint => {
                         let stroke = |k: usize| model.stroke(i, k);
@@ -274,16 +274,19 @@ pub fn render_frame<'a>(model: &Model, spec: &FrameSpec, buffers: &'a mut FrameB
     }
 }
 
-/// The paint colour of particle `k` of layer `i`: its reference colour (lit, unless the layer paints
-/// the unlit colour), broken in the layer's painter's mix by its lit value, then by its own jitter
-/// and the palette's grade and, in shadow, a complementary accent.
-fn paint_color(model: &Model, i: usize, k: usize, lighting: &Lighting, reach: f32) -> Vec3 {
+/// The paint colour of particle `k` of layer `i`: its reference colour (lit by `light`, the
+/// lighting and the occlusion rays' reach, unless the layer paints the unlit colour), broken in
+/// the layer's painter's mix by its lit value, then by its own jitter and the palette's grade and,
+/// in shadow, a complementary accent. Without `light` it is the paint under full light: the unlit
+/// colour in the mix's lights, jittered and graded, with no accent (accents go in shadow only),
+/// the colour a texture bake gives a viewer that lights the model itself.
+pub(crate) fn paint_color(model: &Model, i: usize, k: usize, light: Option<(&Lighting, f32)>) -> Vec3 {
     let layer = &model.layers[i];
     let p = &layer.particles[k];
     let albedo = layer.albedo[k];
-    let lit = match layer.spec.color {
-        ColorSource::Base => albedo,
-        _ => light::shade(
+    let lit = match (light, &layer.spec.color) {
+        (None, _) | (_, ColorSource::Base) => albedo,
+        (Some((lighting, reach)), _) => light::shade(
             p,
             albedo,
             model.openness(i, k),
@@ -302,6 +305,9 @@ fn paint_color(model: &Model, i: usize, k: usize, lighting: &Lighting, reach: f3
     };
     let mut s = p.stream(model.seed, Purpose::StrokeColor);
     let c = model.grade.apply(color::jitter(mixed, layer.spec.color_jitter, &mut s));
+    if light.is_none() {
+        return c;
+    }
     // How far in shadow: lit luminance against the albedo under full light.
     let shade = 1.0 - (lum(c) / (1.2 * lum(albedo)).max(1e-4)).min(1.0);
     color::accent(c, shade, layer.spec.accents, &mut s)

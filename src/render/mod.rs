@@ -6,8 +6,10 @@
 //! traces the paths of 29.6k of its 65.9k paint particles (those facing the camera within
 //! reach of the frame), under half of what tracing them all in `prepare` would. `check_frame`
 //! refuses, before a frame, a view that would not show the painting or would take too long to
-//! paint.
+//! paint. `bake` composites the paint layers' strokes in the model's texture space instead and
+//! writes them as a glTF.
 
+pub mod bake;
 mod check;
 mod frame;
 pub mod inspect;

@@ -211,7 +211,7 @@ fn tangent_to_uv(p: [Vec3; 3], uv: [Vec2; 3]) -> Option<impl Fn(Vec3) -> Vec2> {
 
 /// Calls `f(x, y, barycentrics)` for every texel whose centre lies in the texel-space triangle
 /// `uv` (edges included), within the `w × h` map.
-fn raster(uv: [Vec2; 3], w: usize, h: usize, mut f: impl FnMut(usize, usize, [f32; 3])) {
+pub(crate) fn raster(uv: [Vec2; 3], w: usize, h: usize, mut f: impl FnMut(usize, usize, [f32; 3])) {
     let min = uv[0].min(uv[1]).min(uv[2]);
     let max = uv[0].max(uv[1]).max(uv[2]);
     let area = (uv[1] - uv[0]).perp_dot(uv[2] - uv[0]);
@@ -235,9 +235,9 @@ fn raster(uv: [Vec2; 3], w: usize, h: usize, mut f: impl FnMut(usize, usize, [f3
 
 /// Grows the covered texels outwards by `rings`: each empty texel next to a filled one (left,
 /// right, above, below, in that order) copies it.
-fn pad(direction: &mut [Option<Vec2>], w: usize, h: usize, rings: u32) {
+pub(crate) fn pad<T: Copy>(texels: &mut [Option<T>], w: usize, h: usize, rings: u32) {
     for _ in 0..rings {
-        let before = direction.to_vec();
+        let before = texels.to_vec();
         for y in 0..h {
             for x in 0..w {
                 let i = y * w + x;
@@ -250,7 +250,7 @@ fn pad(direction: &mut [Option<Vec2>], w: usize, h: usize, rings: u32) {
                     (y > 0).then(|| i - w),
                     (y + 1 < h).then(|| i + w),
                 ];
-                direction[i] = candidates.into_iter().flatten().find_map(|j| before[j]);
+                texels[i] = candidates.into_iter().flatten().find_map(|j| before[j]);
             }
         }
     }

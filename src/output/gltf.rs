@@ -1,0 +1,239 @@
+//! A textured mesh as glTF 2.0 (`NAME.gltf` + `NAME.bin` beside its PNG textures), and the
+//! writer that puts a set of files into a folder all at once or not at all.
+//!
+//! The mesh is written as one primitive with positions, normals, UVs and tangents, and one
+//! material: the base colour texture, and the normal texture in glTF's convention (tangent space,
+//! +X along +u, +Y up the image, that is toward −v, +Z out). glTF asks for tangents with a normal
+//! map or has the viewer derive them (MikkTSpace); they are written here, per vertex, from each
+//! triangle's UV derivatives (Lengyel's method), so the map reads as baked in every viewer.
+
+use std::io::Write;
+use std::path::{Path, PathBuf};
+
+use glam::{Vec3, Vec4};
+use serde_json::json;
+
+use crate::error::{Error, Result};
+use crate::surface::geometry::Surface;
+
+/// The URIs of a material's textures, relative to the `.gltf`.
+pub struct MaterialMaps<'a> {
+    /// The base colour PNG (sRGB).
+    pub base_color: &'a str,
+    /// The tangent-space normal map PNG.
+    pub normal: &'a str,
+}
+
+/// Roughness of the material: glossy oil paint (the impasto pass's GGX at 0.01 is widened there
+/// by each light's size and the relief's turn across a pixel, which a glTF viewer does not do; at
+/// 0.35 a studio light's highlight spreads over a cheek rather than a pin-point).
+const ROUGHNESS: f32 = 0.35;
+
+/// The glTF JSON and its binary buffer for `surface` (its positions as they are, world units),
+/// named `name`, its buffer at URI `bin` and its textures at `maps`. The surface has UVs.
+pub fn encode_gltf(surface: &Surface, name: &str, bin: &str, maps: &MaterialMaps) -> (String, Vec<u8>) {
+    debug_assert_eq!(surface.uvs.len(), surface.positions.len());
+    let n = surface.positions.len();
+    let tangents = vertex_tangents(surface);
+    let floats = |v: &mut dyn Iterator<Item = f32>| v.flat_map(f32::to_le_bytes).collect::<Vec<u8>>();
+    const ARRAY: u32 = 34962;
+    const ELEMENTS: u32 = 34963;
+    // Positions, normals, UVs, tangents and indices, each its own view (the accessors' order);
+    // all are 4-byte aligned, so the views follow one another.
+    let parts: [(Vec<u8>, u32); 5] = [
+        (floats(&mut surface.positions.iter().flat_map(|p| p.to_array())), ARRAY),
+        (floats(&mut surface.normals.iter().flat_map(|p| p.to_array())), ARRAY),
+        (floats(&mut surface.uvs.iter().flat_map(|p| p.to_array())), ARRAY),
+        (floats(&mut tangents.iter().flat_map(|t| t.to_array())), ARRAY),
+        (
+            surface
+                .triangles
+                .iter()
+                .flatten()
+                .flat_map(|i| i.to_le_bytes())
+                .collect(),
+            ELEMENTS,
+        ),
+    ];
+    let mut buffer: Vec<u8> = Vec::new();
+    let mut views = Vec::new();
+    for (bytes, target) in &parts {
+        views.push(json!({"buffer": 0, "byteOffset": buffer.len(), "byteLength": bytes.len(), "target": target}));
+        buffer.extend_from_slice(bytes);
+    }
+    let (lo, hi) = surface.bounds();
+    const FLOAT: u32 = 5126;
+    const UINT: u32 = 5125;
+    let accessors = json!([
+        {"bufferView": 0, "componentType": FLOAT, "count": n, "type": "VEC3",
+         "min": lo.to_array(), "max": hi.to_array()},
+        {"bufferView": 1, "componentType": FLOAT, "count": n, "type": "VEC3"},
+        {"bufferView": 2, "componentType": FLOAT, "count": n, "type": "VEC2"},
+        {"bufferView": 3, "componentType": FLOAT, "count": n, "type": "VEC4"},
+        {"bufferView": 4, "componentType": UINT, "count": surface.triangles.len() * 3, "type": "SCALAR"},
+    ]);
+    // Linear magnification, trilinear minification, clamped at the edges (the charts are padded).
+    let (linear, trilinear, clamp) = (9729, 9987, 33071);
+    let doc = json!({
+        "asset": {"version": "2.0", "generator": concat!("impasto ", env!("CARGO_PKG_VERSION"))},
+        "scene": 0,
+        "scenes": [{"nodes": [0]}],
+        "nodes": [{"mesh": 0, "name": name}],
+        "meshes": [{"name": name, "primitives": [{
+            "attributes": {"POSITION": 0, "NORMAL": 1, "TEXCOORD_0": 2, "TANGENT": 3},
+            "indices": 4, "material": 0, "mode": 4
+        }]}],
+        "materials": [{
+            "name": format!("{name} paint"),
+            "pbrMetallicRoughness": {
+                "baseColorTexture": {"index": 0},
+                "metallicFactor": 0.0,
+                "roughnessFactor": ROUGHNESS
+            },
+            "normalTexture": {"index": 1}
+        }],
+        "textures": [{"source": 0, "sampler": 0}, {"source": 1, "sampler": 0}],
+        "images": [{"uri": maps.base_color}, {"uri": maps.normal}],
+        "samplers": [{"magFilter": linear, "minFilter": trilinear, "wrapS": clamp, "wrapT": clamp}],
+        "buffers": [{"uri": bin, "byteLength": buffer.len()}],
+        "bufferViews": views,
+        "accessors": accessors,
+    });
+    let text = serde_json::to_string_pretty(&doc).expect("a JSON value serialises");
+    (text, buffer)
+}
+
+/// Unit tangents per vertex along +u, with w the sign that makes `cross(normal, tangent) · w`
+/// point up the texture image (toward −v), as glTF's normal maps read them. Each vertex sums its
+/// triangles' dP/du and dP/d(−v), then the tangent is made perpendicular to its normal; a vertex
+/// whose triangles have no UV area takes any tangent perpendicular to its normal.
+pub fn vertex_tangents(surface: &Surface) -> Vec<Vec4> {
+    let n = surface.positions.len();
+    let (mut along_u, mut up) = (vec![Vec3::ZERO; n], vec![Vec3::ZERO; n]);
+    for (t, tri) in surface.triangles.iter().enumerate() {
+        let [a, b, c] = surface.corners(t);
+        let [ta, tb, tc] = tri.map(|i| surface.uvs[i as usize]);
+        let (e1, e2, d1, d2) = (b - a, c - a, tb - ta, tc - ta);
+        let det = d1.perp_dot(d2);
+        if det.abs() < 1e-20 {
+            continue;
+        }
+        let du = (e1 * d2.y - e2 * d1.y) / det;
+        let dv = (e2 * d1.x - e1 * d2.x) / det;
+        for &i in tri {
+            along_u[i as usize] += du;
+            up[i as usize] -= dv;
+        }
+    }
+    (0..n)
+        .map(|i| {
+            let normal = surface.normals[i];
+            let t = along_u[i] - normal * normal.dot(along_u[i]);
+            let t = t.try_normalize().unwrap_or_else(|| normal.any_orthonormal_vector());
+            let w = if normal.cross(t).dot(up[i]) < 0.0 { -1.0 } else { 1.0 };
+            t.extend(w)
+        })
+        .collect()
+}
+
+/// Writes `files` (name, bytes) into `dir` all together: each into a fresh hidden folder inside
+/// `dir` first (made, with `dir` itself when missing), synced, then `check` is run on that folder,
+/// and only then is each renamed into `dir`, replacing a file of that name. A failure before the
+/// renames leaves `dir` as it was (a folder made for the files is removed again).
+pub fn write_folder(dir: &Path, files: &[(String, Vec<u8>)], check: impl FnOnce(&Path) -> Result<()>) -> Result<()> {
+    let made = !dir.exists();
+    if made {
+        std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, e))?;
+    } else if !dir.is_dir() {
+        return Err(Error::io(dir, std::io::Error::other("is not a folder")));
+    }
+    let staging = dir.join(format!(".impasto.{}.bake.tmp", std::process::id()));
+    let undo = |e: Error| {
+        let _ = std::fs::remove_dir_all(&staging);
+        if made {
+            let _ = std::fs::remove_dir(dir);
+        }
+        e
+    };
+    let _ = std::fs::remove_dir_all(&staging);
+    std::fs::create_dir(&staging).map_err(|e| undo(Error::io(dir, e)))?;
+    for (name, bytes) in files {
+        let path = staging.join(name);
+        let written = std::fs::File::create(&path)
+            .and_then(|mut f| f.write_all(bytes).and_then(|()| f.sync_all()))
+            .map_err(|e| Error::io(&dir.join(name), e));
+        written.map_err(undo)?;
+    }
+    check(&staging).map_err(undo)?;
+    let renamed: std::io::Result<Vec<PathBuf>> = files
+        .iter()
+        .map(|(name, _)| {
+            let to = dir.join(name);
+            std::fs::rename(staging.join(name), &to).map(|()| to)
+        })
+        .collect();
+    let _ = std::fs::remove_dir_all(&staging);
+    renamed.map(|_| ()).map_err(|e| Error::io(dir, e))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::surface::geometry::{MeshData, Part, Vertices};
+    use glam::{Mat4, Vec2};
+
+    /// A unit square in the xy plane facing +z, u along +x and v down the image along −y.
+    fn square() -> Surface {
+        let p = [Vec3::ZERO, Vec3::X, Vec3::new(1.0, 1.0, 0.0), Vec3::Y];
+        let uv = [
+            Vec2::new(0.0, 1.0),
+            Vec2::new(1.0, 1.0),
+            Vec2::new(1.0, 0.0),
+            Vec2::ZERO,
+        ];
+        let mut m = MeshData::new(vec![Part {
+            name: "square".into(),
+            base_color: Vec3::ONE,
+            texture: None,
+        }]);
+        let vertices = Vertices {
+            uvs: Some(&uv),
+            ..Vertices::new(&p)
+        };
+        m.append(0, vertices, [[0, 1, 2], [0, 2, 3]]);
+        Surface::assemble(vec![("square".into(), Mat4::IDENTITY, m)])
+    }
+
+    #[test]
+    fn tangents_run_along_u_and_the_bitangent_up_the_image() {
+        let s = square();
+        for (t, n) in vertex_tangents(&s).iter().zip(&s.normals) {
+            assert!((t.truncate() - Vec3::X).length() < 1e-5, "{t}");
+            // Up the image is toward v = 0, which is +y here.
+            let bitangent = n.cross(t.truncate()) * t.w;
+            assert!((bitangent - Vec3::Y).length() < 1e-5, "{bitangent}");
+        }
+        // Mirrored in u: the tangent turns round and w flips so the bitangent stays up.
+        let mut mirrored = square();
+        mirrored.uvs.iter_mut().for_each(|uv| uv.x = 1.0 - uv.x);
+        for (t, n) in vertex_tangents(&mirrored).iter().zip(&mirrored.normals) {
+            assert!((t.truncate() + Vec3::X).length() < 1e-5, "{t}");
+            assert!((n.cross(t.truncate()) * t.w - Vec3::Y).length() < 1e-5);
+        }
+    }
+
+    #[test]
+    fn the_json_names_its_buffer_with_the_right_length() {
+        let s = square();
+        let maps = MaterialMaps {
+            base_color: "sq.color.png",
+            normal: "sq.normal.png",
+        };
+        let (text, bin) = encode_gltf(&s, "sq", "sq.bin", &maps);
+        let doc: serde_json::Value = serde_json::from_str(&text).unwrap();
+        assert_eq!(doc["buffers"][0]["byteLength"], bin.len());
+        // 4 vertices × (12 + 12 + 8 + 16) bytes and 6 indices × 4.
+        assert_eq!(bin.len(), 4 * 48 + 24);
+        assert_eq!(doc["images"][1]["uri"], "sq.normal.png");
+    }
+}
