@@ -18,8 +18,7 @@
 //!
 //! Strokes are found per texel through a uniform 3D grid of cells about 1.5 stroke widths across,
 //! each cell listing the strokes whose bounds reach it in painting order; texel rows are painted
-//! in parallel and each texel alone, so the maps do not depend on the thread count. On
-//! LeePerrySmith at 2048², 68k strokes: the benches/bake.rs figure is in the README.
+//! in parallel and each texel alone, so the maps do not depend on the thread count.
 
 use std::collections::HashMap;
 
@@ -249,6 +248,8 @@ struct Sweep {
     /// Bounds of everything the stroke can paint.
     lo: Vec3,
     hi: Vec3,
+    /// How far from its centre line it can paint: its half width, and a little for rounding.
+    reach: f32,
     /// The brush level its size in texels asks for.
     brush: Brush,
     dry_floor: f32,
@@ -269,7 +270,7 @@ impl Sweep {
             .fold((Vec3::splat(f32::MAX), Vec3::splat(f32::MIN)), |(lo, hi), p| {
                 (lo.min(*p), hi.max(*p))
             });
-        let reach = Vec3::splat(s.half_width * 1.01);
+        let reach = s.half_width * 1.01;
         // The finest level whose texels are at least the size of the map's along the axis that
         // is minified less (`BrushLevels::for_stroke`).
         let base = &levels[0];
@@ -288,8 +289,9 @@ impl Sweep {
             start,
             segments: n - 1,
             length,
-            lo: lo - reach,
-            hi: hi + reach,
+            lo: lo - Vec3::splat(reach),
+            hi: hi + Vec3::splat(reach),
+            reach,
             brush: levels[k.min(levels.len() - 1)].clone(),
             dry_floor,
             dry_gain: 1.0 / (1.0 - dry_floor),
@@ -353,36 +355,47 @@ impl Sweep {
     }
 }
 
-/// A uniform grid over the strokes' bounds: each cell lists, in painting order, the strokes whose
-/// bounds reach it.
+/// A uniform grid over the strokes: each cell lists, in painting order, the strokes with a
+/// segment whose bounds (grown by the half width) reach it.
 struct Grid {
     cell: f32,
     cells: HashMap<IVec3, Vec<u32>>,
 }
 
 impl Grid {
-    /// Cells 1.5 times the median stroke width: a texel then meets about as many strokes' bounds
-    /// as the paint's own overlap, and a stroke spans a few cells each way.
+    /// Cells 1.5 times the median stroke width, each stroke entered along its segments rather
+    /// than its whole bounds, whose corners hold texels far from a long curved stroke's path. On
+    /// LeePerrySmith at 1024² the 0.96M texels meet 10.3M candidates, 5.7M of them inside their
+    /// stroke's bounds.
     fn new(sweeps: &[Sweep]) -> Grid {
-        let mut widths: Vec<f32> = sweeps
-            .iter()
-            .map(|s| (s.hi - s.lo).min_element())
-            .filter(|w| w.is_finite() && *w > 0.0)
-            .collect();
+        let mut widths: Vec<f32> = sweeps.iter().map(|s| 2.0 * s.reach).filter(|w| *w > 0.0).collect();
         widths.sort_by(f32::total_cmp);
         let cell = widths.get(widths.len() / 2).map_or(1.0, |w| 1.5 * w);
         let mut cells: HashMap<IVec3, Vec<u32>> = HashMap::new();
+        let mut keys = Vec::new();
         for (k, s) in sweeps.iter().enumerate() {
             if s.length <= 0.0 {
                 continue;
             }
-            let (lo, hi) = (Self::key(cell, s.lo), Self::key(cell, s.hi));
-            for z in lo.z..=hi.z {
-                for y in lo.y..=hi.y {
-                    for x in lo.x..=hi.x {
-                        cells.entry(IVec3::new(x, y, z)).or_default().push(k as u32);
+            keys.clear();
+            for seg in 0..s.segments {
+                let (a, b) = (s.points[seg], s.points[seg + 1]);
+                let (lo, hi) = (
+                    Self::key(cell, a.min(b) - Vec3::splat(s.reach)),
+                    Self::key(cell, a.max(b) + Vec3::splat(s.reach)),
+                );
+                for z in lo.z..=hi.z {
+                    for y in lo.y..=hi.y {
+                        for x in lo.x..=hi.x {
+                            keys.push(IVec3::new(x, y, z));
+                        }
                     }
                 }
+            }
+            keys.sort_unstable_by_key(|k| (k.x, k.y, k.z));
+            keys.dedup();
+            for key in &keys {
+                cells.entry(*key).or_default().push(k as u32);
             }
         }
         Grid { cell, cells }

@@ -1,0 +1,444 @@
+//! `impasto bake`: the surface painting composited in texture space and written as glTF 2.0. The
+//! glTF loads back in our own loader with its textures at the size asked and renders; every UV
+//! chart (found from the mesh's UV connectivity) gets paint; a stroke crossing a UV seam paints
+//! both sides; bad input is one error line and leaves no file.
+
+mod common;
+
+use std::collections::HashMap;
+use std::path::Path;
+use std::process::{Command, Output};
+
+use glam::{Mat4, Vec2, Vec3};
+use impasto::paint::brush::Brush;
+use impasto::paint::stroke::{MAX_POINTS, Path as StrokePath};
+use impasto::surface::geometry::{MeshData, Part, Surface, Vertices};
+use impasto::surface::load::load_gltf;
+use impasto::uvmaps::texels::{self, TexelStroke, TexelSurface};
+
+/// A cube of side 1 as OBJ, each face its own UV chart in a 3 × 2 atlas (a gap between the
+/// squares), so every edge of the cube is a UV seam.
+fn cube_obj(path: &Path) {
+    let mut obj = String::new();
+    let faces: [(Vec3, Vec3, Vec3); 6] = [
+        (Vec3::X, Vec3::NEG_Z, Vec3::Y),
+        (Vec3::NEG_X, Vec3::Z, Vec3::Y),
+        (Vec3::Y, Vec3::X, Vec3::NEG_Z),
+        (Vec3::NEG_Y, Vec3::X, Vec3::Z),
+        (Vec3::Z, Vec3::X, Vec3::Y),
+        (Vec3::NEG_Z, Vec3::NEG_X, Vec3::Y),
+    ];
+    for (f, (n, right, up)) in faces.iter().enumerate() {
+        let centre = *n * 0.5;
+        let (cu, cv) = ((f % 3) as f32 / 3.0, (f / 3) as f32 / 2.0);
+        for (a, b) in [(-1.0, -1.0), (1.0, -1.0), (1.0, 1.0), (-1.0, 1.0)] {
+            let p = centre + *right * (0.5 * a) + *up * (0.5 * b);
+            obj += &format!("v {} {} {}\n", p.x, p.y, p.z);
+            // 0.02 of a margin round each square; v runs down the image, so "up" is −v.
+            let u = cu + 0.02 + (0.5 + 0.5 * a) * (1.0 / 3.0 - 0.04);
+            let v = cv + 0.02 + (0.5 - 0.5 * b) * (0.5 - 0.04);
+            // OBJ's v runs up: the loader flips it to glTF's.
+            obj += &format!("vt {u} {}\n", 1.0 - v);
+        }
+        let k = 4 * f + 1;
+        obj += &format!("f {}/{} {}/{} {}/{}\n", k, k, k + 1, k + 1, k + 2, k + 2);
+        obj += &format!("f {}/{} {}/{} {}/{}\n", k, k, k + 2, k + 2, k + 3, k + 3);
+    }
+    std::fs::write(path, obj).unwrap();
+}
+
+fn impasto(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_impasto")).args(args).output().unwrap()
+}
+
+fn bake(input: &Path, out: &Path, extra: &[&str]) -> Output {
+    let mut args = vec!["bake", input.to_str().unwrap(), "-o", out.to_str().unwrap(), "-q"];
+    args.extend_from_slice(extra);
+    impasto(&args)
+}
+
+fn ok(out: &Output) {
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+}
+
+/// The 16-bit height map of a bake, 0..65535 per texel.
+fn heights(path: &Path) -> (u32, Vec<u16>) {
+    let img = image::open(path).unwrap();
+    assert_eq!(img.color(), image::ColorType::L16, "{}", path.display());
+    let img = img.to_luma16();
+    (img.width(), img.into_raw())
+}
+
+/// Charts of a surface: triangles joined across edges whose two ends share position and UV
+/// (vertices split only for their normals stay joined), by union-find.
+fn charts(s: &Surface) -> Vec<usize> {
+    let mut weld: HashMap<[u32; 5], usize> = HashMap::new();
+    let ids: Vec<usize> = s
+        .positions
+        .iter()
+        .zip(&s.uvs)
+        .map(|(p, uv)| {
+            let key = [p.x, p.y, p.z, uv.x, uv.y].map(f32::to_bits);
+            let next = weld.len();
+            *weld.entry(key).or_insert(next)
+        })
+        .collect();
+    let mut parent: Vec<usize> = (0..s.triangles.len()).collect();
+    fn root(parent: &mut [usize], mut i: usize) -> usize {
+        while parent[i] != i {
+            parent[i] = parent[parent[i]];
+            i = parent[i];
+        }
+        i
+    }
+    let mut edge_owner: HashMap<(usize, usize), usize> = HashMap::new();
+    for (t, tri) in s.triangles.iter().enumerate() {
+        for k in 0..3 {
+            let (a, b) = (ids[tri[k] as usize], ids[tri[(k + 1) % 3] as usize]);
+            let key = (a.min(b), a.max(b));
+            match edge_owner.get(&key) {
+                Some(&other) => {
+                    let (ra, rb) = (root(&mut parent, t), root(&mut parent, other));
+                    parent[ra.max(rb)] = ra.min(rb);
+                }
+                None => {
+                    edge_owner.insert(key, t);
+                }
+            }
+        }
+    }
+    (0..s.triangles.len()).map(|t| root(&mut parent, t)).collect()
+}
+
+/// Per chart (by its root triangle): the texels whose centres lie inside its triangles' UVs, and
+/// how many of those carry paint (height above 0) in the `size`² map `height`.
+fn paint_per_chart(s: &Surface, size: u32, height: &[u16]) -> HashMap<usize, (usize, usize)> {
+    let chart = charts(s);
+    let mut seen = vec![false; (size * size) as usize];
+    let mut out: HashMap<usize, (usize, usize)> = HashMap::new();
+    for (t, tri) in s.triangles.iter().enumerate() {
+        let uv = tri.map(|i| s.uvs[i as usize] * size as f32);
+        let area = (uv[1] - uv[0]).perp_dot(uv[2] - uv[0]);
+        if area.abs() < 1e-9 {
+            continue;
+        }
+        let lo = uv[0].min(uv[1]).min(uv[2]).max(Vec2::ZERO);
+        let hi = uv[0].max(uv[1]).max(uv[2]).min(Vec2::splat(size as f32 - 1.0));
+        for y in lo.y as u32..=hi.y as u32 {
+            for x in lo.x as u32..=hi.x as u32 {
+                let c = Vec2::new(x as f32 + 0.5, y as f32 + 0.5);
+                let w0 = (uv[1] - c).perp_dot(uv[2] - c) / area;
+                let w1 = (uv[2] - c).perp_dot(uv[0] - c) / area;
+                let i = (y * size + x) as usize;
+                if w0 >= 0.0 && w1 >= 0.0 && w0 + w1 <= 1.0 && !seen[i] {
+                    seen[i] = true;
+                    let entry = out.entry(chart[t]).or_default();
+                    entry.0 += 1;
+                    entry.1 += (height[i] > 0) as usize;
+                }
+            }
+        }
+    }
+    out
+}
+
+/// Loads a bake back with the project's loader: its surface and the base colour texture's size.
+fn load_back(gltf: &Path) -> (Surface, (u32, u32)) {
+    let meshes = load_gltf(gltf).unwrap();
+    let texture = meshes[0].2.parts[0]
+        .texture
+        .clone()
+        .expect("the base colour texture loads");
+    (Surface::assemble(meshes), (texture.width, texture.height))
+}
+
+#[test]
+fn a_cube_bakes_to_a_gltf_that_loads_back_with_its_textures_and_renders() {
+    let dir = common::scratch("bake-cube");
+    let cube = dir.join("cube.obj");
+    cube_obj(&cube);
+    let out = dir.join("baked");
+    ok(&bake(&cube, &out, &["--size", "256"]));
+    let mut names: Vec<String> = std::fs::read_dir(&out)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    names.sort();
+    assert_eq!(
+        names,
+        [
+            "cube.bin",
+            "cube.color.png",
+            "cube.gltf",
+            "cube.height.png",
+            "cube.normal.png"
+        ]
+    );
+    let (surface, texture) = load_back(&out.join("cube.gltf"));
+    assert_eq!(texture, (256, 256));
+    assert_eq!(surface.triangles.len(), 12);
+    for (file, color) in [
+        ("cube.color.png", image::ColorType::Rgb8),
+        ("cube.normal.png", image::ColorType::Rgb8),
+        ("cube.height.png", image::ColorType::L16),
+    ] {
+        let img = image::open(out.join(file)).unwrap();
+        assert_eq!((img.width(), img.height(), img.color()), (256, 256, color), "{file}");
+    }
+    // Every face is its own chart, and each got paint over most of it.
+    let (_, height) = heights(&out.join("cube.height.png"));
+    let per_chart = paint_per_chart(&surface, 256, &height);
+    assert_eq!(per_chart.len(), 6);
+    for (chart, (inside, painted)) in &per_chart {
+        assert!(
+            *painted as f32 > 0.5 * *inside as f32,
+            "chart {chart}: {painted} of {inside} texels painted"
+        );
+    }
+    // The glTF renders.
+    let render = dir.join("cube.png");
+    ok(&impasto(&[
+        "render",
+        out.join("cube.gltf").to_str().unwrap(),
+        "-o",
+        render.to_str().unwrap(),
+        "--width",
+        "64",
+        "--height",
+        "64",
+        "-q",
+    ]));
+    assert!(render.exists());
+}
+
+#[test]
+fn a_bake_is_the_same_bytes_on_one_thread_and_on_two() {
+    let dir = common::scratch("bake-threads");
+    let cube = dir.join("cube.obj");
+    cube_obj(&cube);
+    let (one, two) = (dir.join("one"), dir.join("two"));
+    ok(&bake(&cube, &one, &["--size", "128", "--threads", "1"]));
+    ok(&bake(&cube, &two, &["--size", "128", "--threads", "2", "--seed", "0"]));
+    for file in [
+        "cube.gltf",
+        "cube.bin",
+        "cube.color.png",
+        "cube.height.png",
+        "cube.normal.png",
+    ] {
+        assert!(
+            std::fs::read(one.join(file)).unwrap() == std::fs::read(two.join(file)).unwrap(),
+            "{file} differs"
+        );
+    }
+    // Another seed lays other strokes.
+    let other = dir.join("other");
+    ok(&bake(&cube, &other, &["--size", "128", "--seed", "5"]));
+    assert!(std::fs::read(one.join("cube.color.png")).unwrap() != std::fs::read(other.join("cube.color.png")).unwrap());
+}
+
+/// An open cylinder (radius 1, axis +y, 64 segments, 8 rings from y = 0 to 2) with a UV seam at
+/// angle 0: its first column of vertices is repeated as the last, u = 0 and u = 1.
+fn seamed_cylinder() -> Surface {
+    let (segments, rings) = (64usize, 8usize);
+    let (mut p, mut n, mut uv) = (Vec::new(), Vec::new(), Vec::new());
+    for j in 0..=rings {
+        for i in 0..=segments {
+            let a = (i % segments) as f32 / segments as f32 * std::f32::consts::TAU;
+            p.push(Vec3::new(a.cos(), 2.0 * j as f32 / rings as f32, a.sin()));
+            n.push(Vec3::new(a.cos(), 0.0, a.sin()));
+            uv.push(Vec2::new(i as f32 / segments as f32, 1.0 - j as f32 / rings as f32));
+        }
+    }
+    let row = segments as u32 + 1;
+    let mut tris = Vec::new();
+    for j in 0..rings as u32 {
+        for i in 0..segments as u32 {
+            let k = j * row + i;
+            tris.push([k, k + row + 1, k + 1]);
+            tris.push([k, k + row, k + row + 1]);
+        }
+    }
+    let mut m = MeshData::new(vec![Part {
+        name: "tube".into(),
+        base_color: Vec3::ONE,
+        texture: None,
+    }]);
+    let vertices = Vertices {
+        normals: Some(&n),
+        uvs: Some(&uv),
+        ..Vertices::new(&p)
+    };
+    m.append(0, vertices, tris);
+    Surface::assemble(vec![("tube".into(), Mat4::IDENTITY, m)])
+}
+
+#[test]
+fn a_stroke_across_a_uv_seam_paints_both_sides_alike() {
+    let surface = seamed_cylinder();
+    let size = 512;
+    let texel_surface = TexelSurface::new(&surface, size, size);
+    // A stroke round the ring at y = 1, from 0.3 rad before the seam to 0.3 after, 0.2 wide.
+    let mut path = StrokePath {
+        points: [Vec3::ZERO; MAX_POINTS],
+        normals: [Vec3::ZERO; MAX_POINTS],
+        len: MAX_POINTS,
+        centre: MAX_POINTS / 2,
+    };
+    for k in 0..MAX_POINTS {
+        let a = -0.3 + 0.6 * k as f32 / (MAX_POINTS - 1) as f32;
+        path.normals[k] = Vec3::new(a.cos(), 0.0, a.sin());
+        path.points[k] = path.normals[k] + Vec3::Y;
+    }
+    let stroke = TexelStroke {
+        path,
+        half_width: 0.1,
+        color: Vec3::new(1.0, 0.0, 0.0),
+        opacity: 1.0,
+        thickness: 1.0,
+        dry: 0.0,
+        brush: 0,
+        part: 0,
+        triangle: 0,
+        id: 9,
+    };
+    let solid = Brush::from_opacity("solid", 8, 8, vec![1.0; 64]);
+    let maps = texels::composite(
+        &surface,
+        &texel_surface,
+        &[stroke],
+        &[solid],
+        &|_, _| Vec3::ZERO,
+        4,
+        &|_| (),
+    );
+    // Texels per radian around: size / 2π. The stroke spans 0.3 rad each side of u = 0 (= 1),
+    // and 0.2 / 2 of v across (v = 1 − y / 2 at y = 1 ± 0.1).
+    let texels_per_radian = size as f32 / std::f32::consts::TAU;
+    let column = |x: u32| -> Vec<u32> {
+        (0..size)
+            .filter(|&y| maps.stroke_id[(y * size + x) as usize] == 9)
+            .collect()
+    };
+    let reach = (0.3 * texels_per_radian) as u32;
+    for x in [1, reach / 2, reach - 3] {
+        let (left, right) = (column(x), column(size - 1 - x));
+        assert!(!left.is_empty(), "no paint {x} texels right of the seam");
+        assert_eq!(left, right, "the two sides of the seam differ {x} texels from it");
+        // 0.2 across in y is 0.1 of v: about 51 texels.
+        let rows = left.len() as f32;
+        assert!((rows - 0.1 * size as f32).abs() <= 3.0, "{rows} rows at {x}");
+    }
+    assert!(column(reach + 4).is_empty() && column(size - 5 - reach).is_empty());
+}
+
+#[test]
+fn every_chart_of_a_real_head_gets_paint_and_the_bake_loads_back() {
+    let Some(lee) = common::mesh("LeePerrySmith.glb") else {
+        return;
+    };
+    let dir = common::scratch("bake-lee");
+    let out = dir.join("baked");
+    ok(&bake(&lee, &out, &["--size", "512"]));
+    let (surface, texture) = load_back(&out.join("LeePerrySmith.gltf"));
+    assert_eq!(texture, (512, 512));
+    let (side, height) = heights(&out.join("LeePerrySmith.height.png"));
+    assert_eq!(side, 512);
+    let per_chart = paint_per_chart(&surface, 512, &height);
+    let (inside, painted) = per_chart.values().fold((0, 0), |(a, b), (i, p)| (a + i, b + p));
+    eprintln!(
+        "{} charts with texels, {painted} of {inside} texels painted",
+        per_chart.len()
+    );
+    assert!(per_chart.len() >= 2, "{} charts", per_chart.len());
+    for (chart, (inside, painted)) in &per_chart {
+        assert!(*painted > 0, "chart {chart} ({inside} texels) got no paint");
+    }
+    // 84% at 512² with seed 0: the rest is the underpainting showing between strokes.
+    assert!(painted as f32 > 0.8 * inside as f32, "{painted} of {inside}");
+}
+
+#[test]
+fn a_mesh_or_part_without_uvs_is_refused_and_nothing_is_written() {
+    let dir = common::scratch("bake-errors");
+    let bare = dir.join("bare.obj");
+    std::fs::write(
+        &bare,
+        "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 0 0 1\nf 1 2 3\nf 1 3 4\nf 1 4 2\nf 2 4 3\n",
+    )
+    .unwrap();
+    let out = dir.join("out");
+    let run = bake(&bare, &out, &[]);
+    let stderr = String::from_utf8_lossy(&run.stderr);
+    assert_eq!(run.status.code(), Some(1), "{stderr}");
+    assert!(stderr.contains("bare.obj") && stderr.contains("no UVs"), "{stderr}");
+    assert!(!stderr.contains("panicked"));
+    assert!(!out.exists(), "the output folder was made");
+
+    // Two groups, one with UVs and one without: the error names the part.
+    let mixed = dir.join("mixed.obj");
+    std::fs::write(
+        &mixed,
+        "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 0 0 1\nvt 0 0\nvt 1 0\nvt 0 1\n\
+         g textured\nf 1/1 2/2 3/3\nf 1/1 3/3 4/2\n\
+         g plain\nf 1 4 2\nf 2 4 3\n",
+    )
+    .unwrap();
+    let run = bake(&mixed, &out, &[]);
+    let stderr = String::from_utf8_lossy(&run.stderr);
+    assert_eq!(run.status.code(), Some(1), "{stderr}");
+    assert!(stderr.contains("part `plain`") && stderr.contains("no UVs"), "{stderr}");
+    assert!(!out.exists());
+
+    let cube = dir.join("cube.obj");
+    cube_obj(&cube);
+    for (args, says) in [
+        (&["--size", "8"][..], "--size 8"),
+        (&["--size", "9000"][..], "--size 9000"),
+        (&["--padding", "300"][..], "--padding 300"),
+        (&["--color", "lit"][..], "lit"),
+    ] {
+        let run = bake(&cube, &out, args);
+        let stderr = String::from_utf8_lossy(&run.stderr);
+        assert_eq!(run.status.code(), Some(1), "{args:?}: {stderr}");
+        assert!(stderr.starts_with("error: ") && stderr.contains(says), "{stderr}");
+        assert!(!out.exists());
+    }
+    // -o naming a file, not a folder.
+    let file = dir.join("file");
+    std::fs::write(&file, "keep").unwrap();
+    let run = bake(&cube, &file, &[]);
+    assert_eq!(run.status.code(), Some(1));
+    assert_eq!(std::fs::read_to_string(&file).unwrap(), "keep");
+}
+
+#[test]
+fn a_failed_check_leaves_the_folder_as_it_was() {
+    let dir = common::scratch("bake-atomic");
+    let out = dir.join("out");
+    std::fs::create_dir(&out).unwrap();
+    std::fs::write(out.join("head.gltf"), "old").unwrap();
+    let files = vec![
+        ("head.gltf".to_string(), b"new".to_vec()),
+        ("head.bin".to_string(), vec![0u8; 16]),
+    ];
+    let failed = impasto::output::gltf::write_folder(&out, &files, |staged| {
+        assert_eq!(std::fs::read(staged.join("head.bin")).unwrap().len(), 16);
+        Err(impasto::Error::Usage("refused".into()))
+    });
+    assert!(failed.is_err());
+    let left: Vec<_> = std::fs::read_dir(&out)
+        .unwrap()
+        .map(|e| e.unwrap().file_name())
+        .collect();
+    assert_eq!(left, ["head.gltf"]);
+    assert_eq!(std::fs::read_to_string(out.join("head.gltf")).unwrap(), "old");
+    // A folder made for the files goes again.
+    let fresh = dir.join("fresh");
+    assert!(impasto::output::gltf::write_folder(&fresh, &files, |_| Err(impasto::Error::Usage("no".into()))).is_err());
+    assert!(!fresh.exists());
+    // And a passing check puts every file in.
+    impasto::output::gltf::write_folder(&out, &files, |_| Ok(())).unwrap();
+    assert_eq!(std::fs::read_to_string(out.join("head.gltf")).unwrap(), "new");
+    assert_eq!(std::fs::read_dir(&out).unwrap().count(), 2);
+}
