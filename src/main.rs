@@ -786,6 +786,8 @@ fn bake(job: &ModelJob, input: &Path, dir: &Path, spec: &impasto::render::bake::
             dir.display()
         )));
     }
+    let texels = spec.size as u64 * spec.size as u64;
+    job.budget.check(&[], texels, &format!("--size {}", spec.size))?;
     let start = Instant::now();
     let spinner = progress_bar(quiet, None);
     spinner.enable_steady_tick(std::time::Duration::from_millis(120));

@@ -39,8 +39,9 @@ pub struct BakeSpec {
     pub color: BakeColor,
 }
 
-/// Texture sides `impasto bake` accepts: at 8192² a bake holds about 2.5 GB of texels and
-/// per-texel paint.
+/// Texture sides `impasto bake` accepts: at 8192² a bake holds about 5 GB at its peak (the
+/// texels' surface points, their paint twice while the charts are padded, the maps), 75 bytes a
+/// texel, which the budget's 120 bytes a pixel covers.
 pub const SIZES: std::ops::RangeInclusive<u32> = 16..=8192;
 
 /// Texels of padding by default: enough for the trilinear filtering of a 2048² map three mip
