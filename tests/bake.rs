@@ -235,6 +235,14 @@ fn a_bake_is_the_same_bytes_on_one_thread_and_on_two() {
     let other = dir.join("other");
     ok(&bake(&cube, &other, &["--size", "128", "--seed", "5"]));
     assert!(std::fs::read(one.join("cube.color.png")).unwrap() != std::fs::read(other.join("cube.color.png")).unwrap());
+    // The lit colours change the colour map and nothing else.
+    let lit = dir.join("lit");
+    ok(&bake(&cube, &lit, &["--size", "128", "--color", "reference"]));
+    let read = |d: &Path, f: &str| std::fs::read(d.join(f)).unwrap();
+    assert!(read(&one, "cube.color.png") != read(&lit, "cube.color.png"));
+    for file in ["cube.height.png", "cube.normal.png", "cube.bin"] {
+        assert!(read(&one, file) == read(&lit, file), "{file} differs");
+    }
 }
 
 /// An open cylinder (radius 1, axis +y, 64 segments, 8 rings from y = 0 to 2) with a UV seam at
@@ -441,4 +449,26 @@ fn a_failed_check_leaves_the_folder_as_it_was() {
     impasto::output::gltf::write_folder(&out, &files, |_| Ok(())).unwrap();
     assert_eq!(std::fs::read_to_string(out.join("head.gltf")).unwrap(), "new");
     assert_eq!(std::fs::read_dir(&out).unwrap().count(), 2);
+}
+
+#[test]
+fn a_scene_bakes_its_paint_layers_and_leaves_its_contours_out() {
+    let dir = common::scratch("bake-scene");
+    cube_obj(&dir.join("cube.obj"));
+    let scene = dir.join("boxed in.toml");
+    std::fs::write(
+        &scene,
+        "[[mesh]]\npath = \"cube.obj\"\n\n[[layer]]\nname = \"paint\"\nspacing = 0.05\nsize = 0.08\n\n\
+         [[layer]]\nname = \"lines\"\nkind = \"contour\"\nspacing = 0.02\nsize = 0.01\ncolor = \"#0000ff\"\n",
+    )
+    .unwrap();
+    let out = dir.join("baked");
+    ok(&bake(&scene, &out, &["--size", "128"]));
+    // The name is the scene's stem, its space made `_`.
+    let (surface, texture) = load_back(&out.join("boxed_in.gltf"));
+    assert_eq!((surface.triangles.len(), texture), (12, (128, 128)));
+    // No blue contour paint: every texel's blue stays below its red (the default flesh is warm).
+    let color = image::open(out.join("boxed_in.color.png")).unwrap().to_rgb8();
+    let blue = color.pixels().filter(|p| p[2] > p[0]).count();
+    assert_eq!(blue, 0, "{blue} blue texels");
 }
