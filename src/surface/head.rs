@@ -27,13 +27,25 @@ pub struct HeadPart {
 /// Grid spacing in metres that gives about 1.5 mm features at head scale.
 pub const DEFAULT_CELL: f32 = 0.0016;
 
-/// Height of the flat cut closing the neck, hidden inside the shirt collar.
-const NECK_CUT: f32 = -0.24;
-/// The neck's axis (vertical, through x = 0 and this z) and radius.
+/// The bust (the coat, the shirt and the body under them) is modelled at life size in a frame of
+/// its own and set under the head scaled by this about the top of its collar at the back, then
+/// raised: at 0.9 the shoulders span 0.4 m against the head's 0.16 m, the two-and-a-half head
+/// widths of the self-portraits (life size gives 2.8), and the 2.8 cm lift brings the collar up
+/// to the beard, so the chin sits on the collar as in the paintings.
+const BUST_SCALE: f32 = 0.9;
+const BUST_PIVOT: Vec3 = Vec3::new(0.0, -0.16, NECK_Z);
+const BUST_LIFT: f32 = 0.028;
+/// The neck's axis (vertical, through x = 0 and this z), shared by the head and the bust.
 const NECK_Z: f32 = -0.03;
-const NECK_R: f32 = 0.055;
-/// Height of the flat cut closing the coat at the bottom of the bust.
-const COAT_CUT: f32 = -0.38;
+/// The neck's radius in the bust's frame (the collars hug it) and in the head's.
+const COLLAR_NECK_R: f32 = 0.055;
+const NECK_R: f32 = COLLAR_NECK_R * BUST_SCALE;
+/// Height of the flat cut closing the neck (hidden inside the shirt collar) and of the one
+/// closing the coat at the bottom of the bust, in the bust's frame and in the head's.
+const BUST_NECK_CUT: f32 = -0.24;
+const BUST_COAT_CUT: f32 = -0.38;
+const NECK_CUT: f32 = BUST_PIVOT.y + (BUST_NECK_CUT - BUST_PIVOT.y) * BUST_SCALE + BUST_LIFT;
+const COAT_CUT: f32 = BUST_PIVOT.y + (BUST_COAT_CUT - BUST_PIVOT.y) * BUST_SCALE + BUST_LIFT;
 /// The clothes are broad and smooth, so they are meshed on grids this much coarser.
 const COAT_CELL_SCALE: f32 = 2.0;
 const SHIRT_CELL_SCALE: f32 = 1.25;
@@ -42,16 +54,19 @@ const EYE_R: f32 = 0.0125;
 const EYE_L: Vec3 = Vec3::new(0.032, -0.004, 0.06);
 const EYE_R_POS: Vec3 = Vec3::new(-0.032, -0.004, 0.06);
 /// Cranium ellipsoid, shared by the skin and the hair shell.
-const CRANIUM_C: Vec3 = Vec3::new(0.0, 0.016, -0.014);
-const CRANIUM_R: Vec3 = Vec3::new(0.077, 0.094, 0.1);
+/// Deep at the back (20.8 cm from the brow to the back of the skull, 1.36 times its width) and
+/// tall, so the forehead stands high above the brows and the skull outweighs the face.
+const CRANIUM_C: Vec3 = Vec3::new(0.0, 0.02, -0.022);
+const CRANIUM_R: Vec3 = Vec3::new(0.079, 0.097, 0.108);
 
 /// Centre of the left ear (mirrored for the right).
-const EAR: Vec3 = Vec3::new(0.075, -0.018, -0.014);
+/// Between the brows' and the nose's heights, behind the jaw, 1 cm proud of the skull.
+const EAR: Vec3 = Vec3::new(0.079, -0.017, -0.022);
 /// The left moustache lock, from under the nose to over the mouth corner.
 const MOUSTACHE: (Vec3, Vec3) = (Vec3::new(0.004, -0.058, 0.102), Vec3::new(0.027, -0.074, 0.085));
 
 /// Semi-axes (in y and z) of the ellipse that bounds the beard seen from the side.
-const BEARD_LINE: (f32, f32) = (0.105, 0.11);
+const BEARD_LINE: (f32, f32) = (0.112, 0.11);
 
 /// Hair is combed back along meridians around this pole (forward and up).
 const SWEEP_POLE: Vec3 = Vec3::new(0.0, 0.447_213_6, 0.894_427_2);
@@ -117,12 +132,12 @@ impl Head {
         // Cheekbones with their arches back to the ears, and the brow ridge: the hard
         // planes of a gaunt face.
         d = blend_in(d, near(s, Vec3::new(0.057, -0.014, 0.03), 0.046), 0.015, || {
-            let bone = ellipsoid(s - Vec3::new(0.047, -0.017, 0.054), Vec3::new(0.022, 0.012, 0.019));
+            let bone = ellipsoid(s - Vec3::new(0.047, -0.016, 0.055), Vec3::new(0.023, 0.013, 0.019));
             let arch = capsule(s, Vec3::new(0.05, -0.014, 0.045), Vec3::new(0.068, -0.01, 0.0), 0.008);
             bone.min(arch)
         });
         d = blend_in(d, near(s, Vec3::new(0.025, 0.015, 0.072), 0.042), 0.016, || {
-            capsule(s, Vec3::new(0.0, 0.016, 0.08), Vec3::new(0.05, 0.014, 0.062), 0.01)
+            capsule(s, Vec3::new(0.0, 0.017, 0.0825), Vec3::new(0.05, 0.015, 0.064), 0.0115)
         });
 
         // Eye sockets carved deep under the brow; heavy lids leave an almond opening.
@@ -132,14 +147,14 @@ impl Head {
         });
         d = blend_in(d, eye_bound, 0.004, || {
             let lid = sphere(s - EYE_L, EYE_R + 0.0024);
-            let over = plane(s, EYE_L + Vec3::new(0.0, 0.0035, 0.0), Vec3::new(-0.15, -1.0, 0.0));
+            let over = plane(s, EYE_L + Vec3::new(0.0, 0.0045, 0.0), Vec3::new(-0.15, -1.0, 0.0));
             let under = plane(s, EYE_L - Vec3::new(0.0, 0.004, 0.0), Vec3::new(-0.05, 1.0, 0.0));
             smooth_intersection(lid, over, 0.0015).min(smooth_intersection(lid, under, 0.0015))
         });
 
         // Hollow cheeks under the cheekbones.
         d = carve_out(d, near(s, Vec3::new(0.054, -0.046, 0.062), 0.021), 0.015, || {
-            ellipsoid(s - Vec3::new(0.054, -0.046, 0.062), Vec3::new(0.018, 0.02, 0.012))
+            ellipsoid(s - Vec3::new(0.054, -0.046, 0.062), Vec3::new(0.018, 0.02, 0.0135))
         });
 
         // A strong, straight nose: a wedge widening down the bridge, a tip and wings.
@@ -152,8 +167,8 @@ impl Head {
                 0.005,
             ) * widen
                 / 1.9;
-            let tip = sphere(p - Vec3::new(0.0, -0.04, 0.108), 0.009);
-            let wing = ellipsoid(s - Vec3::new(0.012, -0.046, 0.093), Vec3::new(0.007, 0.006, 0.008));
+            let tip = sphere(p - Vec3::new(0.0, -0.04, 0.1085), 0.0095);
+            let wing = ellipsoid(s - Vec3::new(0.0125, -0.046, 0.093), Vec3::new(0.008, 0.0065, 0.0085));
             smooth_union(smooth_union(bridge, tip, 0.01), wing, 0.006)
         });
         d = carve_out(d, near(s, Vec3::new(0.008, -0.052, 0.099), 0.005), 0.002, || {
@@ -171,12 +186,20 @@ impl Head {
             ellipsoid(p - Vec3::new(0.0, -0.0755, 0.098), Vec3::new(0.021, 0.0012, 0.01))
         });
 
-        // Ears: flattened, tilted discs with a carved bowl.
-        d = blend_in(d, near(s, EAR, 0.032), 0.006, || {
+        // Ears: a thin plate 6 cm tall rimmed by the rolled helix, with a fleshy lobe below and
+        // the bowl of the concha carved inside the rim, on a root that joins it to the head. In
+        // the ear's frame x points out of the head, y up and z forward.
+        d = blend_in(d, near(s, EAR, 0.038), 0.005, || {
             let ep = self.ear * (s - EAR);
-            let ear = ellipsoid(ep, Vec3::new(0.008, 0.031, 0.019));
-            let bowl = ellipsoid(ep - Vec3::new(0.007, -0.003, 0.002), Vec3::new(0.005, 0.018, 0.011));
-            smooth_subtraction(ear, bowl, 0.003)
+            let plate = ellipsoid(ep, Vec3::new(0.0045, 0.03, 0.0175));
+            // Distance to the rim's centre line, an ellipse 3 mm inside the plate's outline.
+            let e = Vec3::new(0.0, ep.y / 0.027, ep.z / 0.0148).length();
+            let helix = Vec3::new(ep.x - 0.0015, (e - 1.0) * 0.0148, 0.0).length() - 0.0034;
+            let lobe = ellipsoid(ep - Vec3::new(0.0005, -0.025, 0.004), Vec3::new(0.0048, 0.0095, 0.0078));
+            let root = ellipsoid(ep - Vec3::new(-0.007, -0.002, 0.005), Vec3::new(0.0075, 0.02, 0.0095));
+            let ear = smooth_union(smooth_union(plate, helix, 0.003), lobe, 0.004).min(root);
+            let concha = ellipsoid(ep - Vec3::new(0.0055, -0.003, -0.001), Vec3::new(0.0042, 0.017, 0.0095));
+            smooth_subtraction(smooth_union(ear, root, 0.004), concha, 0.0025)
         });
 
         // Neck, cut flat.
@@ -193,9 +216,9 @@ impl Head {
     fn hair(&self, p: Vec3) -> f32 {
         let q = p - CRANIUM_C;
         let base = ellipsoid(q, CRANIUM_R);
-        // Cut below by a plane rising from the nape to above the ears, and in front
+        // Cut below by a plane rising steeply from the nape under the skull to above the ears, and in front
         // by a high hairline receding at the temples.
-        let below = plane(p, Vec3::new(0.0, -0.03, -0.09), Vec3::new(0.0, -1.0, 0.62));
+        let below = plane(p, Vec3::new(0.0, -0.075, -0.09), Vec3::new(0.0, -1.0, 1.2));
         let hairline_z = 0.052 - 9.0 * p.x * p.x;
         let front = plane(p, Vec3::new(0.0, 0.085, hairline_z), Vec3::new(0.0, -0.35, 1.0));
         // The shell lies between base + 4 mm inside and base + at most 20 mm outside:
@@ -245,7 +268,7 @@ impl Head {
         // rounded mass rather than copying the jaw's flat planes.
         let chin = smoothstep(0.09, 0.13, -p.y) * (1.0 - smoothstep(0.0, 0.04, s.x));
         let thick = 0.007 + 0.003 * curls + 0.008 * smoothstep(0.07, 0.11, -p.y) + 0.007 * chin;
-        let mass = ellipsoid(p - Vec3::new(0.0, -0.062, 0.035), Vec3::new(0.064, 0.068, 0.08)) - 0.003 * curls;
+        let mass = ellipsoid(p - Vec3::new(0.0, -0.066, 0.035), Vec3::new(0.064, 0.075, 0.08)) - 0.003 * curls;
         let fill = (base - mass).min(thick + 0.006);
         let thick = -smooth_union(-thick, -fill, 0.006);
         // A smooth mask instead of a cut: the hair thins to nothing over the last
@@ -290,12 +313,22 @@ impl Head {
         smooth_union(d, arm, 0.03)
     }
 
+    /// The coat's field at a world point: its life-size field in the bust's frame, scaled.
     fn coat(&self, p: Vec3) -> f32 {
+        self.coat_in_bust(to_bust(p)) * BUST_SCALE
+    }
+
+    /// The shirt's field at a world point.
+    fn shirt(&self, p: Vec3) -> f32 {
+        self.shirt_in_bust(to_bust(p)) * BUST_SCALE
+    }
+
+    fn coat_in_bust(&self, p: Vec3) -> f32 {
         let s = sym(p);
         let body = self.torso(p);
         // Cheap bound away from the surface (the collar and lapels stand at most 2 cm
         // proud of the body).
-        let coarse = body.max(COAT_CUT - p.y);
+        let coarse = body.max(BUST_COAT_CUT - p.y);
         if coarse > 0.03 {
             return coarse - 0.02;
         }
@@ -337,18 +370,18 @@ impl Head {
                 .max(ahead);
             d = smooth_union(d, button, 0.002);
         }
-        d.max(COAT_CUT - p.y)
+        d.max(BUST_COAT_CUT - p.y)
     }
 
-    fn shirt(&self, p: Vec3) -> f32 {
+    fn shirt_in_bust(&self, p: Vec3) -> f32 {
         let s = sym(p);
         // Collar: a solid band hugging the neck, which ends hidden inside it.
         let rho = Vec3::new(p.x, 0.0, p.z - NECK_Z).length();
-        let collar = smooth_intersection(rho - NECK_R - 0.006, (p.y + 0.203).abs() - 0.044, 0.004);
+        let collar = smooth_intersection(rho - COLLAR_NECK_R - 0.006, (p.y + 0.203).abs() - 0.044, 0.004);
         // The collar's ends part in a narrow V at the throat, over a button.
         let notch = (s.x - 0.003 - 0.45 * (p.y + 0.196)).max(-p.z + NECK_Z);
         let collar = smooth_subtraction(collar, notch, 0.002);
-        let button = sphere(p - Vec3::new(0.0, -0.214, NECK_Z + NECK_R + 0.005), 0.004);
+        let button = sphere(p - Vec3::new(0.0, -0.214, NECK_Z + COLLAR_NECK_R + 0.005), 0.004);
         let collar = smooth_union(collar, button, 0.002);
         // Front: a layer under the clothes seen through the waistcoat's opening.
         let body = self.torso(p);
@@ -361,7 +394,7 @@ impl Head {
 
     fn eyebrows(&self, p: Vec3) -> f32 {
         let s = sym(p);
-        let bp = self.brow * (s - Vec3::new(0.034, 0.017, 0.076));
+        let bp = self.brow * (s - Vec3::new(0.034, 0.018, 0.0775));
         let tufts = 0.001 * fbm(p * 300.0, 2, 51);
         (ellipsoid(bp, Vec3::new(0.023, 0.0052, 0.0065)) - tufts) / 1.3
     }
@@ -376,6 +409,11 @@ fn jacket_vee(s: Vec3) -> f32 {
 /// The same for the narrower V of the waistcoat, showing the shirt.
 fn vest_vee(s: Vec3) -> f32 {
     plane(s, Vec3::new(0.0, -0.3, 0.0), Vec3::new(0.11, -0.045, 0.0))
+}
+
+/// A world point in the bust's life-size frame.
+fn to_bust(p: Vec3) -> Vec3 {
+    BUST_PIVOT + (p - BUST_PIVOT - Vec3::Y * BUST_LIFT) / BUST_SCALE
 }
 
 /// Distance to a bounding sphere: a lower bound on the distance to anything inside.
@@ -444,10 +482,10 @@ fn part_box(name: &str) -> (Vec3, Vec3) {
         "skin" => (Vec3::new(-0.11, NECK_CUT - 0.01, -0.14), Vec3::new(0.11, 0.13, 0.14)),
         "eye_left" => (EYE_L - eye, EYE_L + eye),
         "eye_right" => (EYE_R_POS - eye, EYE_R_POS + eye),
-        "hair" => (Vec3::new(-0.11, -0.07, -0.15), Vec3::new(0.11, 0.145, 0.09)),
+        "hair" => (Vec3::new(-0.11, -0.11, -0.17), Vec3::new(0.11, 0.15, 0.09)),
         "beard" => (Vec3::new(-0.1, -0.17, -0.045), Vec3::new(0.1, 0.05, 0.13)),
         "coat" => (Vec3::new(-0.26, COAT_CUT - 0.02, -0.18), Vec3::new(0.26, -0.12, 0.15)),
-        "shirt" => (Vec3::new(-0.1, -0.39, -0.12), Vec3::new(0.1, -0.14, 0.12)),
+        "shirt" => (Vec3::new(-0.1, -0.39, -0.12), Vec3::new(0.1, -0.12, 0.12)),
         _ => (Vec3::new(-0.07, -0.005, 0.05), Vec3::new(0.07, 0.04, 0.1)),
     }
 }
@@ -456,12 +494,13 @@ fn part_box(name: &str) -> (Vec3, Vec3) {
 /// smallest of 1.5, 2, 2.5 and 3 with which the band meshes the part at [`DEFAULT_CELL`] exactly as
 /// evaluating every point near the surface does (test `the_band_leaves_every_part_unchanged`). The
 /// lips' slit, a 1.2 mm ellipsoid whose distance estimate is steep, makes the beard (which embeds
-/// the skin) need 3; the lapels' ramps the coat 2.5; the locks' noise the hair 2.
+/// the skin) need 3; the lapels' ramps the coat 2.5; the locks' noise the hair 2; the ear's plate,
+/// an ellipsoid 4.5 mm thick and 60 mm tall, the skin 2.
 fn band_bound(name: &str) -> f32 {
     match name {
         "beard" => 3.0,
         "coat" => 2.5,
-        "hair" => 2.0,
+        "hair" | "skin" => 2.0,
         _ => 1.5,
     }
 }
@@ -635,11 +674,11 @@ mod tests {
         assert!((lo.y - NECK_CUT).abs() < 0.003, "neck bottom {}", lo.y);
         assert!((0.1..0.12).contains(&hi.y), "crown {}", hi.y);
         assert!((0.1..0.13).contains(&hi.z), "nose tip {}", hi.z);
-        assert!(lo.z > -0.13 && hi.x < 0.1 && lo.x > -0.1);
-        // Chin to crown about 0.23 m (the chin is the lowest point of the beard's front).
+        assert!(lo.z > -0.14 && hi.x < 0.1 && lo.x > -0.1);
+        // Chin to crown about 0.26 m (the chin is the lowest point of the beard's front).
         let beard = bounds(&parts[4].mesh);
         assert!(
-            (0.21..0.26).contains(&(hi.y - beard.0.y)),
+            (0.21..0.27).contains(&(hi.y - beard.0.y)),
             "chin to crown {}",
             hi.y - beard.0.y
         );
@@ -655,7 +694,7 @@ mod tests {
             "shoulders {:?}",
             coat
         );
-        assert!(coat.1.y < -0.14 && coat.1.y > NECK_CUT, "coat top {}", coat.1.y);
+        assert!(coat.1.y < -0.12 && coat.1.y > NECK_CUT, "coat top {}", coat.1.y);
         assert!(shirt.0.y > COAT_CUT && shirt.1.y < coat.1.y + 0.01, "shirt {:?}", shirt);
         assert!(shirt.1.x < coat.1.x && shirt.0.x > coat.0.x);
         let total: usize = parts.iter().map(|p| p.mesh.triangles.len()).sum();
@@ -667,13 +706,14 @@ mod tests {
         // Evaluating every point of the blocks near the surface is the definition; the band's
         // bounds must not move a vertex at the default cell.
         let head = Head::new();
-        for name in NAMES {
-            let banded = mesh_part(&head, name, DEFAULT_CELL, band_bound(name));
-            assert!(
-                banded == mesh_part(&head, name, DEFAULT_CELL, f32::INFINITY),
-                "{name} differs with the band"
-            );
-        }
+        let differ: Vec<&str> = NAMES
+            .into_iter()
+            .filter(|name| {
+                mesh_part(&head, name, DEFAULT_CELL, band_bound(name))
+                    != mesh_part(&head, name, DEFAULT_CELL, f32::INFINITY)
+            })
+            .collect();
+        assert!(differ.is_empty(), "{differ:?} differ with the band");
     }
 
     #[test]
@@ -749,8 +789,9 @@ mod tests {
             let side = Vec3::new(yaw.cos(), 0.0, -yaw.sin());
             for iy in 0..=40 {
                 let y = -0.13 + (COAT_CUT + 0.01 + 0.13) * iy as f32 / 40.0;
+                // Across the neck's 9.9 cm width.
                 for ix in -5..=5 {
-                    let origin = Vec3::new(0.0, y, NECK_Z) + side * (ix as f32 * 0.01) - dir * 0.2;
+                    let origin = Vec3::new(0.0, y, NECK_Z) + side * (ix as f32 * 0.009) - dir * 0.2;
                     assert!(ray_hits(&head, origin, dir), "see-through at yaw {yaw} {origin}");
                 }
             }
