@@ -234,7 +234,10 @@ fn level(canvas: &Canvas, shader: &Shader, levelled: &mut Vec<f32>) {
 }
 
 /// The untilted normal at pixel `i`, camera space, facing the viewer: the surface's, or the
-/// canvas plane's off the figure.
+/// canvas plane's off the figure. At a silhouette the surface is seen edge-on and the relief's
+/// tilt leaves the normal's z alone, so z is kept at least 0.05 (the normal at most 87° from the
+/// view; the default portrait at 200 × 250 has silhouette pixels at z = 0, whose paint normal
+/// would not face the viewer); where the interpolated normal vanishes the canvas plane's stands in.
 fn surface_normal(scene: &Scene, setup: &Setup, i: usize) -> Vec3 {
     if scene.view.part[i] == 0 {
         return Vec3::Z;
@@ -242,7 +245,8 @@ fn surface_normal(scene: &Scene, setup: &Setup, i: usize) -> Vec3 {
     let n = scene.view.normal[i];
     let (r, u, b) = setup.basis;
     let c = Vec3::new(n.dot(r), n.dot(u), n.dot(b));
-    if c.z < 0.0 { -c } else { c }
+    let c = if c.z < 0.0 { -c } else { c }.normalize_or(Vec3::Z);
+    Vec3::new(c.x, c.y, c.z.max(0.05)).normalize()
 }
 
 /// The tilted normal at pixel `i` (camera space, unit) and how far the normal turns across the
