@@ -875,3 +875,19 @@ fn an_emptied_layer_list_blames_the_set() {
         .unwrap();
     assert!(e.starts_with("--set layer=[]:") && e.contains("no [[layer]]"), "{e}");
 }
+
+/// The built-in head's lighting studies are the default portrait under another preset: the same
+/// camera, canvas and layers, so they cannot drift from it as the portrait is tuned.
+#[test]
+fn the_studies_are_the_portrait_under_their_preset() {
+    let scenes = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes");
+    for preset in ["broad", "short", "back"] {
+        let study = Scene::load(&scenes.join(format!("study-{preset}.toml")), &[]).unwrap();
+        let portrait = Scene::load(&scenes.join("portrait.toml"), &[format!("lighting.preset={preset}")]).unwrap();
+        assert_eq!(
+            format!("{:?}", study.file),
+            format!("{:?}", portrait.file),
+            "scenes/study-{preset}.toml differs from scenes/portrait.toml beyond its lighting preset"
+        );
+    }
+}
