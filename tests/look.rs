@@ -80,12 +80,16 @@ const VALUE_STEP: std::ops::RangeInclusive<f32> = 0.046..=0.083;
 
 #[test]
 fn the_default_portraits_face_breaks_its_colour_as_the_paintings_do() {
-    let look = measure_scene(&portrait(), "portrait");
+    assert_breaks_as_the_paintings(&measure_scene(&portrait(), "portrait"), "portrait");
+}
+
+/// The face's hue and value steps lie inside the paintings' range, over enough cells to count.
+fn assert_breaks_as_the_paintings(look: &Look, name: &str) {
     let steps = look.face_steps;
-    assert!(steps.cells > 300, "only {} cells on the face", steps.cells);
+    assert!(steps.cells > 300, "{name}: only {} cells on the face", steps.cells);
     assert!(
         HUE_STEP.contains(&steps.hue) && VALUE_STEP.contains(&steps.value),
-        "the face's hue step {:.2}° and value step {:.4}, outside the paintings' {HUE_STEP:?} and {VALUE_STEP:?}",
+        "{name}: the face's hue step {:.2}° and value step {:.4}, outside the paintings' {HUE_STEP:?} and {VALUE_STEP:?}",
         steps.hue,
         steps.value
     );
@@ -234,6 +238,20 @@ fn a_bare_real_head_without_colour_is_painted_in_flesh() {
             bare >= 0.8 * portrait,
             "{name}: the bare head's face has chroma {bare:.4}, under 80% of the portrait's {portrait:.4}"
         );
+    }
+}
+
+/// Bare real heads (the LeePerrySmith scan, the snowden bust) break their faces' colour as the
+/// paintings do: the hue and value steps inside the range the default portrait is held to.
+#[test]
+fn a_bare_real_heads_face_breaks_its_colour_as_the_paintings_do() {
+    let (Some(lee), Some(snowden)) = (common::mesh("LeePerrySmith.glb"), common::mesh("snowden.obj")) else {
+        return;
+    };
+    for mesh in [lee, snowden] {
+        let name = mesh.file_name().unwrap().to_string_lossy().into_owned();
+        let scene = Scene::for_mesh(&mesh, &Overrides::default()).unwrap();
+        assert_breaks_as_the_paintings(&measure_scene(&scene, &name), &name);
     }
 }
 

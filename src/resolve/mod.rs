@@ -557,6 +557,7 @@ fn layer_mix(spec: &LayerSpec, flesh: Option<&FleshPreset>) -> Option<Mix> {
             bands: [&m.light, &m.halftone, &m.shadow]
                 .map(|band| band.iter().map(|c| color::to_oklab(c.linear())).collect()),
             amount: m.amount,
+            value_gain: 1.0,
         }),
         None => match spec.color {
             LayerColor::Reference | LayerColor::Base => flesh.map(|f| f.mix(color::FLESH_MIX_AMOUNT)),

@@ -702,7 +702,10 @@ impl Scene {
                 fit: Some(MESH_FIT_HEIGHT),
                 parts: Default::default(),
             }],
-            lighting: LightingSpec::default(),
+            lighting: LightingSpec {
+                exposure: BARE_EXPOSURE,
+                ..LightingSpec::default()
+            },
             canvas: CanvasSpec::default(),
             shader: ShaderSpec::default(),
             palette: None,
@@ -1413,6 +1416,10 @@ pub const MESH_FIT_HEIGHT: f32 = 0.25;
 /// and 78% at 3, and the painting's frame-to-frame difference falls from 0.039 to 0.036.
 const BARE_SPACING_ALONG: f32 = 3.0;
 
+/// A bare mesh's exposure: the default portrait's. At 1 the flesh's lights clip in the broad light,
+/// flattening their values: the face's value step on LeePerrySmith.glb is 0.037 at 1, 0.042 at 0.75.
+const BARE_EXPOSURE: f32 = 0.75;
+
 /// The default layers for a bare mesh, scaled to its size (`extent` = bounding-box height).
 pub fn default_layers(extent: f32) -> Vec<LayerSpec> {
     let s = extent / 0.25;
@@ -1446,10 +1453,16 @@ pub fn default_layers(extent: f32) -> Vec<LayerSpec> {
     // Long hatches as on the default portrait's face, a third broader: a bare head is framed to
     // fill 80% of the frame, so its face is wider in pixels (774 px on LeePerrySmith.glb at
     // 1024 × 1280 against the portrait's 356), and the median visible stroke, 1/16 of it, longer.
+    // Their colour jitter is the portrait's (0.07 at most): it turns hue four times as far as value
+    // (0.9 rad against 0.22 of the value per unit), so the painter's mix breaks the colour instead;
+    // on LeePerrySmith.glb (flesh mix amount 0.7) the face's hue step is 6.8° at 0.25–0.45, 6.0° at
+    // 0.05–0.07. The base's strokes, half the face's visible ones, are 5 widths long: at 4.5 the
+    // median visible skin stroke on LeePerrySmith.glb is 48.3 px, under 1/16 of its face's 774 px;
+    // at 5, 51.7 px.
     vec![
-        layer("base", "general", 0.004, 0.005, 4.5, 0.25, 0.8),
-        layer("mid", "long", 0.0054, 0.004, 10.5, 0.35, 1.0),
-        layer("lights", "long", 0.0078, 0.0029, 11.0, 0.45, 1.3),
+        layer("base", "general", 0.004, 0.005, 5.0, 0.05, 0.8),
+        layer("mid", "long", 0.0054, 0.004, 10.5, 0.06, 1.0),
+        layer("lights", "long", 0.0078, 0.0029, 11.0, 0.07, 1.3),
     ]
 }
 

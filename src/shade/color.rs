@@ -80,6 +80,9 @@ pub struct Mix {
     /// 0..1: how far a stroke's colour goes from its lit colour to its member's hue and chroma,
     /// and how much of the member's value step from its band's mean it takes.
     pub amount: f32,
+    /// How many times the member's value step from its band's mean a stroke takes, over
+    /// `amount`: 1 for a scene's mix, [`FLESH_VALUE_GAIN`] for a bare model's flesh.
+    pub value_gain: f32,
 }
 
 /// A stroke's lit value against its colour under full light (see [`mix`]) at which its band turns
@@ -121,7 +124,7 @@ pub fn mix(lit: Vec3, value: f32, mix: &Mix, s: &mut Stream) -> Vec3 {
     let mut out = lit.lerp(member, mix.amount);
     // The light keeps the value: a member steps above or below its band's mean, not to its own
     // value, so the lit side stays lighter than the shadowed one by what the light says.
-    out.x = (lit.x + mix.amount * (member.x - band_value)).max(0.0);
+    out.x = (lit.x + mix.amount * mix.value_gain * (member.x - band_value)).max(0.0);
     from_oklab(out)
 }
 
@@ -226,21 +229,32 @@ pub fn flesh(preset: Flesh) -> Option<FleshPreset> {
 }
 
 impl FleshPreset {
-    /// The preset's painter's mix, at `amount`.
+    /// The preset's painter's mix, at `amount`, its members' value steps taken [`FLESH_VALUE_GAIN`] times.
     pub fn mix(&self, amount: f32) -> Mix {
         Mix {
             bands: self
                 .bands
                 .map(|band| band.iter().map(|c| to_oklab(c.linear())).collect()),
             amount,
+            value_gain: FLESH_VALUE_GAIN,
         }
     }
 }
 
-/// How far a bare model's strokes go toward their flesh mix's members ([`Mix::amount`]): less
-/// than the default portrait's 0.85, as a bare mesh's layers jitter their colour more (0.25–0.45
-/// against 0.04–0.05).
-pub const FLESH_MIX_AMOUNT: f32 = 0.7;
+/// How far a bare model's strokes go toward their flesh mix's members' hue and chroma
+/// ([`Mix::amount`]): less than the default portrait's 0.72, as a bare head in broad light lays
+/// more of its face in the lights and halftones, whose members differ most in hue. On
+/// LeePerrySmith.glb and snowden.obj at 1024 × 1280 (value gain 3) the face's hue step is 5.4°
+/// and 5.9° at 0.45, 4.9° and 5.4° at 0.4, inside the paintings' 4.2–6.4° with a degree to spare.
+pub const FLESH_MIX_AMOUNT: f32 = 0.4;
+
+/// How many times its member's value step from its band's mean a bare model's stroke takes, over
+/// [`FLESH_MIX_AMOUNT`] ([`Mix::value_gain`]): the broad light models a bare head's form in less
+/// value than the portrait's key light does, so the mix carries the value breaks, 1.2 times the
+/// members' steps against the portrait's 0.72. On LeePerrySmith.glb and snowden.obj the face's
+/// value step is 0.041 and 0.048 at a gain of 1 (amount 0.7), 0.053 and 0.057 at 3, inside the
+/// paintings' 0.046–0.083.
+pub const FLESH_VALUE_GAIN: f32 = 3.0;
 
 /// Size, in world units, of the flesh mix's regions on a head (0.25 units tall): a few per cheek.
 pub const FLESH_SCALE: f32 = 0.03;
@@ -400,6 +414,7 @@ mod tests {
                 shadow.map(lab).to_vec(),
             ],
             amount: 1.0,
+            value_gain: 1.0,
         };
         let lit = Vec3::splat(0.5);
         // A stroke of a band takes a member's hue and chroma, and the lit value stepped by the
