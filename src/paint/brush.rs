@@ -826,28 +826,49 @@ pub(crate) struct BrushLevels {
 impl BrushLevels {
     /// The brush and its halvings down to 4 texels across.
     pub(crate) fn new(b: &Brush) -> BrushLevels {
-        let mut levels = vec![PackedBrush::new(b)];
-        let mut level = b.clone();
-        while level.width >= 8 && level.height >= 8 {
-            level = level.halved();
-            levels.push(PackedBrush::new(&level));
+        BrushLevels {
+            levels: b.levels().iter().map(PackedBrush::new).collect(),
         }
-        BrushLevels { levels }
     }
 
-    /// The level for a stroke `width` × `length` pixels: the finest whose texels are at least
-    /// as large as the pixels along the axis that is minified less, so the bristles stay as
-    /// sharp as the pixels can show along that axis and blur only along the other.
+    /// The level for a stroke `width` × `length` pixels ([`level_for`]).
     #[inline(always)]
     pub(crate) fn for_stroke(&self, width: f32, length: f32) -> &PackedBrush {
         let base = &self.levels[0];
-        let texels_per_pixel = (base.width as f32 / width.max(1e-3)).min(base.height as f32 / length.max(1e-3));
-        let k = texels_per_pixel.max(1.0).log2().floor() as usize;
-        &self.levels[k.min(self.levels.len() - 1)]
+        &self.levels[level_for(base.width, base.height, self.levels.len(), width, length)]
     }
 }
 
+/// Which of `count` halvings of a `base_width` × `base_height` brush a stroke `width` × `length`
+/// pixels (or texels) takes: the finest whose texels are at least as large as the pixels along
+/// the axis that is minified less, so the bristles stay as sharp as the pixels can show along
+/// that axis and blur only along the other.
+#[inline(always)]
+pub(crate) fn level_for(base_width: u32, base_height: u32, count: usize, width: f32, length: f32) -> usize {
+    let texels_per_pixel = (base_width as f32 / width.max(1e-3)).min(base_height as f32 / length.max(1e-3));
+    let k = texels_per_pixel.max(1.0).log2().floor() as usize;
+    k.min(count - 1)
+}
+
+/// How a stroke of dryness `dry` (0 loaded, 1 dry) lays paint: the brush opacity under
+/// `floor` lays none, the rest is stretched by `gain` back to 0..1, so a dry brush catches only
+/// on its bristles.
+pub(crate) fn dry_response(dry: f32) -> (f32, f32) {
+    let floor = 0.85 * dry;
+    (floor, 1.0 / (1.0 - floor))
+}
+
 impl Brush {
+    /// The brush and its halvings down to 4 texels across, finest first.
+    pub(crate) fn levels(&self) -> Vec<Brush> {
+        let mut levels = vec![self.clone()];
+        while let Some(last) = levels.last().filter(|l| l.width >= 8 && l.height >= 8) {
+            let half = last.halved();
+            levels.push(half);
+        }
+        levels
+    }
+
     /// The brush at half its resolution (sizes rounded up), each texel the mean of a 2 × 2
     /// block (an odd last row or column averaged with itself).
     pub(crate) fn halved(&self) -> Brush {

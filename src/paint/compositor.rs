@@ -22,7 +22,7 @@
 use glam::{Vec2, Vec3};
 use rayon::prelude::*;
 
-use crate::paint::brush::{Brush, BrushLevels, HEIGHT_RANGE, PackedBrush};
+use crate::paint::brush::{Brush, BrushLevels, HEIGHT_RANGE, PackedBrush, dry_response};
 use crate::paint::lanes::{LANES, Lanes, Order, Portable};
 use crate::paint::stroke::MAX_POINTS;
 use crate::paint::view::{Fringe, ScreenStroke, SurfaceView};
@@ -433,7 +433,7 @@ impl Sweep {
             };
             total += len;
         }
-        let dry_floor = 0.85 * s.dry;
+        let (dry_floor, dry_gain) = dry_response(s.dry);
         (total > 0.0).then_some(Sweep {
             segments,
             n,
@@ -442,7 +442,7 @@ impl Sweep {
             half_width: s.half_width,
             half_width2: s.half_width * s.half_width,
             dry_floor,
-            dry_gain: 1.0 / (1.0 - dry_floor),
+            dry_gain,
             height_scale: s.thickness * HEIGHT_RANGE,
             inv_margin: 1.0 / s.margin,
             inv_part_margin: 1.0 / s.part_margin,

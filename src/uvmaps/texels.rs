@@ -25,7 +25,7 @@ use std::collections::HashMap;
 use glam::{IVec3, Vec2, Vec3};
 use rayon::prelude::*;
 
-use crate::paint::brush::{Brush, HEIGHT_RANGE};
+use crate::paint::brush::{Brush, HEIGHT_RANGE, dry_response, level_for};
 use crate::paint::stroke::{MAX_POINTS, Path};
 use crate::surface::geometry::Surface;
 
@@ -158,7 +158,7 @@ pub fn composite(
     progress: &(dyn Fn(usize) + Sync),
 ) -> TexelMaps {
     let (w, h) = (texels.width as usize, texels.height as usize);
-    let levels: Vec<Vec<Brush>> = brushes.iter().map(brush_levels).collect();
+    let levels: Vec<Vec<Brush>> = brushes.iter().map(Brush::levels).collect();
     let texel_size = texel_sizes(surface, texels.width, texels.height);
     let sweeps: Vec<Sweep> = strokes
         .par_iter()
@@ -209,16 +209,6 @@ struct Texel {
     id: u32,
 }
 
-/// A brush and its halvings down to 4 texels across, as the screen compositor's levels of detail.
-fn brush_levels(b: &Brush) -> Vec<Brush> {
-    let mut levels = vec![b.clone()];
-    while let Some(last) = levels.last().filter(|l| l.width >= 8 && l.height >= 8) {
-        let half = last.halved();
-        levels.push(half);
-    }
-    levels
-}
-
 /// The world size of a texel on each triangle: the square root of its 3D area over its area in
 /// texels (0 for a triangle without UV area, whose strokes take the finest brush level).
 fn texel_sizes(surface: &Surface, width: u32, height: u32) -> Vec<f32> {
@@ -238,8 +228,11 @@ fn texel_sizes(surface: &Surface, width: u32, height: u32) -> Vec<f32> {
 }
 
 /// A stroke ready to lay on texels: its centre line as segments and its constants.
-struct Sweep {
+struct Sweep<'b> {
     points: [Vec3; MAX_POINTS],
+    /// Unit direction and length of each segment.
+    dirs: [Vec3; MAX_POINTS],
+    lens: [f32; MAX_POINTS],
     normals: [Vec3; MAX_POINTS],
     /// Arc length at each point.
     start: [f32; MAX_POINTS],
@@ -251,18 +244,25 @@ struct Sweep {
     /// How far from its centre line it can paint: its half width, and a little for rounding.
     reach: f32,
     /// The brush level its size in texels asks for.
-    brush: Brush,
+    brush: &'b Brush,
     dry_floor: f32,
     dry_gain: f32,
 }
 
-impl Sweep {
-    fn new(s: &TexelStroke, levels: &[Brush], texel: f32) -> Sweep {
+impl<'b> Sweep<'b> {
+    fn new(s: &TexelStroke, levels: &'b [Brush], texel: f32) -> Sweep<'b> {
         let path = &s.path;
         let n = path.len.max(2);
-        let mut start = [0.0; MAX_POINTS];
+        let (mut start, mut dirs, mut lens) = ([0.0; MAX_POINTS], [Vec3::ZERO; MAX_POINTS], [0.0; MAX_POINTS]);
         for k in 1..n {
-            start[k] = start[k - 1] + path.points[k].distance(path.points[k - 1]);
+            let (a, b) = (path.points[k - 1], path.points[k]);
+            lens[k - 1] = a.distance(b);
+            dirs[k - 1] = if lens[k - 1] > 0.0 {
+                (b - a) / lens[k - 1]
+            } else {
+                Vec3::ZERO
+            };
+            start[k] = start[k - 1] + lens[k - 1];
         }
         let length = start[n - 1];
         let (lo, hi) = path.points[..n]
@@ -271,20 +271,19 @@ impl Sweep {
                 (lo.min(*p), hi.max(*p))
             });
         let reach = s.half_width * 1.01;
-        // The finest level whose texels are at least the size of the map's along the axis that
-        // is minified less (`BrushLevels::for_stroke`).
-        let base = &levels[0];
+        // The level `BrushLevels::for_stroke` would take for a stroke this many texels across.
         let (width_texels, length_texels) = if texel > 0.0 {
             (2.0 * s.half_width / texel, length / texel)
         } else {
             (f32::MAX, f32::MAX)
         };
-        let texels_per_texel =
-            (base.width as f32 / width_texels.max(1e-3)).min(base.height as f32 / length_texels.max(1e-3));
-        let k = texels_per_texel.max(1.0).log2().floor() as usize;
-        let dry_floor = 0.85 * s.dry;
+        let base = &levels[0];
+        let level = level_for(base.width, base.height, levels.len(), width_texels, length_texels);
+        let (dry_floor, dry_gain) = dry_response(s.dry);
         Sweep {
             points: path.points,
+            dirs,
+            lens,
             normals: path.normals,
             start,
             segments: n - 1,
@@ -292,9 +291,9 @@ impl Sweep {
             lo: lo - Vec3::splat(reach),
             hi: hi + Vec3::splat(reach),
             reach,
-            brush: levels[k.min(levels.len() - 1)].clone(),
+            brush: &levels[level],
             dry_floor,
-            dry_gain: 1.0 / (1.0 - dry_floor),
+            dry_gain,
         }
     }
 
@@ -307,9 +306,10 @@ impl Sweep {
         }
         let mut best = (f32::MAX, 0.0, Vec3::ZERO, Vec3::ZERO, Vec3::ZERO);
         for k in 0..self.segments {
-            let (a, b) = (self.points[k], self.points[k + 1]);
-            let len = a.distance(b);
-            let dir = if len > 0.0 { (b - a) / len } else { continue };
+            let (a, dir, len) = (self.points[k], self.dirs[k], self.lens[k]);
+            if len <= 0.0 {
+                continue;
+            }
             let q = p - a;
             let mut t = q.dot(dir);
             if k > 0 {
@@ -454,7 +454,8 @@ mod tests {
             triangle: 0,
             id: 7,
         };
-        let sweep = Sweep::new(&s, &brush_levels(&brush), 0.1);
+        let levels = brush.levels();
+        let sweep = Sweep::new(&s, &levels, 0.1);
         let lay = |p: Vec3, n: Vec3, part: u32| {
             let mut t = Texel {
                 color: Vec3::ZERO,
