@@ -138,6 +138,42 @@ enum Command {
         #[arg(long)]
         json: bool,
     },
+    /// Measure a face's brushwork as issue 24 does: orientation coherence, the along-stroke length scale and the bare surface.
+    #[command(
+        after_help = "On an image (PNG or JPEG), give the face as --box and --face-width, or as a --mask the image's size (white: the\nface). A scene or mesh is rendered first (--width, --height, --set ... as for render) and measured on its face: the\npixels of its skin layers' strokes, closed by 3 px, or for a bare mesh the silhouette rows between its 15th and 60th\npercentile. Every figure is read with the face scaled to 400 px wide and the mask eroded by 8 px. The README's\n\"Measuring brushwork\" says what the figures are.\n\nExamples:\n  impasto measure painting.jpg --box 300,450,800,950 --face-width 330\n  impasto measure render.png --mask face.png\n  impasto measure scenes/portrait.toml --width 800 --height 1000 --json"
+    )]
+    Measure {
+        /// An image (.png, .jpg), a scene file (.toml) or a mesh (.obj, .gltf, .glb).
+        input: PathBuf,
+        /// An image's face: a box X0,Y0,X1,Y1 in its own pixels (X1, Y1 exclusive).
+        #[arg(
+            long = "box",
+            value_name = "X0,Y0,X1,Y1",
+            conflicts_with = "mask",
+            requires = "face_width"
+        )]
+        region: Option<String>,
+        /// An image's face: a greyscale mask of the image's size, white on the face.
+        #[arg(long, value_name = "MASK.png")]
+        mask: Option<PathBuf>,
+        /// The face's width in the image, pixels (default with --mask: the mask's 5th-95th percentile span of columns).
+        #[arg(long, value_name = "PX", allow_negative_numbers = true)]
+        face_width: Option<f32>,
+        /// Render width in pixels (a scene or mesh; default: the scene's).
+        #[arg(long, allow_negative_numbers = true)]
+        width: Option<u32>,
+        /// Render height in pixels (a scene or mesh; default: the scene's).
+        #[arg(long, allow_negative_numbers = true)]
+        height: Option<u32>,
+        /// Print the figures as JSON, with the correlation curves.
+        #[arg(long)]
+        json: bool,
+        /// Also write a render's face mask as a PNG (white: measured), to see what was measured.
+        #[arg(long, value_name = "PATH.png")]
+        write_mask: Option<PathBuf>,
+        #[command(flatten)]
+        model: ModelArgs,
+    },
     /// Bake the surface flow field of a mesh with UVs (or a scene's model) into a flow map for `impasto pattern` (RGB PNG).
     #[command(
         after_help = "Red is the stroke direction's x (right), green its y (up the image), each 0.5 + 0.5 v; texels outside every UV chart are\nneutral (128, 128). Each UV chart gets one sign of the line field, so its strokes all run one way.\n\nExamples:\n  impasto flowmap head.glb -o head-flow.png --size 2048x2048\n  impasto flowmap scenes/portrait.toml --mode curvature-max -o flow.png"
@@ -424,6 +460,30 @@ fn run(cli: Cli) -> Result<(), Error> {
             print!("{}", if json { report.json() } else { report.table() });
             Ok(())
         }
+        Command::Measure {
+            input,
+            region,
+            mask,
+            face_width,
+            width,
+            height,
+            json,
+            write_mask,
+            model,
+        } => {
+            let region = ImageRegion {
+                region,
+                mask,
+                face_width,
+            };
+            let figures = measure(&input, region, (width, height), write_mask.as_deref(), model)?;
+            if json {
+                println!("{}", serde_json::to_string_pretty(&figures).expect("figures serialise"));
+            } else {
+                print!("{}", figures.table());
+            }
+            Ok(())
+        }
         Command::Lights { preset } => {
             let preset = Preset::from_word(&preset).expect("clap checked the word");
             print!("{}", impasto::scene::preset_toml(preset));
@@ -612,6 +672,93 @@ fn run(cli: Cli) -> Result<(), Error> {
             job.pool.install(|| turntable(&job, &run))
         }
     }
+}
+
+/// The first of some flags that was given.
+fn first_given<'a>(flags: &[(&'a str, bool)]) -> Option<&'a str> {
+    flags.iter().find(|(_, given)| *given).map(|(flag, _)| *flag)
+}
+
+/// `impasto measure`'s flags that find the face in an image.
+struct ImageRegion {
+    region: Option<String>,
+    mask: Option<PathBuf>,
+    face_width: Option<f32>,
+}
+
+/// `impasto measure`: an image on its given face, or a scene or mesh rendered and measured on
+/// its own face (whose mask goes to `write_mask` if asked).
+fn measure(
+    input: &Path,
+    ImageRegion {
+        region,
+        mask,
+        face_width,
+    }: ImageRegion,
+    size: (Option<u32>, Option<u32>),
+    write_mask: Option<&Path>,
+    model: ModelArgs,
+) -> Result<impasto::measure::brushwork::Brushwork, Error> {
+    use impasto::measure::brushwork::{self, Region};
+    let ext = input.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase);
+    if matches!(ext.as_deref(), Some("png" | "jpg" | "jpeg")) {
+        let render_flags = [
+            ("--width", size.0.is_some()),
+            ("--height", size.1.is_some()),
+            ("--write-mask", write_mask.is_some()),
+        ];
+        if let Some(flag) = first_given(&render_flags) {
+            return Err(Error::Usage(format!(
+                "{flag}: {} is an image, measured at its own size on the face given; --width, --height and --write-mask are for a render",
+                input.display()
+            )));
+        }
+        let region = match (region, mask) {
+            (Some(b), _) => match numbers::<u32>(&b, ',', "--box")?[..] {
+                [x0, y0, x1, y1] => Region::Box([x0, y0, x1, y1], face_width.expect("clap requires --face-width")),
+                _ => return Err(Error::Usage(format!("--box {b}: expected four numbers X0,Y0,X1,Y1"))),
+            },
+            (None, Some(m)) => Region::Mask(m, face_width),
+            (None, None) => {
+                return Err(Error::Usage(format!(
+                    "{}: an image needs its face: --box X0,Y0,X1,Y1 --face-width PX, or --mask MASK.png",
+                    input.display()
+                )));
+            }
+        };
+        return brushwork::measure_image(input, &region);
+    }
+    let image_flags = [
+        ("--box", region.is_some()),
+        ("--mask", mask.is_some()),
+        ("--face-width", face_width.is_some()),
+    ];
+    if let Some(flag) = first_given(&image_flags) {
+        return Err(Error::Usage(format!(
+            "{flag}: {} is rendered and measured on its own face; --box, --mask and --face-width are for an image",
+            input.display()
+        )));
+    }
+    if let Some(path) = write_mask {
+        output::destination(path, &[output::Format::Png])?;
+    }
+    let job = model.job(input, Vec::new(), size)?;
+    job.pool.install(|| {
+        let model = impasto::prepare_within(&job.scene, &job.budget, &|_| {})?;
+        let spec = model.frame_spec();
+        impasto::check_frame(&model, &spec)?;
+        let mut buffers = FrameBuffers::default();
+        let frame = impasto::render_frame(&model, &spec, &mut buffers);
+        if let Some(path) = write_mask {
+            let mask = brushwork::frame_face(&model, &frame).mask;
+            let grey: Vec<u8> = mask.data.iter().flat_map(|&b| [255 * b as u8; 3]).collect();
+            output::write_atomic(
+                path,
+                &output::encode_rgb_png(&grey, spec.camera.width, spec.camera.height),
+            )?;
+        }
+        brushwork::measure_frame(&model, &frame)
+    })
 }
 
 /// The AOVs `--aov` asks for, in the order they are listed (`all`: every one).

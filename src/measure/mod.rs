@@ -1,7 +1,9 @@
 //! Reading a painted frame back, as a viewer of the painting would: the shape of each visible
 //! stroke (from the stroke-id buffer, the `stroke-id` AOV), the width of a region of the picture
 //! (the face), and the colour of a region (its median chroma in OKLab, and its hue and value
-//! steps between stroke-sized cells, [`colour_steps`]).
+//! steps between stroke-sized cells, [`colour_steps`]); and, on any image and mask, a
+//! photograph's or a render's, the brushwork's coherence, length scale and bare surface
+//! ([`brushwork`]).
 //!
 //! A stroke's visible shape is the set of pixels it tops; its length and width are those of the
 //! rectangle with the same second moments along its principal axes (√(12 λ + 1) px for each
@@ -10,6 +12,8 @@
 //! [`VISIBLE_PIXELS`]. These are the figures of issue 15's table (its 1,723 skin-mid strokes of
 //! median 10.4 × 4.3 px are measured here as 1,722 of 10.3 × 4.3), which the tests that hold the
 //! look to the paintings read from here.
+
+pub mod brushwork;
 
 use std::collections::HashMap;
 

@@ -59,17 +59,23 @@ pub fn encode_gif(paths: &[PathBuf], fps: u32) -> Result<Vec<u8>> {
     Ok(bytes)
 }
 
+/// Linear RGB pixels as the 8-bit sRGB samples an 8-bit PNG holds (R, G, B per pixel), so a
+/// frame measured in memory reads as its PNG does.
+pub fn rgb8(pixels: &[Vec3]) -> Vec<u8> {
+    pixels
+        .iter()
+        .flat_map(|c| {
+            c.to_array()
+                .map(|v| (srgb::from_linear(display(v)) * 255.0 + 0.5) as u8)
+        })
+        .collect()
+}
+
 /// Encodes linear RGB pixels (row-major, top row first) as PNG bytes.
 pub fn encode_png(pixels: &[Vec3], width: u32, height: u32, depth: BitDepth) -> Vec<u8> {
     let encoded = |v: f32| srgb::from_linear(display(v));
     match depth {
-        BitDepth::Eight => {
-            let data: Vec<u8> = pixels
-                .iter()
-                .flat_map(|c| c.to_array().map(|v| (encoded(v) * 255.0 + 0.5) as u8))
-                .collect();
-            encode_rgb_png(&data, width, height)
-        }
+        BitDepth::Eight => encode_rgb_png(&rgb8(pixels), width, height),
         BitDepth::Sixteen => {
             let data: Vec<u8> = pixels
                 .iter()
