@@ -728,6 +728,12 @@ fn measure(
         };
         return brushwork::measure_image(input, &region);
     }
+    if Input::of(input).is_err() {
+        return Err(Error::Usage(format!(
+            "{}: expected an image (.png, .jpg), a scene file (.toml) or a mesh (.obj, .gltf, .glb)",
+            input.display()
+        )));
+    }
     let image_flags = [
         ("--box", region.is_some()),
         ("--mask", mask.is_some()),

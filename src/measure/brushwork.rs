@@ -661,10 +661,11 @@ mod tests {
     fn scaling_keeps_pixel_centres() {
         let p = Plane::new(4, 1, vec![0.0, 1.0, 2.0, 3.0]);
         assert_eq!(scaled_bilinear(&p, 0.5).data, vec![0.5, 2.5]);
-        assert_eq!(
-            scaled_bilinear(&p, 2.0).data,
-            vec![0.0, 0.25, 0.75, 1.25, 1.75, 2.25, 2.75, 3.0]
-        );
+        // Doubled, the row becomes two alike, each clamped at its ends.
+        let doubled = scaled_bilinear(&p, 2.0);
+        assert_eq!((doubled.width, doubled.height), (8, 2));
+        assert_eq!(doubled.data[..8], [0.0, 0.25, 0.75, 1.25, 1.75, 2.25, 2.75, 3.0]);
+        assert_eq!(doubled.data[..8], doubled.data[8..]);
         let ids = Plane::new(2, 2, vec![1u32, 2, 3, 4]);
         assert_eq!(ids.scaled_nearest(2.0).data[..4], [1, 1, 2, 2]);
         assert_eq!(ids.scaled_nearest(2.0).data[8..12], [3, 3, 4, 4]);
