@@ -246,7 +246,9 @@ fn a_render_measures_as_its_png_and_face_mask_do() {
     ] {
         assert_eq!(rendered[key], read[key], "{key}");
     }
-    assert!(rendered["bare_fraction"].is_number() && read["bare_fraction"].is_null());
+    for key in ["bare_fraction", "figure_bare_fraction"] {
+        assert!(rendered[key].is_number() && read[key].is_null(), "{key}");
+    }
 }
 
 #[test]

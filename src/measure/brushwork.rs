@@ -13,7 +13,9 @@
 //!
 //! The bare fraction is read over the face's surface rather than its strokes: a mask made of the
 //! strokes cannot see the bare surface between them (on the default portrait at 800 × 1000 the
-//! closed skin-stroke mask reads 9.4% bare where the skin's silhouette reads the 27%).
+//! closed skin-stroke mask reads 9.4% bare, the `skin` part's silhouette 12.5%). The figure's
+//! bare fraction reads the whole silhouette, every part: the 27% for the default portrait
+//! is that figure at 1024 × 1280, unscaled and uneroded (27.4%).
 
 use std::path::{Path, PathBuf};
 
@@ -332,8 +334,10 @@ pub struct Brushwork {
     pub length_scale: u32,
     /// The same across the strokes.
     pub width_scale: u32,
-    /// The share of the mask's pixels under no stroke, 0..1 (a render's; none for a photograph).
+    /// The share of the face's surface under no stroke, 0..1 (a render's; none for a photograph).
     pub bare_fraction: Option<f32>,
+    /// The same over the figure's whole silhouette, every part (coat, hair...).
+    pub figure_bare_fraction: Option<f32>,
     /// The face's width in the image as given, pixels.
     pub face_width: f32,
     /// The mask's pixels measured, after scaling and erosion.
@@ -347,12 +351,17 @@ pub struct Brushwork {
 impl Brushwork {
     /// One figure a line, as `impasto measure` prints them.
     pub fn table(&self) -> String {
-        let bare = self
-            .bare_fraction
-            .map_or_else(|| "— (no stroke ids)".to_string(), |b| format!("{:.1}%", 100.0 * b));
+        let share =
+            |b: Option<f32>| b.map_or_else(|| "— (no stroke ids)".to_string(), |b| format!("{:.1}%", 100.0 * b));
         format!(
-            "coherence {:.3}\nblurred coherence {:.3}\nlength scale {} px\nwidth scale {} px\nbare fraction {bare}\nface width {:.0} px\n",
-            self.coherence, self.blurred_coherence, self.length_scale, self.width_scale, self.face_width
+            "coherence {:.3}\nblurred coherence {:.3}\nlength scale {} px\nwidth scale {} px\nbare fraction {}\nfigure bare fraction {}\nface width {:.0} px\n",
+            self.coherence,
+            self.blurred_coherence,
+            self.length_scale,
+            self.width_scale,
+            share(self.bare_fraction),
+            share(self.figure_bare_fraction),
+            self.face_width
         )
     }
 }
@@ -420,6 +429,7 @@ pub fn brushwork(luma: &Plane<f32>, mask: &Plane<bool>, face_width: f32) -> Opti
         length_scale: first_below(&along),
         width_scale: first_below(&across),
         bare_fraction: None,
+        figure_bare_fraction: None,
         face_width,
         pixels: inside.len(),
         along,
@@ -554,6 +564,8 @@ pub fn measure_frame(model: &Model, frame: &Frame) -> Result<Brushwork> {
     let width = face_width(&face.mask).filter(|&fw| fw > 0.0).ok_or_else(no_face)?;
     let mut figures = brushwork(&luma, &face.mask, width).ok_or_else(no_face)?;
     figures.bare_fraction = bare_fraction(&ids, &face.surface, width);
+    let figure = Plane::new(w, h, frame.view.part.iter().map(|&p| p > 0).collect());
+    figures.figure_bare_fraction = bare_fraction(&ids, &figure, width);
     Ok(figures)
 }
 
