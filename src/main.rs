@@ -21,7 +21,7 @@ fn words<T: Copy>(all: &[T], word: fn(T) -> &'static str, extra: &[&'static str]
     name = "impasto",
     version,
     about = "Paints 3D heads with thick, directional brushstrokes, in the manner of Van Gogh's self-portraits",
-    after_help = "Examples:\n  impasto render scenes/portrait.toml -o portrait.png\n  impasto render head.glb -o head.png --width 800 --height 1000\n  impasto render scenes/portrait.toml -o p.png --set layer.skin-base.size=0.009 --set lighting.preset=short\n  impasto flow bust.obj --mode curvature-max -o bust-flow.ply\n  impasto pattern --layers scenes/plane-3-layers.toml -o plane.png --displacement plane.height.png\n  impasto flowmap spot.obj -o spot-flow.png\n  impasto bake head.glb -o baked/ --size 2048\n  impasto brushes --out brushes/"
+    after_help = "Examples:\n  impasto render scenes/portrait.toml -o portrait.png\n  impasto render head.glb -o head.png --width 800 --height 1000\n  impasto render scenes/portrait.toml -o p.png --set layer.skin-base.size=0.009 --set lighting.preset=short\n  impasto flow bust.obj --mode curvature-max -o bust-flow.ply\n  impasto pattern --layers scenes/plane-3-layers.toml -o plane.png --displacement plane.height.png\n  impasto flowmap spot.obj -o spot-flow.png\n  impasto bake head.glb -o baked/ --size 2048\n  impasto measure scenes/portrait.toml --width 800 --height 1000\n  impasto brushes --out brushes/"
 )]
 struct Cli {
     #[command(subcommand)]

@@ -290,16 +290,20 @@ fn bad_faces_are_refused_by_name() {
 /// an along-stroke length scale ≤ 11 px and at most 3% of the surface under no stroke.
 fn assert_done_when(path: &Path) {
     let m = measure_render(path, 800, 1000);
-    let name = path.display();
-    assert!(m.coherence <= 0.50, "{name}: coherence {:.3} > 0.50", m.coherence);
-    assert!(
-        m.blurred_coherence <= 0.60,
-        "{name}: blurred coherence {:.3} > 0.60",
-        m.blurred_coherence
-    );
-    assert!(m.length_scale <= 11, "{name}: length scale {} px > 11", m.length_scale);
     let bare = m.bare_fraction.unwrap();
-    assert!(bare <= 0.03, "{name}: {:.1}% bare > 3%", 100.0 * bare);
+    let missed: Vec<String> = [
+        (m.coherence > 0.50, format!("coherence {:.3} > 0.50", m.coherence)),
+        (
+            m.blurred_coherence > 0.60,
+            format!("blurred coherence {:.3} > 0.60", m.blurred_coherence),
+        ),
+        (m.length_scale > 11, format!("length scale {} px > 11", m.length_scale)),
+        (bare > 0.03, format!("{:.1}% bare > 3%", 100.0 * bare)),
+    ]
+    .into_iter()
+    .filter_map(|(missed, what)| missed.then_some(what))
+    .collect();
+    assert!(missed.is_empty(), "{}: {}", path.display(), missed.join(", "));
 }
 
 #[test]
