@@ -15,7 +15,7 @@ use criterion::{Criterion, criterion_group, criterion_main};
 use impasto::budget::Budget;
 use impasto::field::flow::{self, Topology};
 use impasto::paint::stroke::Walk;
-use impasto::paint::view::{self, PathStyle};
+use impasto::paint::view;
 use impasto::render::Turntable;
 use impasto::surface::trace::Tracer;
 use impasto::vocab::FlowMode;
@@ -67,13 +67,13 @@ fn one_time(c: &mut Criterion) {
         b.iter(|| {
             for (layer, ps) in spec.layers.iter().zip(&particles) {
                 let field = &flows.iter().find(|(m, _)| *m == layer.flow).unwrap().1;
-                let style = PathStyle {
-                    size: layer.style.size,
-                    length: layer.style.length,
-                    brushes: &layer.style.brushes,
-                    dryness: layer.style.dryness,
-                };
-                black_box(view::surface_strokes(ps, &style, field, &walk, spec.seed));
+                black_box(view::surface_strokes(
+                    ps,
+                    &layer.style.path_style(),
+                    field,
+                    &walk,
+                    spec.seed,
+                ));
             }
         })
     });

@@ -46,6 +46,8 @@ pub enum Purpose {
     Stripes,
     /// A pattern-map stroke's position, size and brush.
     PatternStroke,
+    /// A stroke's own turn from its group's direction (its layer's `angle_jitter`).
+    StrokeAngle,
 }
 
 impl Purpose {
@@ -65,6 +67,7 @@ impl Purpose {
             Purpose::Background => 0xBAC6,
             Purpose::Stripes => 0x57_819E,
             Purpose::PatternStroke => 0x9A77,
+            Purpose::StrokeAngle => 0xA9_61E,
         }
     }
 }

@@ -248,6 +248,20 @@ fn every_number_is_finite_and_in_range_with_its_line() {
         bad("", "length = 1000", "length", "length must be 0.5..100, not 1000"),
         bad("", "thickness = inf", "thickness", "thickness must be 0..10"),
         bad("", "field_scale = inf", "field_scale", "field_scale must be positive"),
+        bad("", "angle = 120", "angle", "angle must be -90..90, not 120"),
+        bad("", "group_turn = -5", "group_turn", "group_turn must be 0..90, not -5"),
+        bad(
+            "",
+            "group_size = 0.5",
+            "group_size",
+            "group_size must be 1..1000, not 0.5",
+        ),
+        bad(
+            "",
+            "angle_jitter = nan",
+            "angle_jitter",
+            "angle_jitter must be 0..90, not NaN",
+        ),
         bad("", "opacity = nan", "opacity", "opacity must be 0..1, not NaN"),
         bad(
             "",

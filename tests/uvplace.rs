@@ -70,27 +70,11 @@ fn pattern(dir: &Path) -> PathBuf {
 
 /// A 320 × 320 scene of the plane seen square on, one layer (`layer`, TOML) on it.
 fn scene(dir: &Path, mesh: &Path, layer: &str) -> Scene {
-    let text = format!(
-        r#"width = 320
-height = 320
-seed = 2
-flesh = "off"
-
-[camera]
-position = [0.0, 0.0, 2.1]
-target = [0.0, 0.0, 0.0]
-fov = 28
-
-[canvas]
-background = []
-
-[[mesh]]
-path = "{}"
-
-[[layer]]
-{layer}
-"#,
-        mesh.file_name().unwrap().to_str().unwrap()
+    let text = common::plane_scene(
+        320,
+        2,
+        mesh.file_name().unwrap().to_str().unwrap(),
+        &format!("\n[[layer]]\n{layer}\n"),
     );
     let path = dir.join("scene.toml");
     std::fs::write(&path, text).unwrap();

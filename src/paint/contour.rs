@@ -15,6 +15,7 @@ use rayon::prelude::*;
 
 use crate::field::flow::{FlowField, any_tangent};
 use crate::paint::camera::Camera;
+use crate::paint::direction::Turn;
 use crate::paint::stroke::{self, MAX_POINTS, Walk};
 use crate::paint::view::{self, PathStyle, ScreenStroke, ScreenStyle, SurfaceView};
 use crate::particles::seed::Particle;
@@ -78,7 +79,7 @@ pub fn project_contours(
         let mut s = p.stream(seed, Purpose::Stroke);
         let along = field.at(walk.surface, p.triangle as usize, p.bary, p.normal);
         let along = if s.f32() < 0.5 { along } else { -along };
-        let traced = stroke::trace(walk, field, p, along, width * path_style.length);
+        let traced = stroke::trace(walk, field, p, along, Turn::NONE, width * path_style.length);
         let (mut path, mut depths) = ([Vec2::ZERO; MAX_POINTS], [0.0; MAX_POINTS]);
         let mut len = 0;
         for q in &traced.points[..traced.len] {

@@ -1,5 +1,5 @@
 //! From particles to a painted canvas: the camera, its view of the surface, stroke paths traced
-//! along the flow and projected to the screen, contour lines along the silhouettes, brushes, and
+//! along the flow (turned as a painter turns them) and projected to the screen, contour lines along the silhouettes, brushes, and
 //! the compositor that sweeps them into colour, paint height and stroke ids; and a uv layer's
 //! pattern map looked up with the mesh's UVs at the points the camera sees.
 
@@ -7,6 +7,7 @@ pub mod brush;
 pub mod camera;
 pub mod compositor;
 pub mod contour;
+pub mod direction;
 /// The compositor's lanes; crate-private because the AVX2 build is sound only behind detection.
 mod lanes;
 pub mod pattern;

@@ -3,11 +3,14 @@
 //! The walk moves in barycentric coordinates inside a triangle and crosses edges into the
 //! neighbouring triangle (found through welded vertices, so UV seams do not stop it), turning
 //! its direction into the new triangle's plane. It stops at open boundaries, at sharp creases
-//! and where the field turns sharply, so a stroke never jumps across a fold.
+//! and where the field turns sharply, so a stroke never jumps across a fold. A turned stroke
+//! (`paint::direction`) reads the flow at every step and turns it by its own fixed angle, so it
+//! still curves with the surface.
 
 use glam::{Vec2, Vec3};
 
 use crate::field::flow::FlowField;
+use crate::paint::direction::Turn;
 use crate::particles::seed::Particle;
 use crate::surface::geometry::Surface;
 use crate::surface::trace::Tracer;
@@ -77,12 +80,13 @@ const MIN_TURN_COS: f32 = 0.64;
 const MIN_PLANE_COS: f32 = 0.643;
 
 /// Traces a path of world length `length` centred on the particle, following `dir` (a unit
-/// tangent at the particle, choosing which way along the line field is "forward").
-pub fn trace(walk: &Walk, flow: &FlowField, p: &Particle, dir: Vec3, length: f32) -> Path {
+/// tangent at the particle, choosing which way along the line field is "forward"), and after it
+/// the flow turned by `turn` at each step.
+pub fn trace(walk: &Walk, flow: &FlowField, p: &Particle, dir: Vec3, turn: Turn, length: f32) -> Path {
     let half_steps = (MAX_POINTS - 1) / 2;
     let step = 0.5 * length / half_steps as f32;
-    let forward = walk_from(walk, flow, p, dir, step, half_steps);
-    let backward = walk_from(walk, flow, p, -dir, step, half_steps);
+    let forward = walk_from(walk, flow, p, dir, turn, step, half_steps);
+    let backward = walk_from(walk, flow, p, -dir, turn, step, half_steps);
     let mut path = Path {
         points: [Vec3::ZERO; MAX_POINTS],
         normals: [Vec3::ZERO; MAX_POINTS],
@@ -103,7 +107,15 @@ pub fn trace(walk: &Walk, flow: &FlowField, p: &Particle, dir: Vec3, length: f32
 }
 
 /// Walks up to `steps` steps of world length `step` from the particle; returns the points reached.
-fn walk_from(walk: &Walk, flow: &FlowField, p: &Particle, dir: Vec3, step: f32, steps: usize) -> Vec<(Vec3, Vec3)> {
+fn walk_from(
+    walk: &Walk,
+    flow: &FlowField,
+    p: &Particle,
+    dir: Vec3,
+    turn: Turn,
+    step: f32,
+    steps: usize,
+) -> Vec<(Vec3, Vec3)> {
     let surface = walk.surface;
     let mut out = Vec::with_capacity(steps);
     let (mut t, mut bary, mut d) = (p.triangle as usize, p.bary, dir);
@@ -138,7 +150,7 @@ fn walk_from(walk: &Walk, flow: &FlowField, p: &Particle, dir: Vec3, step: f32, 
             break;
         }
         out.push((pos, n));
-        let f = flow.at(surface, t, bary, n);
+        let f = turn.apply(flow.at(surface, t, bary, n), n);
         let f = if f.dot(d) < 0.0 { -f } else { f };
         if f.dot(d) < MIN_TURN_COS {
             break;
@@ -207,17 +219,23 @@ mod tests {
         }
     }
 
-    /// The path of world length `length` traced round the tube's rings from a particle on
-    /// triangle `t`.
-    fn ring_path(t: usize, length: f32) -> (Particle, Path) {
+    /// The path of world length `length` traced round the tube's rings, turned by `turn`, from a
+    /// particle on triangle `t`.
+    fn ring_path_turned(t: usize, length: f32, turn: Turn) -> (Particle, Path) {
         let s = tube();
         let adj = Adjacency::new(&s);
         let tracer = Tracer::new(&s);
         let field = flow::compute(&flow::Topology::new(&s), FlowMode::CurvatureMax);
         let p = particle_at(&s, t);
-        let d = field.at(&s, t, p.bary, p.normal);
-        let path = trace(&walk_on(&s, &adj, &tracer), &field, &p, d, length);
+        let d = turn.apply(field.at(&s, t, p.bary, p.normal), p.normal);
+        let path = trace(&walk_on(&s, &adj, &tracer), &field, &p, d, turn, length);
         (p, path)
+    }
+
+    /// The path of world length `length` traced round the tube's rings from a particle on
+    /// triangle `t`.
+    fn ring_path(t: usize, length: f32) -> (Particle, Path) {
+        ring_path_turned(t, length, Turn::NONE)
     }
 
     #[test]
@@ -237,6 +255,20 @@ mod tests {
         // The ends are the requested arc length apart along the ring (chord of a 1.2 rad arc).
         let chord = (path.points[0] - path.points[path.len - 1]).length();
         assert!((chord - 2.0 * (0.6f32).sin()).abs() < 0.03, "{chord}");
+    }
+
+    #[test]
+    fn a_turned_path_winds_round_the_cylinder_as_a_helix() {
+        let (_, path) = ring_path_turned((30 * 96) * 2 + 7, 1.2, Turn::new(30f32.to_radians()));
+        assert_eq!(path.len, MAX_POINTS);
+        // Unrolled, a helix at 30° to the rings: 1.2 sin 30° up the axis, 1.2 cos 30° round it.
+        let (a, b) = (path.points[0], path.points[path.len - 1]);
+        let round = (Vec2::new(a.x, a.z).angle_to(Vec2::new(b.x, b.z))).abs();
+        assert!(((b.y - a.y).abs() - 0.6).abs() < 0.03, "{a} {b}");
+        assert!((round - 1.2 * 30f32.to_radians().cos()).abs() < 0.03, "{round}");
+        for q in &path.points[..path.len] {
+            assert!((Vec2::new(q.x, q.z).length() - 1.0).abs() < 2e-3, "{q}");
+        }
     }
 
     #[test]
@@ -264,7 +296,7 @@ mod tests {
         // Near the bottom rim, walking along the axis: one half is cut short.
         let p = particle_at(&s, 2 * 10);
         let d = field.at(&s, 20, p.bary, p.normal);
-        let path = trace(&walk_on(&s, &adj, &tracer), &field, &p, d, 0.8);
+        let path = trace(&walk_on(&s, &adj, &tracer), &field, &p, d, Turn::NONE, 0.8);
         assert!(path.len < MAX_POINTS);
         assert!(path.points[..path.len].iter().all(|q| q.y >= -1.5 - 1e-4));
     }
@@ -300,7 +332,7 @@ mod tests {
         // Start near the top rim of the lower tube and walk up the axis across the join.
         let t = (58 * 96) * 2 + 11;
         let p = particle_at(&s, t);
-        let path = trace(&walk_on(&s, &adj, &tracer), &field, &p, Vec3::Y, 0.6);
+        let path = trace(&walk_on(&s, &adj, &tracer), &field, &p, Vec3::Y, Turn::NONE, 0.6);
         let top = path.points[..path.len].iter().map(|q| q.y).fold(f32::MIN, f32::max);
         assert!(top > 1.55, "the path crossed onto the upper tube: top at y = {top}");
     }

@@ -10,6 +10,7 @@ use rayon::prelude::*;
 
 use crate::field::flow::FlowField;
 use crate::paint::camera::Camera;
+use crate::paint::direction::{Direction, Turn};
 use crate::paint::stroke::{self, MAX_POINTS, Path, Walk};
 use crate::particles::seed::Particle;
 use crate::rng::Purpose;
@@ -240,6 +241,8 @@ pub struct PathStyle<'a> {
     pub brushes: &'a [u16],
     /// 0..1: the driest a stroke of this layer can be.
     pub dryness: f32,
+    /// How its strokes turn from the flow.
+    pub direction: Direction,
 }
 
 /// A particle's stroke on the surface, the same in every frame: its path along the flow and the
@@ -248,8 +251,8 @@ pub struct PathStyle<'a> {
 pub struct SurfaceStroke {
     /// The centre line on the surface, with its normals.
     pub path: Path,
-    /// Unit flow tangent at the particle, pointing the way the stroke was laid (for the dab a
-    /// stroke falls back to when its path is cut short on screen).
+    /// Unit tangent at the particle (the flow turned by the stroke's angle), pointing the way the
+    /// stroke was laid (for the dab a stroke falls back to when its path is cut short on screen).
     pub tangent: Vec3,
     /// Index into the brush list.
     pub brush: u16,
@@ -261,15 +264,17 @@ pub struct SurfaceStroke {
     pub rank: u32,
 }
 
-/// Traces a particle's stroke along `flow` on the surface and draws its brush, paint and
-/// painting rank from the particle's own stream, so the stroke looks the same in every frame.
+/// Traces a particle's stroke along `flow` on the surface, turned by its fixed angle, and draws
+/// its brush, paint and painting rank from the particle's own stream, so the stroke looks the
+/// same in every frame.
 pub fn surface_stroke(p: &Particle, style: &PathStyle, flow: &FlowField, walk: &Walk, seed: u64) -> SurfaceStroke {
     let width = style.size * p.size;
-    let t = flow.at(walk.surface, p.triangle as usize, p.bary, p.normal);
+    let turn = Turn::new(style.direction.stroke_angle(p, seed));
+    let t = turn.apply(flow.at(walk.surface, p.triangle as usize, p.bary, p.normal), p.normal);
     let mut s = p.stream(seed, Purpose::Stroke);
     // The direction along the line field is free (θ ≡ θ + π): let the stream choose the landing end.
     let tangent = if s.f32() < 0.5 { t } else { -t };
-    let path = stroke::trace(walk, flow, p, tangent, width * style.length);
+    let path = stroke::trace(walk, flow, p, tangent, turn, width * style.length);
     let brush = style.brushes[s.below(style.brushes.len() as u32) as usize];
     // Paint load varies stroke by stroke: most loaded and thick, a few dry and thin.
     let dry = style.dryness * s.f32().powi(3);

@@ -35,6 +35,7 @@ use crate::field::flow::{self, FlowField};
 use crate::paint::brush::Brush;
 use crate::paint::camera::Camera;
 use crate::paint::compositor::Painter;
+use crate::paint::direction::Direction;
 use crate::paint::stroke::Walk;
 use crate::paint::view::{self, PathStyle, SurfaceStroke};
 use crate::particles::seed::{Count, ID_RANK_BITS, LayerPlan, Particle};
@@ -70,13 +71,7 @@ pub struct Layer {
 impl Layer {
     /// How the layer's strokes lie on the surface.
     pub(crate) fn path_style(&self) -> PathStyle<'_> {
-        let style = &self.spec.style;
-        PathStyle {
-            size: style.size,
-            length: style.length,
-            brushes: &style.brushes,
-            dryness: style.dryness,
-        }
+        self.spec.style.path_style()
     }
 }
 
@@ -381,12 +376,14 @@ impl Model {
                 .map(|layer| {
                     // One streak per four strokes keeps the field readable.
                     let particles: Vec<Particle> = layer.particles.iter().filter(|p| p.id % 4 == 0).copied().collect();
-                    // Thin streaks twice as long as the strokes, with the solid brush.
+                    // Thin streaks twice as long as the strokes, with the solid brush, along the
+                    // flow itself (not turned as the strokes are): they show the field.
                     let style = PathStyle {
                         size: layer.spec.style.size * STREAK_WIDTH,
                         length: layer.spec.style.length * 2.0 / STREAK_WIDTH,
                         brushes: &self.solid_brush,
                         dryness: 0.0,
+                        direction: Direction::default(),
                     };
                     let strokes =
                         view::surface_strokes(&particles, &style, &self.flows[layer.flow].1, &walk, self.seed);

@@ -12,7 +12,9 @@ use crate::budget::{Budget, LayerDemand};
 use crate::error::{Error, Result};
 use crate::field::flow::{self, FeaturePoints, Guide, GuideShape, Guides, Topology};
 use crate::paint::brush::Brush;
+use crate::paint::direction::Direction;
 use crate::paint::pattern::PatternTexture;
+use crate::paint::view::PathStyle;
 use crate::particles::seed::{self, Count, Density, ID_RANK_BITS, LayerPlan, Mask, Placement, Region, Shape};
 use crate::scene::{EnvironmentSpec, LayerSpec, LightSpec, Scene, Seg, SelectSpec};
 use crate::shade::color::{self, FleshPreset, Grade, Mix};
@@ -154,6 +156,21 @@ pub struct StrokeStyle {
     pub dryness: f32,
     /// Brush indices a stroke picks from.
     pub brushes: Vec<u16>,
+    /// How its strokes turn from the flow.
+    pub direction: Direction,
+}
+
+impl StrokeStyle {
+    /// How the strokes lie on the surface.
+    pub fn path_style(&self) -> PathStyle<'_> {
+        PathStyle {
+            size: self.size,
+            length: self.length,
+            brushes: &self.brushes,
+            dryness: self.dryness,
+            direction: self.direction,
+        }
+    }
 }
 
 /// One layer of paint, resolved.
@@ -304,13 +321,20 @@ pub fn resolve(scene: &Scene) -> Result<Spec> {
             LayerPlacement::Uv => Some(Arc::new(uv_pattern(scene, &surface, i, spec, &placement.parts)?)),
             LayerPlacement::Surface => None,
         };
+        let size = spec.size.unwrap_or(0.0);
         let style = StrokeStyle {
-            size: spec.size.unwrap_or(0.0),
+            size,
             length: spec.length,
             opacity: spec.opacity,
             thickness: spec.thickness,
             dryness: spec.dryness,
             brushes: resolve_brush(scene, i, &spec.brush, &mut brushes)?,
+            direction: Direction {
+                angle: spec.angle.to_radians(),
+                group_turn: spec.group_turn.to_radians(),
+                group_size: spec.group_size * size,
+                jitter: spec.angle_jitter.to_radians(),
+            },
         };
         layers.push(PaintLayer {
             name: spec.name.clone(),

@@ -438,6 +438,18 @@ pub struct LayerSpec {
     /// Flow the strokes follow: "curvature-min" (along the form) or "curvature-max" (around it).
     #[serde(default = "default_flow")]
     pub flow: FlowMode,
+    /// Degrees the strokes turn from the flow about the normal: a second hatch across the first.
+    #[serde(default)]
+    pub angle: f32,
+    /// Degrees a group of neighbouring strokes turns together from the flow, at most, either way.
+    #[serde(default)]
+    pub group_turn: f32,
+    /// The size of a group, in stroke widths (`size`).
+    #[serde(default = "default_group_size")]
+    pub group_size: f32,
+    /// Degrees each stroke turns from its group's direction, at most, either way.
+    #[serde(default)]
+    pub angle_jitter: f32,
     /// Spacing multipliers over regions (`[[layer.density]]`): denser round the eyes, sparser on the skull.
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub density: Vec<SelectSpec>,
@@ -590,6 +602,9 @@ fn default_jitter() -> f32 {
 }
 fn default_field_scale() -> f32 {
     0.04
+}
+fn default_group_size() -> f32 {
+    4.0
 }
 fn default_dryness() -> f32 {
     0.5
@@ -1152,6 +1167,12 @@ impl Scene {
             self.number(&at(k), v, Range::Within(0.0, 1.0))?;
         }
         self.number(&at("thickness"), l.thickness, Range::Within(0.0, RELIEF_LIMIT))?;
+        // A line field turns by at most a quarter turn either way: 100° is -80°.
+        self.number(&at("angle"), l.angle, Range::Within(-90.0, 90.0))?;
+        self.number(&at("group_turn"), l.group_turn, Range::Within(0.0, 90.0))?;
+        self.number(&at("angle_jitter"), l.angle_jitter, Range::Within(0.0, 90.0))?;
+        // A group narrower than a stroke turns strokes one by one, as `angle_jitter` does.
+        self.number(&at("group_size"), l.group_size, Range::Within(1.0, 1000.0))?;
         if l.color == LayerColor::Field && l.field_colors.is_empty() {
             return Err(self.error(&at("field_colors"), "color = \"field\" needs `field_colors`"));
         }
@@ -1447,6 +1468,10 @@ pub fn default_layers(extent: f32) -> Vec<LayerSpec> {
             thickness,
             opacity: 1.0,
             flow: FlowMode::CurvatureMin,
+            angle: 0.0,
+            group_turn: 0.0,
+            group_size: default_group_size(),
+            angle_jitter: 0.0,
             density: Vec::new(),
             masks: Vec::new(),
         };
@@ -1459,10 +1484,28 @@ pub fn default_layers(extent: f32) -> Vec<LayerSpec> {
     // 0.05–0.07. The base's strokes, half the face's visible ones, are 5 widths long: at 4.5 the
     // median visible skin stroke on LeePerrySmith.glb is 48.3 px, under 1/16 of its face's 774 px;
     // at 5, 51.7 px.
+    //
+    // Their strokes lie in groups about a stroke long that turn together from the form, the base
+    // 40° across the mid layer over it and the lights 50° across the other way, as the 1887 face
+    // is hatched: on LeePerrySmith.glb at 800 × 1000 the face's coherence falls from 0.69 to 0.61
+    // (scratch measure, before `impasto::measure`'s); groups of 4 widths, shorter than the
+    // strokes, crossed their neighbours' strokes and read as straw rather than as groups.
+    let turned = |l: LayerSpec, angle: f32, group_turn: f32, group_size: f32| LayerSpec {
+        angle,
+        group_turn,
+        group_size,
+        angle_jitter: 6.0,
+        ..l
+    };
     vec![
-        layer("base", "general", 0.004, 0.005, 5.0, 0.05, 0.8),
-        layer("mid", "long", 0.0054, 0.004, 10.5, 0.06, 1.0),
-        layer("lights", "long", 0.0078, 0.0029, 11.0, 0.07, 1.3),
+        turned(layer("base", "general", 0.004, 0.005, 5.0, 0.05, 0.8), -40.0, 30.0, 8.0),
+        turned(layer("mid", "long", 0.0054, 0.004, 10.5, 0.06, 1.0), 0.0, 35.0, 10.0),
+        turned(
+            layer("lights", "long", 0.0078, 0.0029, 11.0, 0.07, 1.3),
+            50.0,
+            25.0,
+            12.0,
+        ),
     ]
 }
 

@@ -50,6 +50,29 @@ where
     })
 }
 
+/// The text of a `size`-pixel square scene of the unit plane at `mesh` (scenes/plane/plane.obj or
+/// a copy) seen square on, unlit by flesh, with no backdrop, then `rest` (guides and layers).
+pub fn plane_scene(size: u32, seed: u64, mesh: &str, rest: &str) -> String {
+    format!(
+        r#"width = {size}
+height = {size}
+seed = {seed}
+flesh = "off"
+
+[camera]
+position = [0.0, 0.0, 2.1]
+target = [0.0, 0.0, 0.0]
+fov = 28
+
+[canvas]
+background = []
+
+[[mesh]]
+path = "{mesh}"
+{rest}"#
+    )
+}
+
 /// A fresh scratch folder under the target directory.
 pub fn scratch(name: &str) -> PathBuf {
     let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join(name);
