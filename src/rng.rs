@@ -48,6 +48,8 @@ pub enum Purpose {
     PatternStroke,
     /// A stroke's own turn from its group's direction (its layer's `angle_jitter`).
     StrokeAngle,
+    /// The pixels `impasto measure` samples the along-stroke correlation at.
+    MeasureSamples,
 }
 
 impl Purpose {
@@ -68,6 +70,7 @@ impl Purpose {
             Purpose::Stripes => 0x57_819E,
             Purpose::PatternStroke => 0x9A77,
             Purpose::StrokeAngle => 0xA9_61E,
+            Purpose::MeasureSamples => 0x3EA5,
         }
     }
 }
