@@ -1487,9 +1487,9 @@ pub fn default_layers(extent: f32) -> Vec<LayerSpec> {
     //
     // Their strokes lie in groups about a stroke long that turn together from the form, the base
     // 40° across the mid layer over it and the lights 50° across the other way, as the 1887 face
-    // is hatched: on LeePerrySmith.glb at 800 × 1000 the face's coherence falls from 0.69 to 0.61
-    // (scratch measure, before `impasto::measure`'s); groups of 4 widths, shorter than the
-    // strokes, crossed their neighbours' strokes and read as straw rather than as groups.
+    // is hatched: on LeePerrySmith.glb at 800 × 1000 the face's coherence (`impasto measure`)
+    // falls from 0.76 to 0.60, on snowden.obj from 0.74 to 0.59. Groups of 4 widths, shorter than
+    // the strokes, crossed their neighbours' strokes and read as straw rather than as groups.
     let turned = |l: LayerSpec, angle: f32, group_turn: f32, group_size: f32| LayerSpec {
         angle,
         group_turn,
