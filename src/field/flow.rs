@@ -703,8 +703,43 @@ impl Guide {
 /// Mean curvature (k1 + k2) / 2 per surface vertex, in 1 / world units; positive where convex
 /// (with outward normals). For curvature masks.
 pub fn mean_curvature(topo: &Topology) -> Vec<f32> {
-    let tensors = curvature_tensors(topo);
-    let h: Vec<f32> = tensors
+    let h = welded_mean_curvature(topo);
+    topo.welded.iter().map(|&w| h[w as usize]).collect()
+}
+
+/// The mean curvature per surface vertex as [`mean_curvature`] gives it, averaged over about
+/// `radius` (world units) round each vertex: the form's broad swellings and hollows (a nose, a
+/// cheek, an eye socket) without a scan's pores and wrinkles. Ring averages spread by about an
+/// edge per square root of a round, so it takes (radius / mean edge)² rounds, at most 400.
+pub fn broad_mean_curvature(topo: &Topology, radius: f32) -> Vec<f32> {
+    let (sum, count) = topo
+        .triangles
+        .iter()
+        .flat_map(|t| [(t[0], t[1]), (t[1], t[2]), (t[2], t[0])])
+        .fold((0.0f64, 0usize), |(s, n), (a, b)| {
+            (
+                s + topo.positions[a as usize].distance(topo.positions[b as usize]) as f64,
+                n + 1,
+            )
+        });
+    let edge = (sum / count.max(1) as f64) as f32;
+    let rounds = ((radius / edge.max(1e-9)).powi(2).ceil() as usize).min(400);
+    let mut h = welded_mean_curvature(topo);
+    for _ in 0..rounds {
+        h = (0..h.len())
+            .into_par_iter()
+            .map(|v| {
+                let ring = topo.ring(v);
+                ring.iter().fold(h[v], |acc, &j| acc + h[j as usize]) / (ring.len() + 1) as f32
+            })
+            .collect();
+    }
+    topo.welded.iter().map(|&w| h[w as usize]).collect()
+}
+
+/// Mean curvature per welded vertex.
+fn welded_mean_curvature(topo: &Topology) -> Vec<f32> {
+    curvature_tensors(topo)
         .iter()
         .zip(&topo.normals)
         .map(|(m, n)| {
@@ -712,8 +747,7 @@ pub fn mean_curvature(topo: &Topology) -> Vec<f32> {
             let t2 = n.cross(t1);
             0.5 * (t1.dot(*m * t1) + t2.dot(*m * t2))
         })
-        .collect();
-    topo.welded.iter().map(|&w| h[w as usize]).collect()
+        .collect()
 }
 
 /// Per welded vertex, the area-weighted mean of its faces' second fundamental forms (world-space

@@ -730,8 +730,7 @@ fn mask_value(
         Mask::Facing { direction, falloff } => smoothstep(0.0, 1.0, 0.5 + 0.5 * n.dot(*direction) / falloff.max(1e-6)),
         Mask::Curvature { convex, scale } => {
             let Some(h) = curvature else { return 1.0 };
-            let [i, j, k] = surface.triangles[t].map(|i| h[i as usize]);
-            let h = i * (1.0 - bary.x - bary.y) + j * bary.x + k * bary.y;
+            let h = surface.interpolate(h, t, bary);
             smoothstep(0.0, 1.0, if *convex { h } else { -h } / scale.max(1e-12))
         }
     }

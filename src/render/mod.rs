@@ -242,6 +242,20 @@ fn build(spec: Spec, plans: Vec<LayerPlan>, width: u32, height: u32, mut stages:
 fn seed_layers(spec: &Spec, plans: Vec<LayerPlan>, flows: &[(FlowMode, FlowField)]) -> Vec<Layer> {
     let seeded = spec.seed(plans);
     let flesh: Option<Vec<Vec3>> = spec.flesh.map(|f| f.field.iter().map(|c| c.linear()).collect());
+    let zones = spec.zone_curvature.as_deref().map(|h| (color::Zones::new(h), h));
+    // The flesh's colour at a particle: its broad region's, turned toward its zone's.
+    let flesh_at = |flesh: &[Vec3], p: &Particle, i: usize| {
+        let c = color::field(flesh, p.position / color::FLESH_SCALE, spec.seed as u32 ^ i as u32);
+        match zones {
+            Some((zones, h)) => zones.tint(
+                c,
+                spec.surface.interpolate(h, p.triangle as usize, p.bary),
+                p.normal.dot(spec.front),
+                p.normal.dot(spec.up),
+            ),
+            None => c,
+        }
+    };
     spec.layers
         .iter()
         .zip(seeded)
@@ -270,9 +284,7 @@ fn seed_layers(spec: &Spec, plans: Vec<LayerPlan>, flows: &[(FlowMode, FlowField
                         color::field(colors, p.position / *scale, spec.seed as u32 ^ i as u32)
                     }
                     ColorSource::Reference | ColorSource::Base => match &flesh {
-                        Some(flesh) => {
-                            color::field(flesh, p.position / color::FLESH_SCALE, spec.seed as u32 ^ i as u32)
-                        }
+                        Some(flesh) => flesh_at(flesh, p, i),
                         None => spec.surface.albedo(p.triangle as usize, p.bary),
                     },
                 })

@@ -69,6 +69,9 @@ pub struct Spec {
     /// The flesh the model is painted in ([`color::flesh`]), when it brought no colour of its own
     /// and the scene's `flesh` is not "off".
     pub flesh: Option<FleshPreset>,
+    /// With `flesh`: the per-vertex broad mean curvature its zones are read from
+    /// ([`flow::broad_mean_curvature`], [`color::Zones`]).
+    pub zone_curvature: Option<Vec<f32>>,
     /// The layers of paint, in painting order.
     pub layers: Vec<PaintLayer>,
     /// Every brush the layers and the backdrop use; layers refer to them by index.
@@ -296,6 +299,7 @@ pub fn resolve(scene: &Scene) -> Result<Spec> {
     let adjacency = Adjacency::from_welded(&surface, &topology.welded);
     let needs_curvature = f.layers.iter().any(|l| l.masks.iter().any(|m| m.curvature.is_some()));
     let curvature = needs_curvature.then(|| flow::mean_curvature(&topology));
+    let zone_curvature = flesh.map(|_| flow::broad_mean_curvature(&topology, color::ZONE_RADIUS));
     let mut brushes: Vec<Brush> = Vec::new();
     let mut layers = Vec::new();
     for (i, spec) in f.layers.iter().enumerate() {
@@ -363,6 +367,7 @@ pub fn resolve(scene: &Scene) -> Result<Spec> {
         topology,
         adjacency,
         curvature,
+        zone_curvature,
         up,
         front,
     })

@@ -3,6 +3,7 @@
 
 use glam::Vec3;
 
+use crate::noise::smoothstep;
 use crate::rng::Stream;
 use crate::vocab::{Flesh, Palette, Srgb};
 
@@ -158,9 +159,11 @@ pub struct FleshPreset {
 ///
 /// 1887, after the grey felt hat's cheeks: yellow ochre, a vermilion pink, a pale light, a warm
 /// red-brown halftone and an olive-green one in the regions; the default portrait's skin mix
-/// (`scenes/portrait.toml`): strokes of yellow, ochre, cream and pale green in the lights, orange
-/// ochre, vermilion, brown and green in the halftones, red-brown, vermilion and Prussian blue in
-/// the shadows, each band running from light to dark in one hue family. Its regions' median OKLab chroma is about that of the
+/// (`scenes/portrait.toml`), its lights a chrome yellow and a pale green more saturated and its
+/// halftones holding a viridian and a cobalt grey beside the orange ones, as the grey felt hat's
+/// temples and cheeks lay them: strokes of yellow, ochre, cream and pale green in the lights,
+/// orange ochre, vermilion, brown, green and blue in the halftones, red-brown, vermilion and
+/// Prussian blue in the shadows. Its regions' median OKLab chroma is about that of the
 /// default portrait's skin, so a bare head reads as flesh, not plaster. 1889, after the Orsay
 /// portrait: paler and greener, grey-green and blue-grey in the shadows.
 pub fn flesh(preset: Flesh) -> Option<FleshPreset> {
@@ -175,11 +178,11 @@ pub fn flesh(preset: Flesh) -> Option<FleshPreset> {
             ],
             bands: [
                 &[
-                    Srgb([0xf8, 0xe0, 0x8a]),
-                    Srgb([0xe8, 0xb8, 0x50]),
+                    Srgb([0xf8, 0xdc, 0x70]),
+                    Srgb([0xf0, 0xb4, 0x40]),
                     Srgb([0xb0, 0x88, 0x38]),
-                    Srgb([0xf8, 0xec, 0xc8]),
-                    Srgb([0xcc, 0xd0, 0x90]),
+                    Srgb([0xf8, 0xe8, 0xb0]),
+                    Srgb([0xc4, 0xd4, 0x80]),
                     Srgb([0x98, 0x78, 0x30]),
                 ],
                 &[
@@ -189,6 +192,8 @@ pub fn flesh(preset: Flesh) -> Option<FleshPreset> {
                     Srgb([0x80, 0x54, 0x28]),
                     Srgb([0x7c, 0x8c, 0x50]),
                     Srgb([0xf0, 0xc0, 0x70]),
+                    Srgb([0x4e, 0x8a, 0x68]),
+                    Srgb([0x5c, 0x84, 0xa4]),
                 ],
                 &[
                     Srgb([0x6c, 0x2c, 0x1c]),
@@ -262,6 +267,97 @@ pub const FLESH_SCALE: f32 = 0.03;
 /// The flesh mix's underpainting: one warm mid tone, linear.
 pub fn flesh_base() -> Vec3 {
     Srgb([0xcf, 0x94, 0x6c]).linear()
+}
+
+/// The flesh's zones on a head, from its form alone (so on any mesh), after the painter's three
+/// zones of a face (Van Gogh laid vermilion on the 1887 cheeks and nose, yellow on the forehead,
+/// green in the temples and under the brows): where the surface faces the front and level or
+/// down (the cheeks, the nose, the lips, the chin) the flesh runs warm, toward vermilion, the more
+/// so where it swells; in the form's hollows (the eye sockets, the folds beside the nose and
+/// mouth, under the chin) and where it turns aside (the temples, the jaw's sides) it runs cool,
+/// toward blue-green; the forehead and the skull, turned up, keep the flesh's ochre.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Zones {
+    /// The mesh's median mean curvature magnitude, 1/world units: a skull's roundness, the unit
+    /// the zones' curvatures are read in, so they hold at any scale.
+    unit: f32,
+}
+
+/// The radius, world units, over which the zones read the form's curvature
+/// ([`crate::field::flow::broad_mean_curvature`]): about a nose's width on a head 0.25 units
+/// tall, so a scan's pores and wrinkles do not break the zones into specks.
+pub const ZONE_RADIUS: f32 = 0.01;
+
+/// A surface whose normal has this cosine with the model's front starts to take the warm zone,
+/// fully by the second; turned up by the cosines of [`WARM_UP`] with the model's up it leaves it
+/// again (the forehead slopes back 10–20°, a cheek is level). A bare head framed in three-quarter view
+/// shows its near cheek turned 50–70° from the front, so the warm zone reaches it.
+const WARM_FACING: [f32; 2] = [0.3, 0.7];
+const WARM_UP: [f32; 2] = [0.0, 0.4];
+
+/// A hollow this many times the head's median curvature (concave) starts to cool, fully by the
+/// second: a scan's folds read far deeper than its skull's roundness (on LeePerrySmith.glb a
+/// quarter of the vertices lie under −1.5 at 1 cm), so only the deep hollows cool.
+const HOLLOW: [f32; 2] = [0.5, 2.0];
+
+/// A surface turned aside below the second cosine with the front starts to cool, fully under the first.
+const SIDE_FACING: [f32; 2] = [0.0, 0.35];
+
+/// How far toward its zone's colour (in OKLab hue and chroma) a fully warm and a fully cool
+/// surface's flesh goes, so the nose and cheeks read red against an ochre forehead once the
+/// painter's mix (amount [`FLESH_MIX_AMOUNT`]) has broken them.
+const WARM_REACH: f32 = 1.0;
+const COOL_REACH: f32 = 0.6;
+
+/// The zones' colours, sRGB: a vermilion rose, a blue-green.
+const WARM_ZONE: Srgb = Srgb([0xe8, 0x4a, 0x36]);
+const COOL_ZONE: Srgb = Srgb([0x4c, 0x9a, 0x98]);
+
+impl Zones {
+    /// The zones of a mesh of per-vertex mean curvature `curvature` ([`crate::field::flow::broad_mean_curvature`]).
+    pub fn new(curvature: &[f32]) -> Zones {
+        let mut magnitude: Vec<f32> = curvature.iter().map(|h| h.abs()).filter(|h| h.is_finite()).collect();
+        let mid = magnitude.len() / 2;
+        let unit = match magnitude.is_empty() {
+            true => 1.0,
+            false => *magnitude.select_nth_unstable_by(mid, f32::total_cmp).1,
+        };
+        Zones { unit: unit.max(1e-6) }
+    }
+
+    /// How warm and how cool (each 0..1) the flesh is at a point of mean curvature `h` whose
+    /// normal has cosines `front` and `up` with the model's front and up.
+    pub fn weights(&self, h: f32, front: f32, up: f32) -> (f32, f32) {
+        let h = h / self.unit;
+        let swell = 0.6 + 0.4 * smoothstep(0.0, 2.0, h);
+        let warm =
+            smoothstep(WARM_FACING[0], WARM_FACING[1], front) * (1.0 - smoothstep(WARM_UP[0], WARM_UP[1], up)) * swell;
+        let hollow = smoothstep(HOLLOW[0], HOLLOW[1], -h);
+        let aside = 1.0 - smoothstep(SIDE_FACING[0], SIDE_FACING[1], front);
+        (warm, hollow.max(aside) * (1.0 - warm))
+    }
+
+    /// Flesh `c` (linear) turned toward its zone's colour (see [`Zones::weights`]): its hue and
+    /// chroma move, its value stays, so the light still models the form. Hue and chroma blend
+    /// apart: lerping a and b instead, a grey cube's flesh, its sides turned aside and cool, fell
+    /// to a median OKLab chroma of 0.037, under the 0.05 of flesh.
+    pub fn tint(&self, c: Vec3, h: f32, front: f32, up: f32) -> Vec3 {
+        let (warm, cool) = self.weights(h, front, up);
+        // Hue turns the shorter way round and chroma blends on its own, so a flesh turned cool
+        // goes through olive to blue-green, never through grey.
+        let toward = |target: Srgb, t: f32, lab: Vec3| {
+            let z = to_oklab(target.linear());
+            let (hue, to) = (lab.z.atan2(lab.y), z.z.atan2(z.y));
+            let turn = (to - hue + std::f32::consts::PI).rem_euclid(std::f32::consts::TAU) - std::f32::consts::PI;
+            let (hue, chroma) = (
+                hue + turn * t,
+                lab.y.hypot(lab.z) + (z.y.hypot(z.z) - lab.y.hypot(lab.z)) * t,
+            );
+            Vec3::new(lab.x, chroma * hue.cos(), chroma * hue.sin())
+        };
+        let lab = toward(WARM_ZONE, warm * WARM_REACH, to_oklab(c));
+        from_oklab(toward(COOL_ZONE, cool * COOL_REACH, lab))
+    }
 }
 
 /// Whether a base colour is a plain grey or white (OKLab chroma under 0.03, where the default

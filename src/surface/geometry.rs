@@ -452,6 +452,12 @@ impl Surface {
         i * (1.0 - bary.x - bary.y) + j * bary.x + k * bary.y
     }
 
+    /// A per-vertex value (such as the mean curvature) at barycentric `bary` of triangle `t`.
+    pub fn interpolate(&self, values: &[f32], t: usize, bary: Vec2) -> f32 {
+        let [i, j, k] = self.triangles[t].map(|i| values[i as usize]);
+        i * (1.0 - bary.x - bary.y) + j * bary.x + k * bary.y
+    }
+
     /// Unlit colour at barycentric `bary` of triangle `t`: part colour × vertex colour × texture.
     pub fn albedo(&self, t: usize, bary: Vec2) -> Vec3 {
         let part = &self.parts[self.triangle_part[t] as usize];

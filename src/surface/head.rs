@@ -72,7 +72,7 @@ const BEARD_LINE: (f32, f32) = (0.112, 0.11);
 const SWEEP_POLE: Vec3 = Vec3::new(0.0, 0.447_213_6, 0.894_427_2);
 
 /// Blue-grey eyes; Van Gogh's red-orange hair and beard (linear RGB).
-const EYE_COLOR: Vec3 = Vec3::new(0.26, 0.34, 0.38);
+const EYE_COLOR: Vec3 = Vec3::new(0.07, 0.1, 0.11);
 const HAIR_COLOR: Vec3 = Vec3::new(0.62, 0.12, 0.02);
 
 /// Precomputed frames for the tilted features, so evaluation does no trigonometry.
@@ -440,24 +440,37 @@ fn carve_out(d: f32, bound: f32, k: f32, feature: impl FnOnce() -> f32) -> f32 {
     }
 }
 
-/// An eyeball's white, iris and pupil by the angle from its gaze (forward, a little inward),
-/// with a soft edge so the iris reads as painted, not cut out.
+/// Where an eye's catch light sits, turned from its gaze up toward the presets' keys (all of them
+/// high): 8.5° off the gaze, on the pupil's rim, as the 1887 portraits place it, and low enough
+/// that the heavy upper lid leaves it in sight.
+const CATCH_TURN: Vec3 = Vec3::new(0.0, 0.15, 0.0);
+
+/// An eyeball's white, iris, pupil and catch light by the angle from its gaze (forward, a little
+/// inward) and from the catch light's direction, each region's edge soft so the eye reads as
+/// painted, not cut out. The iris is dark (0.09 linear luminance against the white's 0.58), so it
+/// reads as a disc on the eye in the shade of the socket, not as a grey ball.
 fn eye_colors(mesh: &TriMesh, centre: Vec3) -> Vec<Vec3> {
     const WHITE: Vec3 = Vec3::new(0.62, 0.58, 0.5);
-    const PUPIL: Vec3 = Vec3::new(0.02, 0.02, 0.025);
+    const PUPIL: Vec3 = Vec3::new(0.012, 0.012, 0.015);
+    const CATCH: Vec3 = Vec3::new(1.0, 0.97, 0.9);
     let gaze = Vec3::new(-centre.x * 2.0, 0.0, 1.0).normalize();
+    let catch = (gaze + CATCH_TURN).normalize();
+    let degrees = |p: Vec3, axis: Vec3| {
+        (p - centre)
+            .normalize_or_zero()
+            .dot(axis)
+            .clamp(-1.0, 1.0)
+            .acos()
+            .to_degrees()
+    };
     mesh.positions
         .iter()
-        .map(|p| {
-            let angle = (*p - centre)
-                .normalize_or_zero()
-                .dot(gaze)
-                .clamp(-1.0, 1.0)
-                .acos()
-                .to_degrees();
-            let iris = 1.0 - ((angle - 27.0) / 4.0).clamp(0.0, 1.0);
+        .map(|&p| {
+            let angle = degrees(p, gaze);
+            let iris = 1.0 - ((angle - 23.0) / 4.0).clamp(0.0, 1.0);
             let pupil = 1.0 - ((angle - 11.0) / 3.0).clamp(0.0, 1.0);
-            WHITE.lerp(EYE_COLOR * 0.8, iris).lerp(PUPIL, pupil)
+            let light = 1.0 - ((degrees(p, catch) - 6.0) / 2.0).clamp(0.0, 1.0);
+            WHITE.lerp(EYE_COLOR, iris).lerp(PUPIL, pupil).lerp(CATCH, light)
         })
         .collect()
 }
