@@ -23,12 +23,13 @@ fn under(model: &mut Model, scene: impl Fn(&str) -> Scene, presets: &[&str], nam
             let frame = render_frame(model, &spec, &mut buffers);
             let light = measure::face_light(model, &frame);
             eprintln!(
-                "{name} {p}: left/right {:.2} (left {:.0}, right {:.0}), centre {:.0}, rim {:.0}",
+                "{name} {p}: left/right {:.2} (left {:.0}, right {:.0}), centre {:.0}, rim {:.0}, ring {:.0}",
                 light.ratio(),
                 light.left,
                 light.right,
                 light.centre,
-                light.rim
+                light.rim,
+                light.ring
             );
             light
         })
@@ -66,6 +67,27 @@ fn the_studies_light_the_built_in_head_as_they_say() {
     let mut model = prepare(&scene("broad"), &|_| {}).unwrap();
     let lights = under(&mut model, scene, &STUDIES, "head");
     assert_studies(&lights, "built-in head");
+}
+
+/// In the back-light study the head's silhouette ring is brighter than the face's centre: the
+/// light from behind catches the edge of the form and the contour lines give way to it (with them
+/// drawn over it, the ring was the darker, 0.249 against 0.262).
+#[test]
+fn the_back_light_study_lights_the_heads_silhouette_ring() {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/study-back.toml");
+    let scene = Scene::load(&path, &["width=400".into(), "height=500".into()]).unwrap();
+    let model = prepare(&scene, &|_| {}).unwrap();
+    let spec = model.frame_spec();
+    let mut buffers = FrameBuffers::default();
+    let frame = render_frame(&model, &spec, &mut buffers);
+    let light = measure::face_light(&model, &frame);
+    eprintln!("back study: ring {:.1}, centre {:.1}", light.ring, light.centre);
+    assert!(
+        light.ring > light.centre,
+        "the back-light study's silhouette ring ({:.1}) is not brighter than its face's centre ({:.1})",
+        light.ring,
+        light.centre
+    );
 }
 
 #[test]

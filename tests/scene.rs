@@ -68,6 +68,23 @@ fn value_checks_name_the_key() {
         e.contains("bad.toml:9:1") && e.contains("spacing_along") && e.contains("20"),
         "{e}"
     );
+    let contour = MINIMAL.replace("size = 0.01", "size = 0.01\nunderpainting = true\nkind = \"contour\"");
+    std::fs::write(&path, contour).unwrap();
+    let e = Scene::load(&path, &[]).err().unwrap().to_string();
+    assert!(
+        e.contains("bad.toml:9:1") && e.contains("an underpainting lays strokes"),
+        "{e}"
+    );
+    let masked = MINIMAL.replace(
+        "size = 0.01",
+        "size = 0.01\nunderpainting = true\n[[layer.mask]]\nfacing = [0, 0, 1]",
+    );
+    std::fs::write(&path, masked).unwrap();
+    let e = Scene::load(&path, &[]).err().unwrap().to_string();
+    assert!(
+        e.contains("bad.toml:9:1") && e.contains("takes no `[[layer.mask]]`"),
+        "{e}"
+    );
     let amount = MINIMAL.replace("spacing = 0.01", "amount = 500\nspacing_along = 3");
     std::fs::write(&path, amount).unwrap();
     let e = Scene::load(&path, &[]).err().unwrap().to_string();

@@ -11,6 +11,8 @@
 //! median 10.4 × 4.3 px are measured here as 1,722 of 10.3 × 4.3), which the tests that hold the
 //! look to the paintings read from here.
 
+pub mod cover;
+
 use std::collections::HashMap;
 
 use glam::Vec3;
@@ -251,7 +253,8 @@ pub fn colour_steps(image: &[Vec3], width: usize, inside: &[bool], cell: usize) 
 pub struct Look {
     /// Each layer's name and its visible strokes' medians, in painting order.
     pub layers: Vec<(String, ShapeSummary)>,
-    /// The visible strokes laid on the face, whatever their layer.
+    /// The visible strokes laid on the face by its hatching layers (neither contours nor
+    /// underpainting).
     pub skin: ShapeSummary,
     /// The visible strokes laid on the hair and beard (zeros when the model has neither).
     pub hair: ShapeSummary,
@@ -305,12 +308,17 @@ pub fn look(model: &Model, frame: &Frame) -> Look {
             (l.spec.name.clone(), summarise(own))
         })
         .collect();
-    // The regions' figures are of their paint strokes: contour lines are lines, not hatches.
+    // The regions' figures are of their hatching: contour lines are lines, and an underpainting
+    // is the broad ground under the hatches, showing in slivers between them.
+    let hatching = |layer: u16| {
+        let spec = &model.layers[layer as usize].spec;
+        spec.kind == LayerKind::Paint && !spec.underpainting
+    };
     let on = |parts: &[bool]| {
         summarise(
             with_particle
                 .iter()
-                .filter(|(_, p)| parts[p.part as usize] && model.layers[p.layer as usize].spec.kind == LayerKind::Paint)
+                .filter(|(_, p)| parts[p.part as usize] && hatching(p.layer))
                 .map(|(s, _)| *s),
         )
     };
@@ -457,6 +465,9 @@ pub struct FaceLight {
     /// The figure's silhouette rim beside the face: figure pixels of the crop's rows within 2% of
     /// the image height of the bare background.
     pub rim: f32,
+    /// The head's silhouette ring: the same within 0.6% of the image height (3 px at 500), the
+    /// edge itself, where a back light catches the form and contour lines are drawn.
+    pub ring: f32,
 }
 
 impl FaceLight {
@@ -529,9 +540,9 @@ pub fn face_light(model: &Model, frame: &Frame) -> FaceLight {
         .filter(|(_, r)| r.contains(&true))
         .map(|(y, _)| y);
     let (first, last) = rows.fold((usize::MAX, 0), |(a, b), y| (a.min(y), b.max(y)));
-    // Distance to the bare background, in pixels, up to `reach` (a chessboard distance).
-    let reach = (0.02 * h as f32).ceil().max(2.0) as usize;
-    let near_background = |i: usize| {
+    // Within `share` of the image height of the bare background (a chessboard distance).
+    let near_background = |i: usize, share: f32| {
+        let reach = (share * h as f32).ceil().max(2.0) as usize;
         let (x, y) = (i % w, i / w);
         let (x0, x1) = (x.saturating_sub(reach), (x + reach).min(w - 1));
         let (y0, y1) = (y.saturating_sub(reach), (y + reach).min(h - 1));
@@ -542,9 +553,7 @@ pub fn face_light(model: &Model, frame: &Frame) -> FaceLight {
         left: mean(&|i| crop[i] && ((i % w) as f32) < cx),
         right: mean(&|i| crop[i] && ((i % w) as f32) >= cx),
         centre: mean(&|i| crop[i] && ((i % w) as f32 - cx).hypot((i / w) as f32 - cy) < radius),
-        rim: mean(&|i| {
-            let y = i / w;
-            view.part[i] > 0 && (first..=last).contains(&y) && near_background(i)
-        }),
+        rim: mean(&|i| view.part[i] > 0 && (first..=last).contains(&(i / w)) && near_background(i, 0.02)),
+        ring: mean(&|i| view.part[i] > 0 && (first..=last).contains(&(i / w)) && near_background(i, 0.006)),
     }
 }

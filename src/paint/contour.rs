@@ -8,7 +8,10 @@
 //! the silhouette direction, n × v (perpendicular to the normal and to the view ray: at the rim
 //! the normal projects onto the outline's normal, so n × v projects onto its tangent), and they
 //! fade in as they near the rim, so a line slides over the surface with the contour instead of
-//! popping.
+//! popping. Where the light from behind catches the rim, the line gives way to it: Van Gogh drew
+//! the outline where the form turns into shadow, not across a lit edge. In the back-light study
+//! the Prussian blue over the rim left the head's silhouette ring (luminance 0.249) darker than
+//! its face's centre (0.262).
 
 use glam::{Vec2, Vec3};
 use rayon::prelude::*;
@@ -45,10 +48,16 @@ pub fn silhouette_field(surface: &Surface, eye: Vec3) -> FlowField {
     }
 }
 
+/// How much of the light from behind puts a contour out: a line gives way in full where the
+/// surface under it gets half the strongest light's irradiance from behind.
+pub const RIM_LIT: f32 = 0.5;
+
 /// Adds one contour layer's strokes for this frame to `out`: a stroke traced along `field` (the
 /// frame's [`silhouette_field`]) for each particle near edge-on, its opacity rising from nothing
-/// at [`BAND`] to full at the rim; always loaded (the style's dryness does not apply). Its brush and painting order come from the particle's own
-/// stream. `color(k)` is particle `k`'s paint colour.
+/// at [`BAND`] to full at the rim, times one less `backlit(k)` (0..1, how much light particle
+/// `k` gets from behind, against [`RIM_LIT`]); always loaded (the style's dryness does not
+/// apply). Its brush and painting order come from the particle's own stream. `color(k)` is
+/// particle `k`'s paint colour.
 #[allow(clippy::too_many_arguments)]
 pub fn project_contours(
     particles: &[Particle],
@@ -57,6 +66,7 @@ pub fn project_contours(
     field: &FlowField,
     walk: &Walk,
     color: &(dyn Fn(usize) -> Vec3 + Sync),
+    backlit: &(dyn Fn(usize) -> f32 + Sync),
     camera: &Camera,
     view: &SurfaceView,
     seed: u64,
@@ -92,7 +102,7 @@ pub fn project_contours(
             return None;
         }
         let brush = path_style.brushes[s.below(path_style.brushes.len() as u32) as usize];
-        let strength = 1.0 - facing / BAND;
+        let strength = (1.0 - facing / BAND) * (1.0 - backlit(k));
         Some(ScreenStroke {
             path,
             len: len as u8,

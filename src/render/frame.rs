@@ -204,6 +204,8 @@ pub fn render_frame<'a>(model: &Model, spec: &FrameSpec, buffers: &'a mut FrameB
                     LayerKind::Contour => {
                         let field =
                             silhouettes.get_or_insert_with(|| contour::silhouette_field(&model.surface, camera.eye));
+                        let behind = lighting.behind(camera.eye);
+                        let backlit = |k: usize| backlit(model, &layer.particles[k], &lighting, &behind, reach);
                         contour::project_contours(
                             &layer.particles,
                             &layer.path_style(),
@@ -211,6 +213,7 @@ pub fn render_frame<'a>(model: &Model, spec: &FrameSpec, buffers: &'a mut FrameB
                             field,
                             &walk,
                             &color,
+                            &backlit,
                             &camera,
                             view,
                             model.seed,
@@ -279,6 +282,18 @@ pub fn render_frame<'a>(model: &Model, spec: &FrameSpec, buffers: &'a mut FrameB
         strokes_visible: ids.len(),
         timings: stages.timings,
     }
+}
+
+/// How much light particle `p` gets from behind (`behind`, [`Lighting::behind`]), through its
+/// shadow rays, against [`contour::RIM_LIT`] of the strongest of `lighting`'s lights: 0 to 1.
+fn backlit(model: &Model, p: &Particle, lighting: &Lighting, behind: &Lighting, reach: f32) -> f32 {
+    let lum = |v: Vec3| v.dot(Vec3::new(0.2126, 0.7152, 0.0722));
+    let strongest = lighting.lights.iter().map(|l| lum(l.color)).fold(0.0, f32::max);
+    if behind.lights.iter().all(|l| l.color == Vec3::ZERO) || strongest <= 0.0 {
+        return 0.0;
+    }
+    let back = light::shade(p, Vec3::ONE, 1.0, behind, &model.tracer, model.seed, reach);
+    (lum(back) / (contour::RIM_LIT * strongest)).min(1.0)
 }
 
 /// Paints the ordered `strokes` and the uv layers' patterns, each uv layer over the strokes of the

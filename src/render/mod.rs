@@ -258,7 +258,20 @@ fn seed_layers(spec: &Spec, plans: Vec<LayerPlan>, flows: &[(FlowMode, FlowField
                         .par_iter()
                         .map(|p| field.at(&spec.surface, p.triangle as usize, p.bary, p.normal))
                         .collect();
-                    stripes::thin_along_flow(particles, &directions, across, across * layer.spacing_along, spec.seed)
+                    let style = &layer.style;
+                    let footprint = layer
+                        .placement
+                        .masks
+                        .is_empty()
+                        .then(|| stripes::Footprint::of_stroke(style.size, style.size * style.length));
+                    stripes::thin_along_flow(
+                        particles,
+                        &directions,
+                        across,
+                        across * layer.spacing_along,
+                        footprint,
+                        spec.seed,
+                    )
                 }
                 _ => particles,
             };

@@ -181,6 +181,8 @@ pub struct PaintLayer {
     pub accents: f32,
     /// The spacing along the flow as a multiple of the spacing (1: blue noise, no stripes).
     pub spacing_along: f32,
+    /// An underpainting: the broad ground the hatching is laid on.
+    pub underpainting: bool,
     /// The painter's mix its strokes are broken in, if any.
     pub mix: Option<Mix>,
     /// A `placement = "uv"` layer's pattern map, stamped when the scene loads (its `placement`
@@ -309,7 +311,8 @@ pub fn resolve(scene: &Scene) -> Result<Spec> {
             length: spec.length,
             opacity: spec.opacity,
             thickness: spec.thickness,
-            dryness: spec.dryness,
+            // Underpainting is laid loaded: a dry stroke breaks and leaves the base bare.
+            dryness: if spec.underpainting { 0.0 } else { spec.dryness },
             brushes: resolve_brush(scene, i, &spec.brush, &mut brushes)?,
         };
         layers.push(PaintLayer {
@@ -325,6 +328,7 @@ pub fn resolve(scene: &Scene) -> Result<Spec> {
             color_jitter: spec.color_jitter,
             accents: spec.accents,
             spacing_along: spec.spacing_along,
+            underpainting: spec.underpainting,
             mix: layer_mix(spec, flesh.as_ref()),
         });
     }

@@ -444,6 +444,10 @@ pub struct LayerSpec {
     /// Where the layer lays paint (`[[layer.mask]]`), multiplied together; soft masks thin strokes out.
     #[serde(default, rename = "mask", skip_serializing_if = "Vec::is_empty")]
     pub masks: Vec<SelectSpec>,
+    /// The ground the other layers are painted on: broad strokes over the whole of its parts, all
+    /// loaded (none dry), unmasked, so what shows between the strokes above is paint.
+    #[serde(default)]
+    pub underpainting: bool,
 }
 
 /// A `[[layer.density]]` or `[[layer.mask]]` entry. A density entry is one region (`sphere`,
@@ -1114,6 +1118,18 @@ impl Scene {
         if l.pattern.is_some() {
             return Err(self.error(&at("pattern"), "`pattern` needs `placement = \"uv\"`"));
         }
+        if l.underpainting && l.kind != LayerKind::Paint {
+            return Err(self.error(
+                &at("underpainting"),
+                "an underpainting lays strokes: kind must be \"paint\"",
+            ));
+        }
+        if l.underpainting && !l.masks.is_empty() {
+            return Err(self.error(
+                &at("underpainting"),
+                "an underpainting covers its parts: it takes no `[[layer.mask]]`",
+            ));
+        }
         match (l.amount, l.spacing) {
             (Some(0), _) => return Err(self.error(&at("amount"), "amount must be at least 1")),
             (Some(_), None) => {}
@@ -1227,6 +1243,7 @@ impl Scene {
             ("density", !l.density.is_empty()),
             ("mask", !l.masks.is_empty()),
             ("field_colors", !l.field_colors.is_empty()),
+            ("underpainting", l.underpainting),
         ];
         if let Some((key, _)) = surface_only.iter().find(|(_, given)| *given) {
             return Err(self.error(
@@ -1449,6 +1466,7 @@ pub fn default_layers(extent: f32) -> Vec<LayerSpec> {
             flow: FlowMode::CurvatureMin,
             density: Vec::new(),
             masks: Vec::new(),
+            underpainting: false,
         };
     // Long hatches as on the default portrait's face, a third broader: a bare head is framed to
     // fill 80% of the frame, so its face is wider in pixels (774 px on LeePerrySmith.glb at
@@ -1459,7 +1477,15 @@ pub fn default_layers(extent: f32) -> Vec<LayerSpec> {
     // 0.05–0.07. The base's strokes, half the face's visible ones, are 5 widths long: at 4.5 the
     // median visible skin stroke on LeePerrySmith.glb is 48.3 px, under 1/16 of its face's 774 px;
     // at 5, 51.7 px.
+    // Under them, an underpainting in broad, thin strokes 1.6 times the base's width: without it
+    // 18–25% of a bare head showed the smooth base between the hatches, with it and the stripes'
+    // cover (particles::stripes) 0.02–0.4% at 800 × 1000.
+    let under = LayerSpec {
+        underpainting: true,
+        ..layer("underpainting", "general", 0.0055, 0.008, 4.0, 0.04, 0.4)
+    };
     vec![
+        under,
         layer("base", "general", 0.004, 0.005, 5.0, 0.05, 0.8),
         layer("mid", "long", 0.0054, 0.004, 10.5, 0.06, 1.0),
         layer("lights", "long", 0.0078, 0.0029, 11.0, 0.07, 1.3),

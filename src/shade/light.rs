@@ -508,6 +508,31 @@ impl Lighting {
         self.environment.radiance(self.to_rig * d)
     }
 
+    /// The lights behind the rig's centre as seen from `eye` (their direction from the centre
+    /// turned away from it), in their places, the others and the environment dark: the light a
+    /// surface gets from behind. The lights keep their indices, so a particle's shadow rays
+    /// toward each are the ones its reference shading casts.
+    pub fn behind(&self, eye: Vec3) -> Lighting {
+        let view = (eye - self.centre).normalize_or_zero();
+        let lights = self
+            .lights
+            .iter()
+            .map(|l| {
+                let from_behind = l.toward(self.centre).0.dot(view) < 0.0;
+                Light {
+                    color: if from_behind { l.color } else { Vec3::ZERO },
+                    ..*l
+                }
+            })
+            .collect();
+        Lighting {
+            lights,
+            centre: self.centre,
+            environment: self.environment.scaled(0.0),
+            to_rig: self.to_rig,
+        }
+    }
+
     /// The irradiance of every light at `p` with unit normal `n`, each seen as a point and
     /// without shadows: the smooth pictures' direct light.
     pub fn unshadowed(&self, p: Vec3, n: Vec3) -> Vec3 {
