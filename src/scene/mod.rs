@@ -1479,7 +1479,10 @@ pub fn default_layers(extent: f32) -> Vec<LayerSpec> {
     // at 5, 51.7 px.
     // Under them, an underpainting in broad, thin strokes 1.6 times the base's width: without it
     // 18–25% of a bare head showed the smooth base between the hatches, with it and the stripes'
-    // cover (particles::stripes) 0.02–0.4% at 800 × 1000.
+    // cover (particles::stripes) 0.2–0.7% at 800 × 1000. The mid and light hatches, thin strokes
+    // over the base, lie 0.009 and 0.016 apart: covering, at 0.0054 and 0.0078 they took three
+    // and five times their strokes and the 5° turntable of LeePerrySmith.glb at 480 × 600 kept
+    // 79.6% of its pixels on their stroke (80.8% at 0.009 and 0.016).
     let under = LayerSpec {
         underpainting: true,
         ..layer("underpainting", "general", 0.0055, 0.008, 4.0, 0.04, 0.4)
@@ -1487,8 +1490,8 @@ pub fn default_layers(extent: f32) -> Vec<LayerSpec> {
     vec![
         under,
         layer("base", "general", 0.004, 0.005, 5.0, 0.05, 0.8),
-        layer("mid", "long", 0.0054, 0.004, 10.5, 0.06, 1.0),
-        layer("lights", "long", 0.0078, 0.0029, 11.0, 0.07, 1.3),
+        layer("mid", "long", 0.009, 0.004, 10.5, 0.06, 1.0),
+        layer("lights", "long", 0.016, 0.0029, 11.0, 0.07, 1.3),
     ]
 }
 
