@@ -456,6 +456,10 @@ pub struct LayerSpec {
     /// Where the layer lays paint (`[[layer.mask]]`), multiplied together; soft masks thin strokes out.
     #[serde(default, rename = "mask", skip_serializing_if = "Vec::is_empty")]
     pub masks: Vec<SelectSpec>,
+    /// The ground the other layers are painted on: broad strokes over the whole of its parts, all
+    /// loaded (none dry), unmasked, so what shows between the strokes above is paint.
+    #[serde(default)]
+    pub underpainting: bool,
 }
 
 /// A `[[layer.density]]` or `[[layer.mask]]` entry. A density entry is one region (`sphere`,
@@ -1129,6 +1133,18 @@ impl Scene {
         if l.pattern.is_some() {
             return Err(self.error(&at("pattern"), "`pattern` needs `placement = \"uv\"`"));
         }
+        if l.underpainting && l.kind != LayerKind::Paint {
+            return Err(self.error(
+                &at("underpainting"),
+                "an underpainting lays strokes: kind must be \"paint\"",
+            ));
+        }
+        if l.underpainting && !l.masks.is_empty() {
+            return Err(self.error(
+                &at("underpainting"),
+                "an underpainting covers its parts: it takes no `[[layer.mask]]`",
+            ));
+        }
         match (l.amount, l.spacing) {
             (Some(0), _) => return Err(self.error(&at("amount"), "amount must be at least 1")),
             (Some(_), None) => {}
@@ -1248,6 +1264,7 @@ impl Scene {
             ("density", !l.density.is_empty()),
             ("mask", !l.masks.is_empty()),
             ("field_colors", !l.field_colors.is_empty()),
+            ("underpainting", l.underpainting),
         ];
         if let Some((key, _)) = surface_only.iter().find(|(_, given)| *given) {
             return Err(self.error(
@@ -1474,6 +1491,7 @@ pub fn default_layers(extent: f32) -> Vec<LayerSpec> {
             angle_jitter: 0.0,
             density: Vec::new(),
             masks: Vec::new(),
+            underpainting: false,
         };
     // Long hatches as on the default portrait's face, a third broader: a bare head is framed to
     // fill 80% of the frame, so its face is wider in pixels (774 px on LeePerrySmith.glb at
@@ -1490,6 +1508,12 @@ pub fn default_layers(extent: f32) -> Vec<LayerSpec> {
     // is hatched: on LeePerrySmith.glb at 800 × 1000 the face's coherence (`impasto measure`)
     // falls from 0.76 to 0.60, on snowden.obj from 0.74 to 0.59. Groups of 4 widths, shorter than
     // the strokes, crossed their neighbours' strokes and read as straw rather than as groups.
+    // Under them, an underpainting in broad, thin strokes 1.6 times the base's width: without it
+    // 18–25% of a bare head showed the smooth base between the hatches, with it and the stripes'
+    // cover (particles::stripes) 0.2–0.7% at 800 × 1000. The mid and light hatches, thin strokes
+    // over the base, lie 0.009 and 0.016 apart: covering, at 0.0054 and 0.0078 they took three
+    // and five times their strokes and the 5° turntable of LeePerrySmith.glb at 480 × 600 kept
+    // 79.6% of its pixels on their stroke (80.8% at 0.009 and 0.016).
     let turned = |l: LayerSpec, angle: f32, group_turn: f32, group_size: f32| LayerSpec {
         angle,
         group_turn,
@@ -1497,15 +1521,15 @@ pub fn default_layers(extent: f32) -> Vec<LayerSpec> {
         angle_jitter: 6.0,
         ..l
     };
+    let under = LayerSpec {
+        underpainting: true,
+        ..layer("underpainting", "general", 0.0055, 0.008, 4.0, 0.04, 0.4)
+    };
     vec![
+        under,
         turned(layer("base", "general", 0.004, 0.005, 5.0, 0.05, 0.8), -40.0, 30.0, 8.0),
-        turned(layer("mid", "long", 0.0054, 0.004, 10.5, 0.06, 1.0), 0.0, 35.0, 10.0),
-        turned(
-            layer("lights", "long", 0.0078, 0.0029, 11.0, 0.07, 1.3),
-            50.0,
-            25.0,
-            12.0,
-        ),
+        turned(layer("mid", "long", 0.009, 0.004, 10.5, 0.06, 1.0), 0.0, 35.0, 10.0),
+        turned(layer("lights", "long", 0.016, 0.0029, 11.0, 0.07, 1.3), 50.0, 25.0, 12.0),
     ]
 }
 
