@@ -31,6 +31,7 @@ use criterion::{Criterion, SamplingMode, criterion_group, criterion_main};
 use glam::{Vec2, Vec3};
 use impasto::paint::brush::{Brush, BrushKind};
 use impasto::paint::compositor::{Canvas, OFF_FIGURE, PaintScratch, Painter};
+use impasto::paint::marks::Marks;
 use impasto::paint::stroke::MAX_POINTS;
 use impasto::paint::view::ScreenStroke;
 use impasto::rng::{Stream, hash};
@@ -43,7 +44,8 @@ const OPACITY: f32 = 0.9;
 const SAMPLES: usize = 10;
 
 /// The workload: straight strokes at random places and angles, width 8–12 px, length 32–48 px,
-/// random colour, one of the three `general` brushes; the list order is the painter's order.
+/// random colour, one of the three `general` brushes, furrows and shaped ends, the default runout
+/// and pickup; the list order is the painter's order.
 fn workload() -> (Vec<ScreenStroke>, Vec<Brush>) {
     let brushes = (1..=3).map(|v| Brush::generated(BrushKind::General, v)).collect();
     let strokes = (0..STROKES)
@@ -63,6 +65,9 @@ fn workload() -> (Vec<ScreenStroke>, Vec<Brush>) {
                 opacity: OPACITY,
                 thickness: 1.0,
                 dry: 0.0,
+                runout: 0.5,
+                pickup: 0.3,
+                marks: Marks::draw(&mut Stream::new(hash(&[0x3A2C5, i as u64]))),
                 brush: s.below(3) as u16,
                 id: i as u32 + 1,
                 layer: 0,

@@ -46,6 +46,8 @@ pub enum Purpose {
     Stripes,
     /// A pattern-map stroke's position, size and brush.
     PatternStroke,
+    /// A stroke's bristle furrows and the shape of its ends.
+    Marks,
 }
 
 impl Purpose {
@@ -65,6 +67,7 @@ impl Purpose {
             Purpose::Background => 0xBAC6,
             Purpose::Stripes => 0x57_819E,
             Purpose::PatternStroke => 0x9A77,
+            Purpose::Marks => 0x3A2C5,
         }
     }
 }

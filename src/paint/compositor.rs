@@ -24,6 +24,7 @@ use rayon::prelude::*;
 
 use crate::paint::brush::{Brush, BrushLevels, HEIGHT_RANGE, PackedBrush, dry_response};
 use crate::paint::lanes::{LANES, Lanes, Order, Portable};
+use crate::paint::marks::Marks;
 use crate::paint::stroke::MAX_POINTS;
 use crate::paint::view::{Fringe, ScreenStroke, SurfaceView};
 use crate::rng::{Purpose, Stream, hash};
@@ -160,6 +161,11 @@ fn weave_at(x: usize, y: usize) -> (f32, f32) {
     (wx, wy)
 }
 
+/// The backdrop's runout and pickup: a layer's defaults, so its dashes break and drag each
+/// other's colour as the face's strokes do.
+const BACKDROP_RUNOUT: f32 = 0.5;
+const BACKDROP_PICKUP: f32 = 0.4;
+
 /// Background strokes over the whole frame where the figure is not: a jittered grid of strokes
 /// swirling around a few centres, coloured from `palette`, painted with `brushes`, added to `out`.
 /// Their ids follow all particle ids.
@@ -237,6 +243,9 @@ pub fn background_strokes(
                 opacity: 0.95,
                 thickness: 0.8,
                 dry: 0.0,
+                runout: BACKDROP_RUNOUT,
+                pickup: BACKDROP_PICKUP,
+                marks: Marks::draw(&mut Stream::new(hash(&[seed, Purpose::Marks.key(), k as u64]))),
                 brush: brushes[s.below(brushes.len() as u32) as usize],
                 id: (layer as u32) << crate::particles::seed::ID_RANK_BITS | k,
                 layer,
@@ -385,15 +394,52 @@ struct Sweep {
     half_width: f32,
     half_width2: f32,
     /// A dry brush deposits only where the profile is strong: on the bristles, in broken streaks.
-    /// Paint is (profile − floor) · gain, at least 0; floor 0 and gain 1 when loaded.
+    /// Paint is (profile − floor) / (1 − floor), at least 0; floor 0 when loaded.
     dry_floor: f32,
-    dry_gain: f32,
     /// Paint units of a white pixel of the brush's height profile: the stroke's thickness times
     /// [`HEIGHT_RANGE`].
     height_scale: f32,
     inv_margin: f32,
     inv_part_margin: f32,
+    /// Length of the centre line, pixels.
+    total: f32,
+    /// The stroke's furrows across and clumps along ([`Marks`]).
+    furrows: f32,
+    slant: f32,
+    phase: f32,
+    clumps: f32,
+    /// How far the furrows show: 0 where a furrow is 1.25 px across or finer (it would alias into
+    /// noise that crawls as the stroke moves), 1 from 2.5 px.
+    furrow_show: f32,
+    /// The ends' cut-backs from square, pixels ([`Marks::lift`]); the ragged ones fade with
+    /// the furrows, which they follow.
+    lift_round: f32,
+    lift_point: f32,
+    lift_ragged: f32,
+    land_round: f32,
+    land_ragged: f32,
+    /// Over the last two thirds the dry floor rises by this and the paint laid falls by
+    /// `runout_thin` ([`RUNOUT_FLOOR`], [`RUNOUT_THIN`] times the stroke's runout).
+    runout_floor: f32,
+    runout_thin: f32,
+    pickup: f32,
 }
+
+/// How far a groove at full depth thins the paint (its opacity) and lowers it (its height): the
+/// brush scans' furrows show the ground through the paint and cast a shadow under the impasto light.
+const FURROW_THIN: f32 = 0.45;
+const FURROW_DEPTH: f32 = 0.7;
+
+/// How far a furrow's streak goes lighter or darker than its stroke's colour, at most half this
+/// either way: the 1887 faces' strokes break into streaks within a stroke.
+const FURROW_TONE: f32 = 0.3;
+
+/// At full runout, how far the dry floor rises and the paint thins over a stroke's last third.
+const RUNOUT_FLOOR: f32 = 0.4;
+const RUNOUT_THIN: f32 = 0.85;
+
+/// Spreads whole numbers (a furrow's index) evenly over 0..1: the golden ratio's fraction.
+const GOLDEN: f32 = 0.618_034;
 
 /// One segment of a centre line: ends, unit direction and its reciprocals, length and arc length
 /// at its start, pixels; camera depth at `a` and its change per pixel along.
@@ -433,7 +479,14 @@ impl Sweep {
             };
             total += len;
         }
-        let (dry_floor, dry_gain) = dry_response(s.dry);
+        let (dry_floor, _) = dry_response(s.dry);
+        let m = &s.marks;
+        let hw = s.half_width;
+        let furrow_show = if m.furrows > 0.0 {
+            ((2.0 * hw / m.furrows - 1.25) / 1.25).clamp(0.0, 1.0)
+        } else {
+            0.0
+        };
         (total > 0.0).then_some(Sweep {
             segments,
             n,
@@ -442,10 +495,23 @@ impl Sweep {
             half_width: s.half_width,
             half_width2: s.half_width * s.half_width,
             dry_floor,
-            dry_gain,
             height_scale: s.thickness * HEIGHT_RANGE,
             inv_margin: 1.0 / s.margin,
             inv_part_margin: 1.0 / s.part_margin,
+            total,
+            furrows: m.furrows,
+            slant: m.slant,
+            phase: m.phase,
+            clumps: m.clumps,
+            furrow_show,
+            lift_round: m.lift.round * hw,
+            lift_point: m.lift.point * hw,
+            lift_ragged: m.lift.ragged * hw * furrow_show,
+            land_round: m.land.round * hw,
+            land_ragged: m.land.ragged * hw * furrow_show,
+            runout_floor: s.runout * RUNOUT_FLOOR,
+            runout_thin: s.runout * RUNOUT_THIN,
+            pickup: s.pickup,
         })
     }
 
@@ -544,6 +610,19 @@ impl Sweep {
 #[inline(always)]
 fn same_part<V: Lanes>(other: V, part: V) -> V::Mask {
     ((other - part) * (other - part)).compare(Order::Lt, V::splat(0.25))
+}
+
+/// 1 − |2t − 1|: 0 at 0 and 1, 1 at ½.
+#[inline(always)]
+fn tent<V: Lanes>(t: V) -> V {
+    let (one, two_t) = (V::splat(1.0), t + t);
+    one - (two_t - one).max(one - two_t)
+}
+
+/// `x` clamped into 0..1.
+#[inline(always)]
+fn unit<V: Lanes>(x: V) -> V {
+    x.max(V::splat(0.0)).min(V::splat(1.0))
 }
 
 /// 1 up to one margin (`1 / inv_margin`) behind `over`, 0 past two, linear between.
@@ -739,7 +818,33 @@ impl TileBuf {
             & v.compare(Order::Ge, zero)
             & v.compare(Order::Le, one);
         let (opacity, relief) = brush.sample_lanes(u, v);
-        let paint = ((opacity - V::splat(sweep.dry_floor)) * V::splat(sweep.dry_gain)).max(zero);
+        // Furrows: grooves across the width, drifting a little along it, each deepening and
+        // filling in by clumps along its length (its own phase per furrow, so they break apart).
+        let f = u * V::splat(sweep.furrows) + v * V::splat(sweep.slant) + V::splat(sweep.phase);
+        let furrow = f.floor();
+        let bottom = tent(f - furrow);
+        let c = v * V::splat(sweep.clumps) + furrow * V::splat(GOLDEN) + V::splat(sweep.phase);
+        let clump = tent(c - c.floor());
+        let clump = V::splat(sweep.furrow_show) * (V::splat(0.3) + V::splat(1.4) * clump);
+        let groove = bottom * bottom * (V::splat(3.0) - bottom - bottom) * clump;
+        let opacity = opacity * (one - V::splat(FURROW_THIN) * groove);
+        let relief = relief * (one - V::splat(FURROW_DEPTH) * groove);
+        // Running out over the last two thirds: drier (the floor under which the brush lays
+        // nothing rises, so the paint breaks along the furrows first) and thinner.
+        let run = unit(v * V::splat(3.0) - one);
+        let floor = (V::splat(sweep.dry_floor) + run * V::splat(sweep.runout_floor)).min(V::splat(0.9));
+        let paint = ((opacity - floor) * (one / (one - floor))).max(zero) * (one - run * V::splat(sweep.runout_thin));
+        // The ends, cut back from square by their shape: rounded and pointed across the width,
+        // ragged furrow by furrow; soft over a pixel.
+        let side = (u + u - one).max(one - u - u);
+        // A number 0..1 per furrow: where its bristles lift, and how light its streak is.
+        let jag = furrow * V::splat(GOLDEN) + V::splat(0.5 * sweep.phase);
+        let jag = jag - jag.floor();
+        let lift =
+            side * (side * V::splat(sweep.lift_round) + V::splat(sweep.lift_point)) + jag * V::splat(sweep.lift_ragged);
+        let land = side * side * V::splat(sweep.land_round) + jag * V::splat(sweep.land_ragged);
+        let ends = unit((V::splat(sweep.total) - along).max(zero) - lift + one) * unit(along.max(zero) - land + one);
+        let paint = paint * ends;
         let i = (y - self.y0) * TILE + (x - self.x0);
         // Full paint up to one margin behind the surface seen (at each sub-pixel sample) and behind
         // the paint on top, if it is of the stroke's part; none past two: a stroke sliding behind
@@ -779,13 +884,20 @@ impl TileBuf {
         let dried = (paint / opacity.max(V::splat(1e-6))).sqrt();
         // Paint sits half on the paint below: old relief shows through, thick strokes build up.
         let top = V::splat(sweep.height_scale) * relief * dried;
+        // Pick-up: the stroke's colour goes toward the wet paint beneath, more as it goes and
+        // more in its furrows. Only this pixel of this tile is read, as composited so far.
+        let pick = (v * V::splat(sweep.pickup) * (V::splat(0.4) + V::splat(1.2) * groove)).min(one);
+        // Each furrow a streak a little lighter or darker than the stroke's colour.
+        let tone = one + V::splat(FURROW_TONE) * (jag - V::splat(0.5)) * clump;
         for (plane, paint) in [
             (&mut self.red, s.color.x),
             (&mut self.green, s.color.y),
             (&mut self.blue, s.color.z),
         ] {
             let old = V::load(lanes(plane, i));
-            V::select(on, old * keep + V::splat(paint) * a, old).store(lanes(plane, i));
+            let own = V::splat(paint) * tone;
+            let color = own + (old - own) * pick;
+            V::select(on, old * keep + color * a, old).store(lanes(plane, i));
         }
         let old = V::load(lanes(&mut self.height, i));
         V::select(on, old * keep + a * (top + V::splat(0.5) * old), old).store(lanes(&mut self.height, i));
@@ -815,6 +927,9 @@ mod tests {
             opacity: 0.9,
             thickness: 1.0,
             dry,
+            runout: 0.0,
+            pickup: 0.0,
+            marks: Marks::NONE,
             brush: 0,
             id,
             layer: 0,
@@ -962,6 +1077,196 @@ mod tests {
         );
         let (landing, _) = measure(&with_profile, 172..184);
         assert!(landing > 1.25 * body_height, "landing {landing}, body {body_height}");
+    }
+
+    /// A straight stroke along row 40 of a 160 × 80 canvas from x = 10 to 150, 24 px wide, white, with
+    /// `marks`, `runout` and `pickup`.
+    fn marked(marks: Marks, runout: f32, pickup: f32) -> ScreenStroke {
+        ScreenStroke {
+            marks,
+            runout,
+            pickup,
+            ..stroke(
+                &[Vec2::new(10.0, 40.0), Vec2::new(150.0, 40.0)],
+                12.0,
+                Vec3::ONE,
+                0.0,
+                1,
+            )
+        }
+    }
+
+    /// `strokes` painted with `brush` on a black 160 × 80 canvas.
+    fn painted_with(brush: &Brush, strokes: &[ScreenStroke]) -> Canvas {
+        let mut c = blank(160, 80);
+        c.color.fill(Vec3::ZERO);
+        Painter::new(std::slice::from_ref(brush)).paint(strokes, &mut c, &mut PaintScratch::default());
+        c
+    }
+
+    fn flat_brush() -> Brush {
+        Brush::from_opacity("flat", 16, 16, vec![1.0; 256])
+    }
+
+    /// Five furrows, no slant, square ends.
+    const FURROWED: Marks = Marks {
+        furrows: 5.0,
+        phase: 0.2,
+        slant: 0.0,
+        clumps: 4.0,
+        lift: crate::paint::marks::EndShape::SQUARE,
+        land: crate::paint::marks::EndShape::SQUARE,
+    };
+
+    /// The correlation of `z` (160 wide) with itself shifted by (`dx`, `dy`) over the body of the
+    /// stroke `marked` paints: x 40..120, y 32..48.
+    fn correlation(z: &[f32], dx: usize, dy: usize) -> f32 {
+        let at = |x: usize, y: usize| z[y * 160 + x];
+        let cells: Vec<(usize, usize)> = (32..48 - dy).flat_map(|y| (40..120).map(move |x| (x, y))).collect();
+        let n = cells.len() as f32;
+        let mean = |d: (usize, usize)| cells.iter().map(|&(x, y)| at(x + d.0, y + d.1)).sum::<f32>() / n;
+        let (ma, mb) = (mean((0, 0)), mean((dx, dy)));
+        let (mut ab, mut aa, mut bb) = (0.0, 0.0, 0.0);
+        for &(x, y) in &cells {
+            let (a, b) = (at(x, y) - ma, at(x + dx, y + dy) - mb);
+            (ab, aa, bb) = (ab + a * b, aa + a * a, bb + b * b);
+        }
+        ab / (aa * bb).sqrt()
+    }
+
+    #[test]
+    fn furrows_run_along_the_stroke_in_its_height_and_colour() {
+        let c = painted_with(&flat_brush(), &[marked(FURROWED, 0.0, 0.0)]);
+        // Across the width at x = 80: a local minimum of height per furrow.
+        let column: Vec<f32> = (29..52).map(|y| c.height_map[y * 160 + 80]).collect();
+        let minima = column.windows(3).filter(|w| w[1] < w[0] && w[1] <= w[2]).count();
+        assert!(minima >= 4, "{minima} minima across: {column:?}");
+        // They run along: the height stays correlated 3 px along and is not 2 px across (a
+        // furrow is 4.8 px apart).
+        let (along, across) = (correlation(&c.height_map, 3, 0), correlation(&c.height_map, 0, 2));
+        assert!(along > 0.8 && across < 0.3, "along {along}, across {across}");
+        // The paint is thinner in them: the colour (white over black) shows them too.
+        let luma: Vec<f32> = c.color.iter().map(|v| v.x).collect();
+        let (along, across) = (correlation(&luma, 3, 0), correlation(&luma, 0, 2));
+        assert!(along > 0.8 && across < 0.3, "colour: along {along}, across {across}");
+        // Unmarked, the flat brush lays a flat stroke.
+        let plain = painted_with(&flat_brush(), &[marked(Marks::NONE, 0.0, 0.0)]);
+        let body = |z: &[f32]| {
+            (32..48)
+                .map(|y| z[y * 160 + 80])
+                .fold((f32::MAX, f32::MIN), |(lo, hi), h| (lo.min(h), hi.max(h)))
+        };
+        let (lo, hi) = body(&plain.height_map);
+        assert!(hi - lo < 1e-6, "{lo}..{hi}");
+    }
+
+    #[test]
+    fn furrows_finer_than_a_pixel_and_a_half_fade_out() {
+        let narrow = |hw: f32| {
+            let mut s = marked(FURROWED, 0.0, 0.0);
+            s.half_width = hw;
+            let c = painted_with(&flat_brush(), &[s]);
+            let column: Vec<f32> = (36..45).map(|y| c.color[y * 160 + 80].x).collect();
+            column.iter().fold(0.0f32, |m, v| m.max(*v)) - column[4]
+        };
+        // 5 furrows on a 6 px stroke are 1.2 px apart: none show, the centre is as opaque as any.
+        assert!(narrow(3.0) < 1e-6, "{}", narrow(3.0));
+    }
+
+    #[test]
+    fn runout_thins_the_last_third_by_its_amount() {
+        let brush = Brush::generated(crate::paint::brush::BrushKind::General, 1);
+        // Mean paint (white over black) and height over the first and last thirds of the body.
+        let thirds = |runout: f32| {
+            let c = painted_with(&brush, &[marked(FURROWED, runout, 0.0)]);
+            let mean = |z: &dyn Fn(usize) -> f32, xs: std::ops::Range<usize>| {
+                let cells: Vec<usize> = (32..48).flat_map(|y| xs.clone().map(move |x| y * 160 + x)).collect();
+                cells.iter().map(|&i| z(i)).sum::<f32>() / cells.len() as f32
+            };
+            let paint = |i: usize| c.color[i].x;
+            let height = |i: usize| c.height_map[i];
+            // The stroke lands at x = 10 and lifts at 150.
+            (
+                mean(&paint, 100..140) / mean(&paint, 20..56),
+                mean(&height, 100..140) / mean(&height, 20..56),
+            )
+        };
+        let (paint0, height0) = thirds(0.0);
+        for runout in [0.3, 0.6] {
+            let (paint, height) = thirds(runout);
+            let (paint_drop, height_drop) = (1.0 - paint / paint0, 1.0 - height / height0);
+            assert!(
+                (paint_drop - runout).abs() < 0.25 * runout && height_drop > 0.75 * runout,
+                "runout {runout}: paint falls {paint_drop}, height {height_drop}"
+            );
+        }
+    }
+
+    #[test]
+    fn pickup_drags_the_colour_beneath_and_none_lays_the_strokes_own() {
+        let s = marked(Marks::draw(&mut Stream::new(7)), 0.4, 0.0);
+        // A canvas of varied colour beneath.
+        let mut under = blank(160, 80);
+        for (i, c) in under.color.iter_mut().enumerate() {
+            *c = Vec3::new((i % 160) as f32 / 160.0, 0.6, (i / 160) as f32 / 80.0);
+        }
+        let paint = Vec3::new(0.9, 0.2, 0.1);
+        let flat = flat_brush();
+        let on = |pickup: f32| {
+            let mut c = under.clone();
+            let mut coloured = s;
+            (coloured.color, coloured.pickup) = (paint, pickup);
+            Painter::new(std::slice::from_ref(&flat)).paint(&[coloured], &mut c, &mut PaintScratch::default());
+            c.color
+        };
+        // The coverage: white over black, with no pickup.
+        let alpha = painted_with(&flat, &[s]);
+        let (none, dragged) = (on(0.0), on(0.8));
+        let mut moved = [0.0f32; 2];
+        for i in 0..160 * 80 {
+            let a = alpha.color[i].x;
+            let want = under.color[i] * (1.0 - a) + paint * a;
+            assert!(
+                (none[i] - want).abs().max_element() < 1e-5,
+                "pixel {i}: {} vs {want}",
+                none[i]
+            );
+            if a > 0.5 {
+                // How far the pickup moved the colour back toward the one beneath, as a share of
+                // the way, first and last third.
+                let gap = (none[i] - under.color[i]).length();
+                let back = (gap - (dragged[i] - under.color[i]).length()) / gap;
+                assert!(back >= -1e-5, "pixel {i}: {} from {}", dragged[i], none[i]);
+                match i % 160 {
+                    20..56 => moved[0] += back,
+                    100..140 => moved[1] += back,
+                    _ => {}
+                }
+            }
+        }
+        assert!(moved[1] > 2.0 * moved[0] && moved[0] > 0.0, "{moved:?}");
+    }
+
+    #[test]
+    fn stroke_ends_are_shaped_and_differ_stroke_by_stroke() {
+        // Where each row of the flat brush's stroke ends at the lifting end (last pixel more than
+        // half covered), over the rows within the half width less 2 px.
+        let ends = |marks: Marks| -> Vec<usize> {
+            let c = painted_with(&flat_brush(), &[marked(marks, 0.0, 0.0)]);
+            (30..51)
+                .map(|y| (0..160).rev().find(|&x| c.color[y * 160 + x].x > 0.5).unwrap_or(0))
+                .collect()
+        };
+        let square = ends(Marks::NONE);
+        assert!(square.iter().all(|&x| x == square[0]), "{square:?}");
+        let mut s = Stream::new(3);
+        let shapes: Vec<Vec<usize>> = (0..4).map(|_| ends(Marks::draw(&mut s))).collect();
+        for shape in &shapes {
+            let (lo, hi) = (shape.iter().min().unwrap(), shape.iter().max().unwrap());
+            // Cut back by at least a quarter of the half width somewhere.
+            assert!(hi - lo >= 3, "{shape:?}");
+        }
+        assert!(shapes.windows(2).all(|w| w[0] != w[1]), "{shapes:?}");
     }
 
     /// A horizontal stroke across a 60 × 20 canvas at row 10, at `depth` on `part`.
@@ -1177,6 +1482,10 @@ mod tests {
                 // Depths, parts and margins that make the depth test cut and fade.
                 painted.depths = std::array::from_fn(|_| 1.0 + 0.2 * s.f32());
                 (painted.part, painted.margin, painted.part_margin) = (1 + i % 2, 0.05, 0.02);
+                // Furrows, shaped ends, runout and pickup on most.
+                if i % 4 != 0 {
+                    (painted.marks, painted.runout, painted.pickup) = (Marks::draw(&mut s), 0.6 * s.f32(), s.f32());
+                }
                 painted
             })
             .collect();
@@ -1226,7 +1535,8 @@ mod tests {
         };
         assert!(
             plain.stroke_id.iter().filter(|&&i| i != 0).count() > 5000,
-            "too little painted"
+            "too little painted: {}",
+            plain.stroke_id.iter().filter(|&&i| i != 0).count()
         );
         let (bp, ba) = (bits(&plain), bits(&avx2));
         let first = bp.iter().zip(&ba).position(|(a, b)| a != b);

@@ -15,6 +15,7 @@ use rayon::prelude::*;
 
 use crate::field::flow::{FlowField, any_tangent};
 use crate::paint::camera::Camera;
+use crate::paint::marks::Marks;
 use crate::paint::stroke::{self, MAX_POINTS, Walk};
 use crate::paint::view::{self, PathStyle, ScreenStroke, ScreenStyle, SurfaceView};
 use crate::particles::seed::Particle;
@@ -101,6 +102,9 @@ pub fn project_contours(
             opacity: style.opacity * strength,
             thickness: style.thickness,
             dry: 0.0,
+            runout: 0.0,
+            pickup: 0.0,
+            marks: Marks::NONE,
             brush,
             id: p.id + 1,
             layer: p.layer,

@@ -9,6 +9,7 @@ pub mod compositor;
 pub mod contour;
 /// The compositor's lanes; crate-private because the AVX2 build is sound only behind detection.
 mod lanes;
+pub mod marks;
 pub mod pattern;
 pub mod stroke;
 pub mod view;

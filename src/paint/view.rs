@@ -10,6 +10,7 @@ use rayon::prelude::*;
 
 use crate::field::flow::FlowField;
 use crate::paint::camera::Camera;
+use crate::paint::marks::Marks;
 use crate::paint::stroke::{self, MAX_POINTS, Path, Walk};
 use crate::particles::seed::Particle;
 use crate::rng::Purpose;
@@ -189,6 +190,12 @@ pub struct ScreenStroke {
     pub thickness: f32,
     /// 0 = loaded paint, up to 1 = dry brush that only catches on the bristles (chalky, broken).
     pub dry: f32,
+    /// 0..1: how far the paint runs out over the stroke's last two thirds (drier, thinner, broken).
+    pub runout: f32,
+    /// 0..1: how far the stroke takes up the wet paint it passes over, more as it goes.
+    pub pickup: f32,
+    /// Its bristle furrows and the shape of its ends.
+    pub marks: Marks,
     /// Index into the brush list.
     pub brush: u16,
     /// 1 + the particle id (0 is "no stroke" in the id buffer).
@@ -259,6 +266,8 @@ pub struct SurfaceStroke {
     pub load: f32,
     /// Its place in the layer's painting order.
     pub rank: u32,
+    /// Its bristle furrows and ends.
+    pub marks: Marks,
 }
 
 /// Traces a particle's stroke along `flow` on the surface and draws its brush, paint and
@@ -281,6 +290,7 @@ pub fn surface_stroke(p: &Particle, style: &PathStyle, flow: &FlowField, walk: &
         dry,
         load,
         rank: s.next_u64() as u32,
+        marks: Marks::draw(&mut p.stream(seed, Purpose::Marks)),
     }
 }
 
@@ -311,6 +321,12 @@ pub struct ScreenStyle {
     pub thickness: f32,
     /// Half width floor in pixels (0 for paint: sub-pixel strokes are dropped; flow streaks keep a line).
     pub min_half_width: f32,
+    /// 0..1: how far the paint runs out towards a stroke's end.
+    pub runout: f32,
+    /// 0..1: how far a stroke takes up the wet paint beneath.
+    pub pickup: f32,
+    /// Whether strokes carry their furrows and shaped ends (flow streaks do not).
+    pub marked: bool,
 }
 
 /// Projects one layer's strokes into `out`: the run of each path around its particle that faces
@@ -424,6 +440,9 @@ pub fn project<'s>(
             opacity: style.opacity * fade,
             thickness: style.thickness * surface.load,
             dry: surface.dry,
+            runout: style.runout,
+            pickup: style.pickup,
+            marks: if style.marked { surface.marks } else { Marks::NONE },
             brush: surface.brush,
             id: p.id + 1,
             layer: p.layer,

@@ -193,6 +193,9 @@ pub fn render_frame<'a>(model: &Model, spec: &FrameSpec, buffers: &'a mut FrameB
                     opacity: layer.spec.style.opacity,
                     thickness: layer.spec.style.thickness,
                     min_half_width: 0.0,
+                    runout: layer.spec.style.runout,
+                    pickup: layer.spec.style.pickup,
+                    marked: true,
                 };
                 // Reference colours cost shadow rays: they are shaded only for the strokes that show.
                 let color = |k: usize| paint_color(model, i, k, Some((&lighting, reach)));
@@ -228,6 +231,9 @@ pub fn render_frame<'a>(model: &Model, spec: &FrameSpec, buffers: &'a mut FrameB
                     opacity: 0.85,
                     thickness: 0.0,
                     min_half_width: 0.6,
+                    runout: 0.0,
+                    pickup: 0.0,
+                    marked: false,
                 };
                 let color = |_: usize| STREAK_COLOR;
                 let stroke = |k: usize| &streaks.strokes[k];

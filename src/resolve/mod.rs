@@ -152,6 +152,10 @@ pub struct StrokeStyle {
     pub thickness: f32,
     /// 0..1: the driest a stroke can be.
     pub dryness: f32,
+    /// 0..1: how far the paint runs out towards a stroke's end.
+    pub runout: f32,
+    /// 0..1: how far a stroke takes up the wet paint beneath.
+    pub pickup: f32,
     /// Brush indices a stroke picks from.
     pub brushes: Vec<u16>,
 }
@@ -310,6 +314,8 @@ pub fn resolve(scene: &Scene) -> Result<Spec> {
             opacity: spec.opacity,
             thickness: spec.thickness,
             dryness: spec.dryness,
+            runout: spec.runout,
+            pickup: spec.pickup,
             brushes: resolve_brush(scene, i, &spec.brush, &mut brushes)?,
         };
         layers.push(PaintLayer {

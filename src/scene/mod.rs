@@ -429,6 +429,13 @@ pub struct LayerSpec {
     /// broken, thin); each stroke draws its own dryness up to this.
     #[serde(default = "default_dryness")]
     pub dryness: f32,
+    /// 0..1: how far the paint runs out over each stroke's last two thirds (drier, thinner,
+    /// broken along its furrows).
+    #[serde(default = "default_runout")]
+    pub runout: f32,
+    /// 0..1: how far each stroke takes up the wet paint it passes over, more towards its end.
+    #[serde(default = "default_pickup")]
+    pub pickup: f32,
     /// Paint thickness: height added by a fully opaque stroke.
     #[serde(default = "one")]
     pub thickness: f32,
@@ -593,6 +600,13 @@ fn default_field_scale() -> f32 {
 }
 fn default_dryness() -> f32 {
     0.5
+}
+/// Runout and pickup by default: enough to show on every stroke, as they do in the 1887 faces.
+fn default_runout() -> f32 {
+    0.5
+}
+fn default_pickup() -> f32 {
+    0.4
 }
 fn default_accents() -> f32 {
     0.2
@@ -1147,6 +1161,8 @@ impl Scene {
             ("color_jitter", l.color_jitter),
             ("accents", l.accents),
             ("dryness", l.dryness),
+            ("runout", l.runout),
+            ("pickup", l.pickup),
             ("opacity", l.opacity),
         ] {
             self.number(&at(k), v, Range::Within(0.0, 1.0))?;
@@ -1444,6 +1460,8 @@ pub fn default_layers(extent: f32) -> Vec<LayerSpec> {
             field_scale: default_field_scale(),
             mix: None,
             dryness: default_dryness(),
+            runout: default_runout(),
+            pickup: default_pickup(),
             thickness,
             opacity: 1.0,
             flow: FlowMode::CurvatureMin,
