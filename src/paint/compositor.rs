@@ -394,8 +394,9 @@ struct Sweep {
     half_width: f32,
     half_width2: f32,
     /// A dry brush deposits only where the profile is strong: on the bristles, in broken streaks.
-    /// Paint is (profile − floor) / (1 − floor), at least 0; floor 0 when loaded.
+    /// Paint is (profile − floor) · gain, at least 0; floor 0 and gain 1 when loaded.
     dry_floor: f32,
+    dry_gain: f32,
     /// Paint units of a white pixel of the brush's height profile: the stroke's thickness times
     /// [`HEIGHT_RANGE`].
     height_scale: f32,
@@ -411,6 +412,8 @@ struct Sweep {
     /// How far the furrows show: 0 where a furrow is 1.25 px across or finer (it would alias into
     /// noise that crawls as the stroke moves), 1 from 2.5 px.
     furrow_show: f32,
+    /// How far the chatter along the stroke shows, as `furrow_show` for its pulses' spacing.
+    chatter_show: f32,
     /// The ends' cut-backs from square, pixels ([`Marks::lift`]); the ragged ones fade with
     /// the furrows, which they follow.
     lift_round: f32,
@@ -427,16 +430,23 @@ struct Sweep {
 
 /// How far a groove at full depth thins the paint (its opacity) and lowers it (its height): the
 /// brush scans' furrows show the ground through the paint and cast a shadow under the impasto light.
-const FURROW_THIN: f32 = 0.45;
+const FURROW_THIN: f32 = 0.3;
 const FURROW_DEPTH: f32 = 0.7;
 
 /// How far a furrow's streak goes lighter or darker than its stroke's colour, at most half this
 /// either way: the 1887 faces' strokes break into streaks within a stroke.
 const FURROW_TONE: f32 = 0.3;
 
-/// At full runout, how far the dry floor rises and the paint thins over a stroke's last third.
+/// How far the chatter's pulses raise the paint and lighten it, peak to peak.
+const CHATTER_HEIGHT: f32 = 0.45;
+const CHATTER_TONE: f32 = 0.16;
+
+/// At full runout, how far the dry floor rises over a stroke's last third, and how far its paint
+/// thins there, in opacity and again in height: with the breaks the floor opens, the last third's
+/// height falls by about the runout (within a quarter of it at 0.3 and 0.6; at 0.5 here it
+/// fell by 0.40 at runout 0.3).
 const RUNOUT_FLOOR: f32 = 0.4;
-const RUNOUT_THIN: f32 = 0.85;
+const RUNOUT_THIN: f32 = 0.35;
 
 /// Spreads whole numbers (a furrow's index) evenly over 0..1: the golden ratio's fraction.
 const GOLDEN: f32 = 0.618_034;
@@ -479,7 +489,7 @@ impl Sweep {
             };
             total += len;
         }
-        let (dry_floor, _) = dry_response(s.dry);
+        let (dry_floor, dry_gain) = dry_response(s.dry);
         let m = &s.marks;
         let hw = s.half_width;
         let furrow_show = if m.furrows > 0.0 {
@@ -495,6 +505,7 @@ impl Sweep {
             half_width: s.half_width,
             half_width2: s.half_width * s.half_width,
             dry_floor,
+            dry_gain,
             height_scale: s.thickness * HEIGHT_RANGE,
             inv_margin: 1.0 / s.margin,
             inv_part_margin: 1.0 / s.part_margin,
@@ -504,6 +515,11 @@ impl Sweep {
             phase: m.phase,
             clumps: m.clumps,
             furrow_show,
+            chatter_show: if m.clumps > 0.0 {
+                ((total / m.clumps - 1.25) / 1.25).clamp(0.0, 1.0)
+            } else {
+                0.0
+            },
             lift_round: m.lift.round * hw,
             lift_point: m.lift.point * hw,
             lift_ragged: m.lift.ragged * hw * furrow_show,
@@ -817,7 +833,7 @@ impl TileBuf {
             & u.compare(Order::Le, one)
             & v.compare(Order::Ge, zero)
             & v.compare(Order::Le, one);
-        let (opacity, relief) = brush.sample_lanes(u, v);
+        let (profile, relief) = brush.sample_lanes(u, v);
         // Furrows: grooves across the width, drifting a little along it, each deepening and
         // filling in by clumps along its length (its own phase per furrow, so they break apart).
         let f = u * V::splat(sweep.furrows) + v * V::splat(sweep.slant) + V::splat(sweep.phase);
@@ -827,13 +843,19 @@ impl TileBuf {
         let clump = tent(c - c.floor());
         let clump = V::splat(sweep.furrow_show) * (V::splat(0.3) + V::splat(1.4) * clump);
         let groove = bottom * bottom * (V::splat(3.0) - bottom - bottom) * clump;
-        let opacity = opacity * (one - V::splat(FURROW_THIN) * groove);
-        let relief = relief * (one - V::splat(FURROW_DEPTH) * groove);
+        let opacity = profile * (one - V::splat(FURROW_THIN) * groove);
+        // Chatter: the brush's load pulses along the stroke, the paint standing higher and a
+        // little lighter at each pulse: across the whole width where the furrows are too fine to
+        // show, out of step furrow by furrow where they show (flecks, not a ladder).
+        let pulse = v * V::splat(sweep.clumps) + furrow * V::splat(0.5 * sweep.furrow_show) + V::splat(sweep.phase);
+        let pulse = (tent(pulse - pulse.floor()) - V::splat(0.5)) * V::splat(sweep.chatter_show);
+        let relief = relief * (one - V::splat(FURROW_DEPTH) * groove) * (one + V::splat(CHATTER_HEIGHT) * pulse);
         // Running out over the last two thirds: drier (the floor under which the brush lays
         // nothing rises, so the paint breaks along the furrows first) and thinner.
         let run = unit(v * V::splat(3.0) - one);
         let floor = (V::splat(sweep.dry_floor) + run * V::splat(sweep.runout_floor)).min(V::splat(0.9));
-        let paint = ((opacity - floor) * (one / (one - floor))).max(zero) * (one - run * V::splat(sweep.runout_thin));
+        let thin = one - run * V::splat(sweep.runout_thin);
+        let paint = ((opacity - floor) * (one / (one - floor))).max(zero) * thin;
         // The ends, cut back from square by their shape: rounded and pointed across the width,
         // ragged furrow by furrow; soft over a pixel.
         let side = (u + u - one).max(one - u - u);
@@ -845,6 +867,9 @@ impl TileBuf {
         let land = side * side * V::splat(sweep.land_round) + jag * V::splat(sweep.land_ragged);
         let ends = unit((V::splat(sweep.total) - along).max(zero) - lift + one) * unit(along.max(zero) - land + one);
         let paint = paint * ends;
+        // The stroke's body: the paint its brush lays before furrows and runout thin it. Where
+        // it covers a pixel the pixel is the stroke's (its id, its depth on top), thin paint and all.
+        let body = ((profile - V::splat(sweep.dry_floor)) * V::splat(sweep.dry_gain)).max(zero) * ends;
         let i = (y - self.y0) * TILE + (x - self.x0);
         // Full paint up to one margin behind the surface seen (at each sub-pixel sample) and behind
         // the paint on top, if it is of the stroke's part; none past two: a stroke sliding behind
@@ -883,12 +908,12 @@ impl TileBuf {
         // paint / opacity of it, stands lower by the square root of that (as paint that thin would).
         let dried = (paint / opacity.max(V::splat(1e-6))).sqrt();
         // Paint sits half on the paint below: old relief shows through, thick strokes build up.
-        let top = V::splat(sweep.height_scale) * relief * dried;
+        let top = V::splat(sweep.height_scale) * relief * dried * thin;
         // Pick-up: the stroke's colour goes toward the wet paint beneath, more as it goes and
         // more in its furrows. Only this pixel of this tile is read, as composited so far.
         let pick = (v * V::splat(sweep.pickup) * (V::splat(0.4) + V::splat(1.2) * groove)).min(one);
         // Each furrow a streak a little lighter or darker than the stroke's colour.
-        let tone = one + V::splat(FURROW_TONE) * (jag - V::splat(0.5)) * clump;
+        let tone = one + V::splat(FURROW_TONE) * (jag - V::splat(0.5)) * clump + V::splat(CHATTER_TONE) * pulse;
         for (plane, paint) in [
             (&mut self.red, s.color.x),
             (&mut self.green, s.color.y),
@@ -901,9 +926,10 @@ impl TileBuf {
         }
         let old = V::load(lanes(&mut self.height, i));
         V::select(on, old * keep + a * (top + V::splat(0.5) * old), old).store(lanes(&mut self.height, i));
-        let covers = on & a.compare(Order::Gt, V::splat(0.5));
+        let covered = body * V::splat(s.opacity) * seen;
+        let covers = on & covered.compare(Order::Gt, V::splat(0.5));
         V::select(covers, depth, paint_depth).store(lanes(&mut self.paint_depth, i));
-        V::select(covers, a, paint_alpha).store(lanes(&mut self.paint_alpha, i));
+        V::select(covers, covered, paint_alpha).store(lanes(&mut self.paint_alpha, i));
         V::select(covers, part, paint_part).store(lanes(&mut self.paint_part, i));
         let id = lanes(&mut self.id, i);
         *id = V::select_u32(covers, s.id, id);
@@ -1174,7 +1200,7 @@ mod tests {
     }
 
     #[test]
-    fn runout_thins_the_last_third_by_its_amount() {
+    fn runout_lowers_the_last_third_by_its_amount() {
         let brush = Brush::generated(crate::paint::brush::BrushKind::General, 1);
         // Mean paint (white over black) and height over the first and last thirds of the body.
         let thirds = |runout: f32| {
@@ -1196,7 +1222,7 @@ mod tests {
             let (paint, height) = thirds(runout);
             let (paint_drop, height_drop) = (1.0 - paint / paint0, 1.0 - height / height0);
             assert!(
-                (paint_drop - runout).abs() < 0.25 * runout && height_drop > 0.75 * runout,
+                (height_drop - runout).abs() < 0.25 * runout && paint_drop > 0.4 * runout,
                 "runout {runout}: paint falls {paint_drop}, height {height_drop}"
             );
         }
@@ -1204,7 +1230,13 @@ mod tests {
 
     #[test]
     fn pickup_drags_the_colour_beneath_and_none_lays_the_strokes_own() {
-        let s = marked(Marks::draw(&mut Stream::new(7)), 0.4, 0.0);
+        // Shaped ends, no furrows or chatter: the stroke's own colour is then one colour.
+        let ends = Marks {
+            furrows: 0.0,
+            clumps: 0.0,
+            ..Marks::draw(&mut Stream::new(7))
+        };
+        let s = marked(ends, 0.4, 0.0);
         // A canvas of varied colour beneath.
         let mut under = blank(160, 80);
         for (i, c) in under.color.iter_mut().enumerate() {
