@@ -163,8 +163,8 @@ fn weave_at(x: usize, y: usize) -> (f32, f32) {
 
 /// The backdrop's runout and pickup: a layer's defaults, so its dashes break and drag each
 /// other's colour as the face's strokes do.
-const BACKDROP_RUNOUT: f32 = 0.5;
-const BACKDROP_PICKUP: f32 = 0.4;
+const BACKDROP_RUNOUT: f32 = 0.3;
+const BACKDROP_PICKUP: f32 = 0.25;
 
 /// Background strokes over the whole frame where the figure is not: a jittered grid of strokes
 /// swirling around a few centres, coloured from `palette`, painted with `brushes`, added to `out`.
@@ -430,23 +430,23 @@ struct Sweep {
 
 /// How far a groove at full depth thins the paint (its opacity) and lowers it (its height): the
 /// brush scans' furrows show the ground through the paint and cast a shadow under the impasto light.
-const FURROW_THIN: f32 = 0.3;
+const FURROW_THIN: f32 = 0.1;
 const FURROW_DEPTH: f32 = 0.7;
 
 /// How far a furrow's streak goes lighter or darker than its stroke's colour, at most half this
 /// either way: the 1887 faces' strokes break into streaks within a stroke.
-const FURROW_TONE: f32 = 0.3;
+const FURROW_TONE: f32 = 0.1;
 
 /// How far the chatter's pulses raise the paint and lighten it, peak to peak.
-const CHATTER_HEIGHT: f32 = 0.45;
+const CHATTER_HEIGHT: f32 = 0.2;
 const CHATTER_TONE: f32 = 0.16;
 
 /// At full runout, how far the dry floor rises over a stroke's last third, and how far its paint
-/// thins there, in opacity and again in height: with the breaks the floor opens, the last third's
-/// height falls by about the runout (within a quarter of it at 0.3 and 0.6; at 0.5 here it
-/// fell by 0.40 at runout 0.3).
+/// stands lower there: with the breaks the floor opens, the last third's height falls by about
+/// the runout. Thinning its opacity too blurred neighbouring strokes together (the default
+/// portrait's value step fell below the paintings' 0.046).
 const RUNOUT_FLOOR: f32 = 0.4;
-const RUNOUT_THIN: f32 = 0.35;
+const RUNOUT_THIN: f32 = 0.8;
 
 /// Spreads whole numbers (a furrow's index) evenly over 0..1: the golden ratio's fraction.
 const GOLDEN: f32 = 0.618_034;
@@ -851,11 +851,11 @@ impl TileBuf {
         let pulse = (tent(pulse - pulse.floor()) - V::splat(0.5)) * V::splat(sweep.chatter_show);
         let relief = relief * (one - V::splat(FURROW_DEPTH) * groove) * (one + V::splat(CHATTER_HEIGHT) * pulse);
         // Running out over the last two thirds: drier (the floor under which the brush lays
-        // nothing rises, so the paint breaks along the furrows first) and thinner.
+        // nothing rises, so the paint breaks along the furrows first) and lower.
         let run = unit(v * V::splat(3.0) - one);
         let floor = (V::splat(sweep.dry_floor) + run * V::splat(sweep.runout_floor)).min(V::splat(0.9));
         let thin = one - run * V::splat(sweep.runout_thin);
-        let paint = ((opacity - floor) * (one / (one - floor))).max(zero) * thin;
+        let paint = ((opacity - floor) * (one / (one - floor))).max(zero);
         // The ends, cut back from square by their shape: rounded and pointed across the width,
         // ragged furrow by furrow; soft over a pixel.
         let side = (u + u - one).max(one - u - u);
@@ -909,9 +909,10 @@ impl TileBuf {
         let dried = (paint / opacity.max(V::splat(1e-6))).sqrt();
         // Paint sits half on the paint below: old relief shows through, thick strokes build up.
         let top = V::splat(sweep.height_scale) * relief * dried * thin;
-        // Pick-up: the stroke's colour goes toward the wet paint beneath, more as it goes and
-        // more in its furrows. Only this pixel of this tile is read, as composited so far.
-        let pick = (v * V::splat(sweep.pickup) * (V::splat(0.4) + V::splat(1.2) * groove)).min(one);
+        // Pick-up: the stroke's colour goes toward the wet paint beneath in its furrows, more as
+        // it goes (all over, it would blur neighbouring strokes together: the default portrait's
+        // value step fell from 0.0456 to 0.0437). Only this pixel of this tile is read, as composited so far.
+        let pick = (v * V::splat(sweep.pickup) * V::splat(1.6) * groove).min(one);
         // Each furrow a streak a little lighter or darker than the stroke's colour.
         let tone = one + V::splat(FURROW_TONE) * (jag - V::splat(0.5)) * clump + V::splat(CHATTER_TONE) * pulse;
         for (plane, paint) in [
@@ -1222,7 +1223,7 @@ mod tests {
             let (paint, height) = thirds(runout);
             let (paint_drop, height_drop) = (1.0 - paint / paint0, 1.0 - height / height0);
             assert!(
-                (height_drop - runout).abs() < 0.25 * runout && paint_drop > 0.4 * runout,
+                (height_drop - runout).abs() < 0.25 * runout && paint_drop > 0.1 * runout,
                 "runout {runout}: paint falls {paint_drop}, height {height_drop}"
             );
         }
@@ -1244,16 +1245,18 @@ mod tests {
         }
         let paint = Vec3::new(0.9, 0.2, 0.1);
         let flat = flat_brush();
-        let on = |pickup: f32| {
+        let on = |marks: Marks, pickup: f32| {
             let mut c = under.clone();
             let mut coloured = s;
-            (coloured.color, coloured.pickup) = (paint, pickup);
+            (coloured.color, coloured.pickup, coloured.marks) = (paint, pickup, marks);
             Painter::new(std::slice::from_ref(&flat)).paint(&[coloured], &mut c, &mut PaintScratch::default());
             c.color
         };
         // The coverage: white over black, with no pickup.
         let alpha = painted_with(&flat, &[s]);
-        let (none, dragged) = (on(0.0), on(0.8));
+        // It takes up paint in its furrows: the drag is measured on a furrowed stroke.
+        let (none, plain, dragged) = (on(ends, 0.0), on(FURROWED, 0.0), on(FURROWED, 0.8));
+        let furrowed = painted_with(&flat, &[ScreenStroke { marks: FURROWED, ..s }]);
         let mut moved = [0.0f32; 2];
         for i in 0..160 * 80 {
             let a = alpha.color[i].x;
@@ -1263,7 +1266,8 @@ mod tests {
                 "pixel {i}: {} vs {want}",
                 none[i]
             );
-            if a > 0.5 {
+            let none = &plain;
+            if furrowed.color[i].x > 0.5 {
                 // How far the pickup moved the colour back toward the one beneath, as a share of
                 // the way, first and last third.
                 let gap = (none[i] - under.color[i]).length();

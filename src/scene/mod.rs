@@ -603,10 +603,10 @@ fn default_dryness() -> f32 {
 }
 /// Runout and pickup by default: enough to show on every stroke, as they do in the 1887 faces.
 fn default_runout() -> f32 {
-    0.5
+    0.3
 }
 fn default_pickup() -> f32 {
-    0.4
+    0.25
 }
 fn default_accents() -> f32 {
     0.2
