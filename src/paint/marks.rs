@@ -19,7 +19,8 @@ pub struct Marks {
     /// exactly parallel to the stroke.
     pub slant: f32,
     /// Clumps of paint along each furrow over the stroke's length: a groove deepens and fills in
-    /// as the bristles load and unload, so it breaks instead of running as one ribbon.
+    /// as the bristles load and unload, so it breaks instead of running as one ribbon; also the
+    /// pulses of the stroke's chatter (its paint standing higher and lighter), as many.
     pub clumps: f32,
     /// The lifting end's shape, in half widths cut back from the square end: `round` at the
     /// sides (a rounded end), `point` growing linearly from the centre line (a tapered one) and
