@@ -48,6 +48,8 @@ pub enum Purpose {
     PatternStroke,
     /// A stroke's own turn from its group's direction (its layer's `angle_jitter`).
     StrokeAngle,
+    /// A stroke's bristle furrows and the shape of its ends.
+    Marks,
     /// The pixels `impasto measure` samples the along-stroke correlation at.
     MeasureSamples,
 }
@@ -70,6 +72,7 @@ impl Purpose {
             Purpose::Stripes => 0x57_819E,
             Purpose::PatternStroke => 0x9A77,
             Purpose::StrokeAngle => 0xA9_61E,
+            Purpose::Marks => 0x3A2C5,
             Purpose::MeasureSamples => 0x3EA5,
         }
     }

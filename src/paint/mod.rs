@@ -10,6 +10,7 @@ pub mod contour;
 pub mod direction;
 /// The compositor's lanes; crate-private because the AVX2 build is sound only behind detection.
 mod lanes;
+pub mod marks;
 pub mod pattern;
 pub mod stroke;
 pub mod view;

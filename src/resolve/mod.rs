@@ -157,6 +157,10 @@ pub struct StrokeStyle {
     pub thickness: f32,
     /// 0..1: the driest a stroke can be.
     pub dryness: f32,
+    /// 0..1: how far the paint runs out towards a stroke's end.
+    pub runout: f32,
+    /// 0..1: how far a stroke takes up the wet paint beneath.
+    pub pickup: f32,
     /// Brush indices a stroke picks from.
     pub brushes: Vec<u16>,
     /// How its strokes turn from the flow.
@@ -335,6 +339,8 @@ pub fn resolve(scene: &Scene) -> Result<Spec> {
             thickness: spec.thickness,
             // Underpainting is laid loaded: a dry stroke breaks and leaves the base bare.
             dryness: if spec.underpainting { 0.0 } else { spec.dryness },
+            runout: spec.runout,
+            pickup: spec.pickup,
             brushes: resolve_brush(scene, i, &spec.brush, &mut brushes)?,
             direction: Direction {
                 angle: spec.angle.to_radians(),
