@@ -1521,11 +1521,12 @@ pub fn default_layers(extent: f32) -> Vec<LayerSpec> {
     // median visible skin stroke on LeePerrySmith.glb is 48.3 px, under 1/16 of its face's 774 px;
     // at 5, 51.7 px.
     //
-    // Their strokes lie in groups about a stroke long that turn together from the form, the base
-    // 40° across the mid layer over it and the lights 50° across the other way, as the 1887 face
-    // is hatched: on LeePerrySmith.glb at 800 × 1000 the face's coherence (`impasto measure`)
-    // falls from 0.76 to 0.60, on snowden.obj from 0.74 to 0.59. Groups of 4 widths, shorter than
-    // the strokes, crossed their neighbours' strokes and read as straw rather than as groups.
+    // Their strokes lie in groups that turn together from the form, the base 40° one way and the
+    // mid layer 45° the other across the underpainting, which follows the form, and the lights 70°
+    // across, as the 1887 face is hatched: on LeePerrySmith.glb at 800 × 1000 the face's coherence
+    // (`impasto measure`) reads 0.48 (0.76 with every stroke along the form), on snowden.obj 0.45
+    // (0.74). Groups of 8–12 widths, a stroke long, left it at 0.51–0.58 once the stripes covered
+    // the face.
     // Under them, an underpainting in broad, thin strokes 1.6 times the base's width: without it
     // 18–25% of a bare head showed the smooth base between the hatches, with it and the stripes'
     // cover (particles::stripes) 0.2–0.7% at 800 × 1000. The mid and light hatches, thin strokes
@@ -1544,10 +1545,15 @@ pub fn default_layers(extent: f32) -> Vec<LayerSpec> {
         ..layer("underpainting", "general", 0.0055, 0.008, 4.0, 0.04, 0.4)
     };
     vec![
-        under,
-        turned(layer("base", "general", 0.004, 0.005, 5.0, 0.05, 0.8), -40.0, 30.0, 8.0),
-        turned(layer("mid", "long", 0.009, 0.004, 10.5, 0.06, 1.0), 0.0, 35.0, 10.0),
-        turned(layer("lights", "long", 0.016, 0.0029, 11.0, 0.07, 1.3), 50.0, 25.0, 12.0),
+        turned(under, 0.0, 40.0, 4.0),
+        turned(layer("base", "general", 0.004, 0.005, 5.0, 0.05, 0.8), -40.0, 45.0, 4.0),
+        turned(layer("mid", "long", 0.009, 0.004, 10.5, 0.06, 1.0), 45.0, 35.0, 4.0),
+        turned(
+            layer("lights", "long", 0.016, 0.0029, 11.0, 0.07, 1.3),
+            -70.0,
+            25.0,
+            6.0,
+        ),
     ]
 }
 
