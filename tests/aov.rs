@@ -141,8 +141,11 @@ fn the_default_portrait_has_many_strokes_and_long_hair_strokes() {
         "{} distinct visible strokes of 20 px or more",
         big.len()
     );
-    // Layers by index in scenes/portrait.toml: 0 skin-base, 1 skin-mid, 2 hair-beard.
-    let mean = |layer: u32| {
+    // The stroke id's top bits are the layer's index in scenes/portrait.toml.
+    let scene = impasto::Scene::load(&Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/portrait.toml"), &[]).unwrap();
+    let index = |name: &str| scene.file.layers.iter().position(|l| l.name == name).unwrap() as u32;
+    let mean = |name: &str| {
+        let layer = index(name);
         let l: Vec<f64> = big
             .iter()
             .filter(|(id, _)| (id - 1) >> 24 == layer)
@@ -150,7 +153,7 @@ fn the_default_portrait_has_many_strokes_and_long_hair_strokes() {
             .collect();
         l.iter().sum::<f64>() / l.len().max(1) as f64
     };
-    let (skin, hair) = ((mean(0) + mean(1)) / 2.0, mean(2));
+    let (skin, hair) = ((mean("skin-base") + mean("skin-mid")) / 2.0, mean("hair-beard"));
     assert!(
         hair >= 1.5 * skin,
         "hair and beard strokes {hair:.1} px long against {skin:.1} px on the skin"

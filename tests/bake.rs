@@ -467,8 +467,12 @@ fn a_scene_bakes_its_paint_layers_and_leaves_its_contours_out() {
     // The name is the scene's stem, its space made `_`.
     let (surface, texture) = load_back(&out.join("boxed_in.gltf"));
     assert_eq!((surface.triangles.len(), texture), (12, (128, 128)));
-    // No blue contour paint: every texel's blue stays below its red (the default flesh is warm).
+    // No contour paint: no texel is the lines' pure blue (the flesh's own cool strokes, cobalt grey
+    // and Prussian blue, stay within 64 of their red or green).
     let color = image::open(out.join("boxed_in.color.png")).unwrap().to_rgb8();
-    let blue = color.pixels().filter(|p| p[2] > p[0]).count();
+    let blue = color
+        .pixels()
+        .filter(|p| p[2] as i32 > p[0] as i32 + 64 && p[2] as i32 > p[1] as i32 + 64)
+        .count();
     assert_eq!(blue, 0, "{blue} blue texels");
 }

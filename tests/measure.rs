@@ -307,13 +307,11 @@ fn assert_done_when(path: &Path) {
 }
 
 #[test]
-#[ignore = "issue 24's Done-when target for the default portrait: turned on when the merge of the look work lands"]
 fn the_default_portrait_meets_issue_24s_brushwork_targets() {
     assert_done_when(&portrait());
 }
 
 #[test]
-#[ignore = "issue 24's Done-when target for a bare real head: turned on when the merge of the look work lands"]
 fn lee_perry_smith_meets_issue_24s_brushwork_targets() {
     if let Some(mesh) = common::mesh("LeePerrySmith.glb") {
         assert_done_when(&mesh);
@@ -321,7 +319,6 @@ fn lee_perry_smith_meets_issue_24s_brushwork_targets() {
 }
 
 #[test]
-#[ignore = "issue 24's Done-when target for a bare real head: turned on when the merge of the look work lands"]
 fn snowden_meets_issue_24s_brushwork_targets() {
     if let Some(mesh) = common::mesh("snowden.obj") {
         assert_done_when(&mesh);

@@ -1522,11 +1522,13 @@ pub fn default_layers(extent: f32) -> Vec<LayerSpec> {
     // at 5, 51.7 px.
     //
     // Their strokes lie in groups that turn together from the form, the base 40° one way and the
-    // mid layer 45° the other across the underpainting, which follows the form, and the lights 70°
+    // mid layer 45° the other across the underpainting, which follows the form (turned in groups
+    // of 4 widths by up to 40° it left 3.0% of snowden.obj's face bare, 1.8% unturned), and the lights 70°
     // across, as the 1887 face is hatched: on LeePerrySmith.glb at 800 × 1000 the face's coherence
     // (`impasto measure`) reads 0.48 (0.76 with every stroke along the form), on snowden.obj 0.45
     // (0.74). Groups of 8–12 widths, a stroke long, left it at 0.51–0.58 once the stripes covered
-    // the face.
+    // the face. Lights 6 widths long read less as straws but took the median visible skin stroke
+    // on LeePerrySmith.glb to 45.5 px, under the 48.4 px of a hatch.
     // Under them, an underpainting in broad, thin strokes 1.6 times the base's width: without it
     // 18–25% of a bare head showed the smooth base between the hatches, with it and the stripes'
     // cover (particles::stripes) 0.2–0.7% at 800 × 1000. The mid and light hatches, thin strokes
@@ -1542,14 +1544,19 @@ pub fn default_layers(extent: f32) -> Vec<LayerSpec> {
     };
     let under = LayerSpec {
         underpainting: true,
-        ..layer("underpainting", "general", 0.0055, 0.008, 4.0, 0.04, 0.4)
+        ..layer("underpainting", "general", 0.0055, 0.008, 4.0, 0.03, 0.4)
     };
     vec![
-        turned(under, 0.0, 40.0, 4.0),
-        turned(layer("base", "general", 0.004, 0.005, 5.0, 0.05, 0.8), -40.0, 45.0, 4.0),
-        turned(layer("mid", "long", 0.009, 0.004, 10.5, 0.06, 1.0), 45.0, 35.0, 4.0),
+        under,
         turned(
-            layer("lights", "long", 0.016, 0.0029, 11.0, 0.07, 1.3),
+            layer("base", "general", 0.004, 0.005, 5.0, 0.035, 0.8),
+            -40.0,
+            45.0,
+            4.0,
+        ),
+        turned(layer("mid", "long", 0.009, 0.004, 10.5, 0.04, 1.0), 45.0, 35.0, 4.0),
+        turned(
+            layer("lights", "long", 0.016, 0.0029, 11.0, 0.045, 1.3),
             -70.0,
             25.0,
             6.0,

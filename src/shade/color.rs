@@ -251,16 +251,19 @@ impl FleshPreset {
 /// more of its face in the lights and halftones, whose members differ most in hue. On
 /// LeePerrySmith.glb and snowden.obj at 1024 × 1280 (value gain 3) the face's hue step was 5.4°
 /// and 5.9° at 0.45, 4.9° and 5.4° at 0.4; with the flesh's zones ([`Zones`]) and the green and
-/// blue halftones it is 5.55° and 6.10° at 0.4, inside the paintings' 4.2–6.4°.
-pub const FLESH_MIX_AMOUNT: f32 = 0.4;
+/// blue halftones it is 5.55° and 6.10° at 0.4; with the crossed hatches (issue 24) a cell holds
+/// strokes of more members, and LeePerrySmith.glb's read 6.6° at 0.4, so it is 0.34 (the value
+/// gain raised to 3.5 to keep their product, 1.2).
+pub const FLESH_MIX_AMOUNT: f32 = 0.34;
 
 /// How many times its member's value step from its band's mean a bare model's stroke takes, over
 /// [`FLESH_MIX_AMOUNT`] ([`Mix::value_gain`]): the broad light models a bare head's form in less
 /// value than the portrait's key light does, so the mix carries the value breaks, 1.2 times the
 /// members' steps against the portrait's 0.72. On LeePerrySmith.glb and snowden.obj the face's
 /// value step is 0.041 and 0.048 at a gain of 1 (amount 0.7), 0.053 and 0.057 at 3 (0.056 and
-/// 0.061 with the zones and the green and blue halftones), inside the paintings' 0.046–0.083.
-pub const FLESH_VALUE_GAIN: f32 = 3.0;
+/// 0.061 with the zones and the green and blue halftones), inside the paintings' 0.046–0.083;
+/// 3.5 over the amount of 0.34 keeps that product.
+pub const FLESH_VALUE_GAIN: f32 = 3.5;
 
 /// Size, in world units, of the flesh mix's regions on a head (0.25 units tall): a few per cheek.
 pub const FLESH_SCALE: f32 = 0.03;
