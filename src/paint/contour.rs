@@ -74,9 +74,10 @@ pub fn project_contours(
     seed: u64,
     out: &mut Vec<ScreenStroke>,
 ) {
-    let focal = camera.focal();
+    let lens = camera.lens();
+    let focal = lens.focal;
     let projected = particles.par_iter().enumerate().filter_map(|(k, p)| {
-        let (_, depth) = camera.project(p.position);
+        let (_, depth) = lens.project(p.position);
         let facing = p.normal.dot((camera.eye - p.position).normalize());
         if depth <= 0.0 || facing <= 0.0 || facing >= BAND {
             return None;
@@ -94,7 +95,7 @@ pub fn project_contours(
         let (mut path, mut depths) = ([Vec2::ZERO; MAX_POINTS], [0.0; MAX_POINTS]);
         let mut len = 0;
         for q in &traced.points[..traced.len] {
-            let (px, d) = camera.project(*q);
+            let (px, d) = lens.project(*q);
             if d > 0.0 {
                 (path[len], depths[len]) = (px, d);
                 len += 1;

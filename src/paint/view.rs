@@ -83,7 +83,8 @@ impl SurfaceView {
         self.albedo.resize(n, Vec3::ZERO);
         self.triangle.resize(n, u32::MAX);
         self.bary.resize(n, Vec2::ZERO);
-        let (_, _, back) = camera.basis();
+        let lens = camera.lens();
+        let back = lens.back;
         self.depth
             .par_chunks_mut(w)
             .zip(self.normal.par_chunks_mut(w))
@@ -93,7 +94,7 @@ impl SurfaceView {
             .enumerate()
             .for_each(|(y, ((((depth, normal), part), albedo), (triangle, bary)))| {
                 for x in 0..w {
-                    let dir = camera.ray(Vec2::new(x as f32 + 0.5, y as f32 + 0.5));
+                    let dir = lens.ray(Vec2::new(x as f32 + 0.5, y as f32 + 0.5));
                     (depth[x], normal[x], part[x], albedo[x]) = match tracer.closest(camera.eye, dir, 0.0) {
                         Some(hit) => {
                             let t = hit.triangle as usize;
@@ -116,8 +117,8 @@ impl SurfaceView {
     /// pixels of such a pair are fringe) and casts their sub-pixel rays.
     fn trace_fringe(&mut self, surface: &Surface, tracer: &Tracer, camera: &Camera) {
         let (w, h) = (self.width as usize, self.height as usize);
-        let footprint = 1.0 / camera.focal();
-        let (_, _, back) = camera.basis();
+        let lens = camera.lens();
+        let (footprint, back) = (1.0 / lens.focal, lens.back);
         let (depth, part, normal) = (&self.depth, &self.part, &self.normal);
         let slope_at = |i: usize| slope(normal[i].dot(back).abs());
         let step = |i: usize, j: usize| {
@@ -150,7 +151,7 @@ impl SurfaceView {
                 part: [0; 4],
             };
             for (k, offset) in SUBSAMPLES.iter().enumerate() {
-                let dir = camera.ray(centre + *offset);
+                let dir = lens.ray(centre + *offset);
                 if let Some(hit) = tracer.closest(camera.eye, dir, 0.0) {
                     fringe.depth[k] = hit.t * -dir.dot(back);
                     fringe.part[k] = surface.triangle_part[hit.triangle as usize] + 1;
@@ -350,9 +351,10 @@ pub fn project<'s>(
     view: &SurfaceView,
     out: &mut Vec<ScreenStroke>,
 ) {
-    let focal = camera.focal();
+    let lens = camera.lens();
+    let focal = lens.focal;
     let projected = particles.par_iter().enumerate().filter_map(|(k, p)| {
-        let (centre, depth) = camera.project(p.position);
+        let (centre, depth) = lens.project(p.position);
         if depth <= 0.0 {
             return None;
         }
@@ -375,7 +377,7 @@ pub fn project<'s>(
         // How squarely path point `i` faces the camera; the path is kept where it is positive.
         let faces = |i: usize| {
             let q = traced.points[i];
-            if camera.project(q).1 <= 0.0 {
+            if lens.project(q).1 <= 0.0 {
                 return -1.0;
             }
             traced.normals[i].dot((camera.eye - q).normalize())
@@ -410,7 +412,7 @@ pub fn project<'s>(
         }
         let (mut path, mut depths) = ([Vec2::ZERO; MAX_POINTS], [0.0; MAX_POINTS]);
         for (i, q) in points[..len].iter().enumerate() {
-            (path[i], depths[i]) = camera.project(*q);
+            (path[i], depths[i]) = lens.project(*q);
         }
         if (0..len).all(|i| hidden(view, path[i], depths[i], part, margin, part_margin)) {
             return None;
@@ -420,8 +422,8 @@ pub fn project<'s>(
         if len < 2 || length <= 0.0 {
             // No path to follow: a dab as long as it is wide, along the flow.
             let t = surface.tangent;
-            let (a, _) = camera.project(p.position - t * width * 0.5);
-            let (b, _) = camera.project(p.position + t * width * 0.5);
+            let (a, _) = lens.project(p.position - t * width * 0.5);
+            let (b, _) = lens.project(p.position + t * width * 0.5);
             let dir = (b - a).try_normalize().unwrap_or(Vec2::X);
             let (dab, n) = ScreenStroke::straight(centre - dir * width_px * 0.5, centre + dir * width_px * 0.5);
             (path, len) = (dab, n as usize);
