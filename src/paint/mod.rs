@@ -12,5 +12,6 @@ pub mod direction;
 mod lanes;
 pub mod marks;
 pub mod pattern;
+mod raster;
 pub mod stroke;
 pub mod view;

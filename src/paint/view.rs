@@ -12,11 +12,12 @@ use crate::field::flow::FlowField;
 use crate::paint::camera::Camera;
 use crate::paint::direction::{Direction, Turn};
 use crate::paint::marks::Marks;
+use crate::paint::raster::{NO_HIT, Raster};
 use crate::paint::stroke::{self, MAX_POINTS, Path, Walk};
 use crate::particles::seed::Particle;
 use crate::rng::Purpose;
 use crate::surface::geometry::Surface;
-use crate::surface::trace::Tracer;
+use crate::surface::trace::{Tracer, TriangleTest};
 
 /// What the camera sees of the smooth surface, one entry per pixel (row-major, top row first).
 #[derive(Debug, Default)]
@@ -40,6 +41,9 @@ pub struct SurfaceView {
     /// The pixels at an occlusion or part border, sorted by pixel, with sub-pixel samples: the
     /// compositor's depth test averages them, so a stroke clipped there covers the pixel in part.
     pub fringe: Vec<Fringe>,
+    /// Each pixel's first hit (distance, triangle) from the raster, kept between frames.
+    first: Vec<(f32, u32)>,
+    raster: Raster,
 }
 
 /// A pixel where the part or the depth seen changes within a pixel, sampled at [`SUBSAMPLES`].
@@ -85,6 +89,8 @@ impl SurfaceView {
         self.bary.resize(n, Vec2::ZERO);
         let lens = camera.lens();
         let back = lens.back;
+        let rastered = self.raster.first_hits(surface, &lens, (w, h), &mut self.first);
+        let first = rastered.then_some(&self.first[..]);
         self.depth
             .par_chunks_mut(w)
             .zip(self.normal.par_chunks_mut(w))
@@ -95,7 +101,14 @@ impl SurfaceView {
             .for_each(|(y, ((((depth, normal), part), albedo), (triangle, bary)))| {
                 for x in 0..w {
                     let dir = lens.ray(Vec2::new(x as f32 + 0.5, y as f32 + 0.5));
-                    (depth[x], normal[x], part[x], albedo[x]) = match tracer.closest(camera.eye, dir, 0.0) {
+                    let hit = match first {
+                        Some(first) => match first[y * w + x] {
+                            NO_HIT => None,
+                            (t, k) => Some(TriangleTest::new(surface, k).hit(lens.eye, dir, t)),
+                        },
+                        None => tracer.closest(lens.eye, dir, 0.0),
+                    };
+                    (depth[x], normal[x], part[x], albedo[x]) = match hit {
                         Some(hit) => {
                             let t = hit.triangle as usize;
                             let (_, n, _) = surface.point(t, hit.bary);
@@ -120,28 +133,23 @@ impl SurfaceView {
         let lens = camera.lens();
         let (footprint, back) = (1.0 / lens.focal, lens.back);
         let (depth, part, normal) = (&self.depth, &self.part, &self.normal);
-        let slope_at = |i: usize| slope(normal[i].dot(back).abs());
+        let slopes: Vec<f32> = normal.par_iter().map(|n| slope(n.dot(back).abs())).collect();
         let step = |i: usize, j: usize| {
             let (a, b) = (depth[i], depth[j]);
             part[i] != part[j]
-                || (a - b).abs() > FRINGE_DEPTH_STEP * footprint * a.min(b) * (1.0 + slope_at(i).min(slope_at(j)))
+                || (a - b).abs() > FRINGE_DEPTH_STEP * footprint * a.min(b) * (1.0 + slopes[i].min(slopes[j]))
         };
-        let rows: Vec<Vec<u32>> = (0..h)
+        // Each pixel tests its right (bit 0) and lower (bit 1) neighbour; a pair that steps
+        // makes both pixels fringe.
+        let steps: Vec<u8> = (0..w * h)
             .into_par_iter()
-            .map(|y| {
-                (0..w)
-                    .filter(|&x| {
-                        let i = y * w + x;
-                        (x + 1 < w && step(i, i + 1))
-                            || (x > 0 && step(i, i - 1))
-                            || (y + 1 < h && step(i, i + w))
-                            || (y > 0 && step(i, i - w))
-                    })
-                    .map(|x| (y * w + x) as u32)
-                    .collect()
-            })
+            .map(|i| u8::from(i % w + 1 < w && step(i, i + 1)) | u8::from(i + w < w * h && step(i, i + w)) << 1)
             .collect();
-        let pixels: Vec<u32> = rows.into_iter().flatten().collect();
+        let pixels: Vec<u32> = (0..w * h)
+            .into_par_iter()
+            .filter(|&i| steps[i] != 0 || (i % w > 0 && steps[i - 1] & 1 != 0) || (i >= w && steps[i - w] & 2 != 0))
+            .map(|i| i as u32)
+            .collect();
         self.fringe.clear();
         self.fringe.par_extend(pixels.into_par_iter().map(|pixel| {
             let centre = Vec2::new((pixel as usize % w) as f32 + 0.5, (pixel as usize / w) as f32 + 0.5);

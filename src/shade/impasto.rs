@@ -410,17 +410,14 @@ mod tests {
     /// A backdrop-only view (the untilted normal faces the viewer) and a camera down −z.
     fn scene_parts(w: u32, h: u32) -> (SurfaceView, Camera) {
         let n = (w * h) as usize;
-        let view = SurfaceView {
-            width: w,
-            height: h,
-            depth: vec![f32::INFINITY; n],
-            normal: vec![Vec3::ZERO; n],
-            part: vec![0; n],
-            albedo: vec![Vec3::ZERO; n],
-            triangle: vec![u32::MAX; n],
-            bary: vec![glam::Vec2::ZERO; n],
-            fringe: Vec::new(),
-        };
+        let mut view = SurfaceView::default();
+        (view.width, view.height) = (w, h);
+        view.depth = vec![f32::INFINITY; n];
+        view.normal = vec![Vec3::ZERO; n];
+        view.part = vec![0; n];
+        view.albedo = vec![Vec3::ZERO; n];
+        view.triangle = vec![u32::MAX; n];
+        view.bary = vec![glam::Vec2::ZERO; n];
         let camera = Camera {
             eye: Vec3::new(0.0, 0.0, 10.0),
             target: Vec3::ZERO,

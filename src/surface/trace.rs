@@ -36,14 +36,7 @@ pub struct Hit {
 impl Tracer {
     /// Builds the BVH over every triangle of `surface`.
     pub fn new(surface: &Surface) -> Tracer {
-        let tris: Vec<Triangle> = surface
-            .triangles
-            .iter()
-            .map(|t| {
-                let [a, b, c] = t.map(|i| Vec3A::from(surface.positions[i as usize]));
-                Triangle { v0: a, v1: b, v2: c }
-            })
-            .collect();
+        let tris: Vec<Triangle> = (0..surface.triangles.len()).map(|k| corners(surface, k)).collect();
         let bvh =
             obvhs::bvh2::builder::build_bvh2_from_tris(&tris, BvhBuildParams::medium_build(), &mut Duration::default());
         let original = bvh.primitive_indices.clone();
@@ -66,23 +59,7 @@ impl Tracer {
             return None;
         }
         let slot = hit.primitive_id as usize;
-        let tri = &self.triangles[slot];
-        // RtTriangle stores e1 = v0 - v1 and e2 = v2 - v0; solve for the weights of v1 and v2.
-        let p = Vec3A::from(origin) + Vec3A::from(dir) * hit.t - tri.v0;
-        let (e1, e2) = (-tri.e1, tri.e2);
-        let (d00, d01, d11) = (e1.dot(e1), e1.dot(e2), e2.dot(e2));
-        let (d20, d21) = (p.dot(e1), p.dot(e2));
-        let denom = d00 * d11 - d01 * d01;
-        let bary = if denom.abs() > 0.0 {
-            Vec2::new((d11 * d20 - d01 * d21) / denom, (d00 * d21 - d01 * d20) / denom)
-        } else {
-            Vec2::splat(1.0 / 3.0)
-        };
-        Some(Hit {
-            triangle: self.original[slot],
-            bary,
-            t: hit.t,
-        })
+        Some(hit_at(&self.triangles[slot], self.original[slot], origin, dir, hit.t))
     }
 
     /// True when nothing blocks the segment from `origin` along `dir` (unit) up to `t_max`.
@@ -90,6 +67,56 @@ impl Tracer {
         let ray = Ray::new(origin.into(), dir.into(), t_min, t_max);
         self.bvh.ray_traverse_miss(ray, |r, i| self.triangles[i].intersect(r))
     }
+}
+
+/// Triangle `k` of `surface` as the tracer builds it.
+fn corners(surface: &Surface, k: usize) -> Triangle {
+    let [v0, v1, v2] = surface.triangles[k].map(|i| Vec3A::from(surface.positions[i as usize]));
+    Triangle { v0, v1, v2 }
+}
+
+/// One triangle of a surface as the tracer tests it, for work that meets the triangles one at a
+/// time (the raster): the same test as [`Tracer::closest`] makes, so the same bits.
+pub struct TriangleTest {
+    tri: RtTriangle,
+    k: u32,
+}
+
+impl TriangleTest {
+    /// Triangle `k` of `surface`.
+    pub fn new(surface: &Surface, k: u32) -> TriangleTest {
+        TriangleTest {
+            tri: RtTriangle::from(&corners(surface, k as usize)),
+            k,
+        }
+    }
+
+    /// Distance along `dir` (unit) from `origin` to the triangle; infinite when the ray misses it.
+    pub fn distance(&self, origin: Vec3, dir: Vec3) -> f32 {
+        self.tri
+            .intersect(&Ray::new(origin.into(), dir.into(), 0.0, f32::INFINITY))
+    }
+
+    /// The hit at distance `t` along `dir` from `origin`, as [`Tracer::closest`] reports it.
+    pub fn hit(&self, origin: Vec3, dir: Vec3, t: f32) -> Hit {
+        hit_at(&self.tri, self.k, origin, dir, t)
+    }
+}
+
+/// The hit on `tri` (triangle `k`) at distance `t` along `dir` from `origin`.
+fn hit_at(tri: &RtTriangle, k: u32, origin: Vec3, dir: Vec3, t: f32) -> Hit {
+    // RtTriangle stores e1 = v0 - v1 and e2 = v2 - v0; solve for the weights of v1 and v2.
+    let p = Vec3A::from(origin) + Vec3A::from(dir) * t - tri.v0;
+    let (e1, e2) = (-tri.e1, tri.e2);
+    let (d00, d01, d11) = (e1.dot(e1), e1.dot(e2), e2.dot(e2));
+    let (d20, d21) = (p.dot(e1), p.dot(e2));
+    let denom = d00 * d11 - d01 * d01;
+    let bary = if denom.abs() > 0.0 {
+        Vec2::new((d11 * d20 - d01 * d21) / denom, (d00 * d21 - d01 * d20) / denom)
+    } else {
+        Vec2::splat(1.0 / 3.0)
+    };
+    Hit { triangle: k, bary, t }
 }
 
 #[cfg(test)]
