@@ -110,6 +110,19 @@ impl Budget {
     }
 }
 
+/// Refuses `need` bytes that the process cannot have; the error is a phrase with the estimate and
+/// the limit: "needs about 8.1 GB of memory, and the machine has 3.5 GB available".
+pub fn check_memory(need: f64) -> std::result::Result<(), String> {
+    match available_memory() {
+        Some((available, bound)) if need > available as f64 => Err(format!(
+            "needs about {} of memory, and {}",
+            bytes(need),
+            bound.replace("{}", &bytes(available as f64))
+        )),
+        _ => Ok(()),
+    }
+}
+
 /// The memory this process can use, in bytes, and what bounds it: the least of the machine's
 /// `MemAvailable`, the process's address-space limit (`ulimit -v`, less 512 MB for the thread
 /// stacks and allocator arenas it reserves without using) and its cgroup's `memory.max`.
@@ -161,7 +174,7 @@ fn available_memory() -> Option<(u64, &'static str)> {
 }
 
 /// A count for people: `12,345,678`, or `3.4e21` beyond what digits help with.
-fn count(n: f64) -> String {
+pub(crate) fn count(n: f64) -> String {
     if n.is_nan() || n >= 1e15 {
         return format!("{n:.1e}");
     }

@@ -88,18 +88,53 @@ impl Error {
 
 impl fmt::Display for Error {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        match self {
-            Error::Io { path, source } => write!(f, "{}: {source}", path.display()),
-            Error::Scene { location, message } => write!(f, "{location}: {message}"),
+        let line = match self {
+            Error::Io { path, source } => format!("{}: {source}", path.display()),
+            Error::Scene { location, message } => format!("{location}: {message}"),
             Error::Mesh { path, message } | Error::Image { path, message } | Error::Sequence { path, message } => {
-                write!(f, "{}: {message}", path.display())
+                format!("{}: {message}", path.display())
             }
-            Error::Usage(message) | Error::Budget(message) => f.write_str(message),
-        }
+            Error::Usage(message) | Error::Budget(message) => message.clone(),
+        };
+        f.write_str(&one_line(&line))
     }
+}
+
+/// `text` with its control characters escaped as Rust writes them (`\n`, `\t`, `\u{1b}`): a
+/// file or part name may hold any of them, and an error must stay one line that cannot move the
+/// terminal's cursor.
+pub fn one_line(text: &str) -> std::borrow::Cow<'_, str> {
+    if !text.chars().any(char::is_control) {
+        return text.into();
+    }
+    text.chars()
+        .map(|c| {
+            if c.is_control() {
+                c.escape_debug().to_string()
+            } else {
+                c.to_string()
+            }
+        })
+        .collect::<String>()
+        .into()
 }
 
 impl std::error::Error for Error {}
 
 /// The result of everything that can fail in impasto.
 pub type Result<T> = std::result::Result<T, Error>;
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn control_characters_in_names_stay_on_one_line() {
+        let e = Error::io(
+            Path::new("in/a\nb\tc\u{1b}[2J.toml"),
+            std::io::Error::new(std::io::ErrorKind::InvalidInput, "is a FIFO, not a file"),
+        );
+        assert_eq!(e.to_string(), "in/a\\nb\\tc\\u{1b}[2J.toml: is a FIFO, not a file");
+        assert_eq!(one_line("plain é"), "plain é");
+    }
+}

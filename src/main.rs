@@ -449,7 +449,8 @@ fn parse_error(e: clap::Error) -> ExitCode {
         .filter(|l| !l.is_empty())
         .collect();
     let message = message.join(" ");
-    eprintln!("error: {}", message.strip_prefix("error: ").unwrap_or(&message));
+    let message = impasto::error::one_line(message.strip_prefix("error: ").unwrap_or(&message)).into_owned();
+    eprintln!("error: {message}");
     ExitCode::FAILURE
 }
 
@@ -946,7 +947,7 @@ fn bake(job: &ModelJob, input: &Path, dir: &Path, spec: &impasto::render::bake::
     spinner.enable_steady_tick(std::time::Duration::from_millis(120));
     let progress = |stage: &str| spinner.set_message(stage.to_string());
     let model = impasto::prepare_within(&job.scene, &job.budget, &progress)?;
-    bake::check_uvs(&model.surface, input)?;
+    bake::check_uvs(&model.surface, input, "its painting")?;
     spinner.finish_and_clear();
     let bar = if quiet {
         indicatif::ProgressBar::hidden()
@@ -982,6 +983,10 @@ fn bake(job: &ModelJob, input: &Path, dir: &Path, spec: &impasto::render::bake::
     Ok(())
 }
 
+/// Bytes a texel `impasto flowmap` holds at its peak: its direction and the copy each padding
+/// ring makes (12 each), the RGB map and its PNG (3 each).
+const FLOWMAP_BYTES_PER_TEXEL: f64 = 30.0;
+
 /// `impasto flowmap`: the flow field baked into the model's UV charts as a flow map PNG.
 fn flowmap(
     input: &Path,
@@ -1003,13 +1008,14 @@ fn flowmap(
     if padding > 256 {
         return Err(Error::Usage(format!("--padding {padding}: expected 0 to 256 texels")));
     }
+    let texels = width as f64 * height as f64;
+    impasto::budget::check_memory(texels * FLOWMAP_BYTES_PER_TEXEL).map_err(|why| {
+        Error::Budget(format!(
+            "--size {size}: a {width}×{height} flow map {why}; use a smaller --size"
+        ))
+    })?;
     let (surface, field) = flow_field(input, mode, sets)?;
-    if surface.uvs.is_empty() {
-        return Err(Error::mesh(
-            input,
-            "has no UVs (texture coordinates), so there is no UV space to bake its flow into",
-        ));
-    }
+    impasto::render::bake::check_uvs(&surface, input, "its flow")?;
     let baked = impasto::uvmaps::bake::bake_flow(&surface, &field, width, height, padding);
     output::write_atomic(out, &output::encode_rgb_png(&baked.rgb, width, height))
 }

@@ -313,7 +313,7 @@ fn missing_files_and_truncated_glb_are_named() {
     device["buffers"][0]["uri"] = "/dev/zero".into();
     refused(
         &write_gltf(&dir, "device_bin.gltf", &device),
-        &["buffer 0", "/dev/zero", "not a regular file"],
+        &["buffer 0", "/dev/zero", "is a device, not a file"],
     );
 
     let whole = triangle_glb();
@@ -449,7 +449,7 @@ fn obj_parse_errors_name_their_line() {
     // A library that is a device would be read forever.
     let device = dir.join("device_mtl.obj");
     std::fs::write(&device, format!("mtllib /dev/zero\n{head}f 1 2 3\n")).unwrap();
-    refused(&device, &["material library /dev/zero", "not a regular file"]);
+    refused(&device, &["material library /dev/zero", "is a device, not a file"]);
     // `Kd` with two numbers makes tobj panic unless it is caught first.
     std::fs::write(dir.join("broken.mtl"), "newmtl a\nKd 1 0\n").unwrap();
     let e = load_mesh_file(&path).unwrap_err().to_string();

@@ -63,7 +63,8 @@ impl RenderedFrame {
                 "expected a .png frame (coherence compares the images as displayed); render the sequence to NAME.####.png",
             ));
         }
-        let (width, height, luma) = read_luma(path, &std::fs::read(path).map_err(|e| Error::io(path, e))?)?;
+        let bytes = crate::input::read(path, crate::input::MAX_IMAGE_BYTES).map_err(|e| Error::io(path, e))?;
+        let (width, height, luma) = read_luma(path, &bytes)?;
         let sidecar_path = output::beside(path, "json");
         let sidecar = read_sidecar(&sidecar_path)?;
         if (sidecar.width, sidecar.height) != (width, height) {
@@ -142,10 +143,20 @@ fn matrix(rows: &[f32; 16]) -> DMat4 {
     DMat4::from_cols_array(&rows.map(f64::from)).transpose()
 }
 
+/// Sides of a frame, pixels: a render's largest.
+const MAX_FRAME_SIDE: u32 = 16384;
+
+/// Bytes a pixel of a frame held while two frames are compared: this frame's RGB as floats while
+/// it converts, and per frame its luma, base, depth and ids (4 each), twice for the pair.
+const FRAME_BYTES_PER_PIXEL: u64 = 12 + 2 * 16;
+
 /// The PNG's size and the Rec. 709 luma (0.2126 R' + 0.7152 G' + 0.0722 B') of its sRGB values
 /// scaled to 0..1, from 8 or 16 bits.
 fn read_luma(path: &Path, bytes: &[u8]) -> Result<(u32, u32, Vec<f32>)> {
-    let image = image::load_from_memory_with_format(bytes, image::ImageFormat::Png)
+    if image::guess_format(bytes).ok() != Some(image::ImageFormat::Png) {
+        return Err(Error::sequence(path, "not a readable PNG: it does not start as one"));
+    }
+    let image = crate::input::decode_image(bytes, MAX_FRAME_SIDE, FRAME_BYTES_PER_PIXEL)
         .map_err(|e| Error::sequence(path, format!("not a readable PNG: {e}")))?
         .into_rgb32f();
     let luma = image
@@ -168,7 +179,7 @@ fn same_size<T>(file: &Path, (w, h, plane): (u32, u32, Vec<T>), frame: &Path, si
 
 /// An AOV's bytes; a missing one says how to render it.
 fn read_aov(file: &Path, aov: Aov) -> Result<Vec<u8>> {
-    std::fs::read(file).map_err(|e| match e.kind() {
+    crate::input::read(file, crate::input::MAX_IMAGE_BYTES).map_err(|e| match e.kind() {
         std::io::ErrorKind::NotFound => Error::sequence(
             file,
             format!(
@@ -182,7 +193,7 @@ fn read_aov(file: &Path, aov: Aov) -> Result<Vec<u8>> {
 
 /// The sidecar beside a frame, parsed.
 fn read_sidecar(file: &Path) -> Result<Sidecar> {
-    let text = std::fs::read(file).map_err(|e| match e.kind() {
+    let text = crate::input::read(file, crate::input::MAX_TEXT_BYTES).map_err(|e| match e.kind() {
         std::io::ErrorKind::NotFound => Error::sequence(
             file,
             "missing: coherence needs every frame's sidecar (its camera and object matrices), which a render writes beside each frame",
@@ -212,6 +223,23 @@ fn read_exr<T>(
     take: impl Fn(&exr::prelude::FlatSamples) -> Option<Vec<T>>,
 ) -> Result<Vec<T>> {
     use exr::prelude::{ReadChannels, ReadLayers};
+    // Every layer's size, from the headers, before its samples are allocated.
+    let meta = exr::meta::MetaData::read_from_buffered(std::io::Cursor::new(bytes), false)
+        .map_err(|e| Error::sequence(file, format!("not a readable OpenEXR image: {e}")))?;
+    for header in meta.headers.iter() {
+        let (w, h) = (header.layer_size.width(), header.layer_size.height());
+        if (w, h) != (size.0 as usize, size.1 as usize) {
+            return Err(Error::sequence(
+                file,
+                format!(
+                    "its header says {w}×{h} pixels, but {} is {}×{}",
+                    frame.display(),
+                    size.0,
+                    size.1
+                ),
+            ));
+        }
+    }
     let image = exr::prelude::read()
         .no_deep_data()
         .largest_resolution_level()

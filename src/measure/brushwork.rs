@@ -579,9 +579,16 @@ pub enum Region {
     Mask(PathBuf, Option<f32>),
 }
 
+/// Sides of an image measured, pixels: a render's largest.
+const MAX_SIDE: u32 = 16384;
+
+/// Bytes a pixel the measure keeps beyond the decoded image (its RGB copy, luma, the face mask
+/// and the float planes of the marks), rounded up.
+const MEASURE_BYTES_PER_PIXEL: u64 = 64;
+
 /// Reads an image file as 8-bit RGB (PNG or JPEG).
 fn read_rgb(path: &Path) -> Result<image::RgbImage> {
-    image::open(path)
+    crate::input::image(path, MAX_SIDE, MEASURE_BYTES_PER_PIXEL)
         .map(|i| i.to_rgb8())
         .map_err(|e| Error::image(path, format!("cannot read it as an image (PNG or JPEG): {e}")))
 }
@@ -606,7 +613,7 @@ pub fn measure_image(path: &Path, region: &Region) -> Result<Brushwork> {
             (Plane::new(w, h, data), *face)
         }
         Region::Mask(mask_path, face) => {
-            let m = image::open(mask_path)
+            let m = crate::input::image(mask_path, MAX_SIDE, 1)
                 .map_err(|e| Error::image(mask_path, format!("cannot read it as a mask image: {e}")))?
                 .to_luma8();
             if (m.width() as usize, m.height() as usize) != (w, h) {

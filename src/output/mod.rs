@@ -36,6 +36,9 @@ pub fn display(x: f32) -> f32 {
     x.clamp(0.0, 1.0)
 }
 
+/// Sides of a GIF frame, pixels: the format's limit.
+const MAX_GIF_SIDE: u32 = 65535;
+
 /// Reads the PNG frames at `paths`, in order, into an animated GIF at `fps` frames a second that
 /// loops forever; each frame's 256 colours are chosen by the `image` crate's NeuQuant quantiser.
 pub fn encode_gif(paths: &[PathBuf], fps: u32) -> Result<Vec<u8>> {
@@ -48,7 +51,7 @@ pub fn encode_gif(paths: &[PathBuf], fps: u32) -> Result<Vec<u8>> {
             .map_err(|e| Error::Usage(format!("gif: {e}")))?;
         let delay = image::Delay::from_numer_denom_ms(1000, fps.max(1));
         for path in paths {
-            let rgba = image::open(path)
+            let rgba = crate::input::image(path, MAX_GIF_SIDE, 4)
                 .map_err(|e| Error::mesh(path, format!("cannot read the frame for the GIF: {e}")))?
                 .to_rgba8();
             encoder

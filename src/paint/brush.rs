@@ -4,7 +4,6 @@ use image::{DynamicImage, GrayImage, ImageEncoder, Luma};
 
 use crate::noise::{hash2, lerp, smoothstep, unit, value_noise1, value_noise2};
 use crate::paint::lanes::{LANES, Lanes};
-use crate::surface::geometry::read_image;
 use std::path::{Path, PathBuf};
 
 // Why procedural bristles: a smooth ellipse reads as airbrush, not as Van Gogh. Each
@@ -639,7 +638,8 @@ impl Brush {
     /// since the shade carries no shape. A height file is read as luma (any bit depth; alpha
     /// ignored) and must have the brush's size. The brush is named after the file stem.
     pub fn from_png_file(path: &Path) -> Result<Brush, String> {
-        let img = read_image(path, MAX_BRUSH_SIDE).map_err(|e| format!("cannot load brush {}: {e}", path.display()))?;
+        let img = crate::input::image(path, MAX_BRUSH_SIDE, BRUSH_BYTES_PER_PIXEL)
+            .map_err(|e| format!("cannot load brush {}: {e}", path.display()))?;
         let name = path
             .file_stem()
             .map(|s| s.to_string_lossy().into_owned())
@@ -651,7 +651,7 @@ impl Brush {
         let height_file = height_path(path);
         if height_file.exists() {
             let fail = |what: String| format!("cannot load height profile {}: {what}", height_file.display());
-            let img = read_image(&height_file, MAX_BRUSH_SIDE).map_err(fail)?;
+            let img = crate::input::image(&height_file, MAX_BRUSH_SIDE, BRUSH_BYTES_PER_PIXEL).map_err(fail)?;
             if (img.width(), img.height()) != (brush.width, brush.height) {
                 return Err(fail(format!(
                     "it is {}×{} pixels, its brush {} is {}×{}",
@@ -754,6 +754,9 @@ impl Brush {
 /// Sides of a brush profile, in pixels: the catalogue's are 64 × 160, and a stroke is rarely
 /// drawn more than a few hundred pixels long.
 const MAX_BRUSH_SIDE: u32 = 4096;
+
+/// Bytes a pixel a brush keeps beyond its decoded image: its opacity and height as f32, and luma.
+const BRUSH_BYTES_PER_PIXEL: u64 = 16;
 
 /// A brush laid out for sampling many pixels at once: texel `i` packs the four bilinear taps of
 /// the square whose top-left is `i` (`i`, `i + 1`, `i + w`, `i + w + 1`) as 8-bit values in one

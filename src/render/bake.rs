@@ -55,12 +55,12 @@ const UNDERPAINTING: f32 = 0.7;
 
 /// Checks that `surface` has a texture space to bake into: UVs, and on every part some triangle
 /// with UV area (a part of a mesh without UVs is given zero UVs when another mesh has some).
-/// Errors name `input` and the part.
-pub fn check_uvs(surface: &Surface, input: &Path) -> Result<()> {
+/// Errors name `input` and the part, and say what is baked: `what` ("its painting", "its flow").
+pub fn check_uvs(surface: &Surface, input: &Path, what: &str) -> Result<()> {
     if surface.uvs.is_empty() {
         return Err(Error::mesh(
             input,
-            "has no UVs (texture coordinates), so there is no texture space to bake its painting into",
+            format!("has no UVs (texture coordinates), so there is no texture space to bake {what} into"),
         ));
     }
     let mut has_area = vec![false; surface.parts.len()];
@@ -79,7 +79,7 @@ pub fn check_uvs(surface: &Surface, input: &Path) -> Result<()> {
         Some(p) => Err(Error::mesh(
             input,
             format!(
-                "part `{}` has no UVs (texture coordinates), so there is no texture space to bake its painting into",
+                "part `{}` has no UVs (texture coordinates, or all of them at one point), so there is no texture space to bake {what} into",
                 surface.parts[p].name
             ),
         )),

@@ -125,7 +125,7 @@ pub fn sequence_hash(scene: &Scene, show: Show) -> Result<String> {
         let path = scene.resolve(name);
         // A catalogue brush's name is no file; every file the scene names was read by `prepare`.
         if path.is_file() {
-            add_bytes(&std::fs::read(&path).map_err(|e| Error::io(&path, e))?);
+            add_bytes(&crate::input::read(&path, u64::MAX).map_err(|e| Error::io(&path, e))?);
         }
     }
     add_bytes(show.word().as_bytes());
@@ -153,7 +153,7 @@ pub fn frame_done(path: &Path, aovs: &[crate::vocab::Aov], hash: &str) -> bool {
     if !path.is_file() || !files.into_iter().all(|f| f.is_file()) {
         return false;
     }
-    let Ok(text) = std::fs::read_to_string(&sidecar) else {
+    let Ok(text) = crate::input::read_text(&sidecar, crate::input::MAX_TEXT_BYTES) else {
         return false;
     };
     serde_json::from_str::<serde_json::Value>(&text).is_ok_and(|v| v["sequence"]["scene_hash"].as_str() == Some(hash))

@@ -516,19 +516,28 @@ fn rig_light(l: &LightSpec) -> RigLight {
     }
 }
 
+/// Bytes a pixel an environment image takes beyond its decoded samples: its RGB conversion (12
+/// as floats), its linear pixels and their scaled copy (12 each).
+const ENVIRONMENT_BYTES_PER_PIXEL: u64 = 36;
+
 /// An environment image's pixels in linear RGB with its size: an EXR as it is, any other
 /// format (PNG) decoded from sRGB.
 fn environment_image(path: &std::path::Path) -> std::result::Result<(Vec<Vec3>, usize, usize), String> {
-    let (w, h) = image::image_dimensions(path).map_err(|e| format!("cannot read {}: {e}", path.display()))?;
-    if w.max(h) > MAX_TEXTURE_SIDE || w == 0 || h == 0 {
+    let img = crate::input::image(path, MAX_TEXTURE_SIDE, ENVIRONMENT_BYTES_PER_PIXEL)
+        .map_err(|e| format!("cannot read {}: {e}", path.display()))?;
+    let (w, h) = (img.width(), img.height());
+    if w == 0 || h == 0 {
         return Err(format!(
             "{} is {w} × {h} pixels: an environment image must be 1..{MAX_TEXTURE_SIDE} pixels a side",
             path.display()
         ));
     }
-    let img = image::open(path).map_err(|e| format!("cannot read {}: {e}", path.display()))?;
-    let exr = path.extension().is_some_and(|e| e.eq_ignore_ascii_case("exr"));
-    let pixels = if exr {
+    // Float samples (an EXR) are scene-linear already.
+    let linear = matches!(
+        img,
+        image::DynamicImage::ImageRgb32F(_) | image::DynamicImage::ImageRgba32F(_)
+    );
+    let pixels = if linear {
         img.to_rgb32f()
             .pixels()
             .map(|p| Vec3::from(p.0).max(Vec3::ZERO))
@@ -669,11 +678,26 @@ fn framed_points(surface: &Surface, parts: &[u32]) -> Vec<Vec3> {
 pub fn load_surface(scene: &Scene) -> Result<(Surface, Vec3)> {
     let f = &scene.file;
     let mut loaded = Vec::new();
-    for m in &f.meshes {
+    // The cap on one file holds for the whole scene: counted as each mesh loads, so at most one
+    // file's worth past it is ever held.
+    let mut triangles = 0u64;
+    for (i, m) in f.meshes.iter().enumerate() {
         let items: Vec<(String, Mat4, MeshData)> = match &m.path {
             Some(p) => load::load_mesh_file(&scene.resolve(p))?,
             None => vec![("head".into(), Mat4::IDENTITY, load::builtin_head(HEAD_CELL))],
         };
+        triangles += items.iter().map(|(_, _, d)| d.triangles.len() as u64).sum::<u64>();
+        if triangles > load::MAX_TRIANGLES {
+            return Err(scene.error(
+                &[Seg::Key("mesh"), Seg::Index(i)],
+                format!(
+                    "the scene's meshes place {} triangles up to this one, of {} meshes: the limit is {} in all",
+                    crate::budget::count(triangles as f64),
+                    f.meshes.len(),
+                    crate::budget::count(load::MAX_TRIANGLES as f64)
+                ),
+            ));
+        }
         loaded.push(items);
     }
     let up = match f.camera.up {

@@ -765,7 +765,7 @@ impl Scene {
 
     /// Reads and parses a scene file, applies the command line's overrides, and checks the result.
     pub fn load_with(path: &Path, overrides: &Overrides) -> Result<Scene> {
-        let source = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
+        let source = crate::input::read_text(path, crate::input::MAX_TEXT_BYTES).map_err(|e| Error::io(path, e))?;
         let mut scene = Scene::parse(&source, Some(path))?;
         scene.apply(overrides)?;
         scene.check()?;
@@ -780,7 +780,7 @@ impl Scene {
             Error::Scene {
                 location: location(path, source, at),
                 message: match key_before(source, at) {
-                    Some(key) if e.message().starts_with(vec3::EXPECTED) => {
+                    Some(key) if vec3::is_count(e.message()) => {
                         explain(&format!("`{key}`: {}", e.message()), table.as_deref())
                     }
                     _ => explain(e.message(), table.as_deref()),
@@ -1650,15 +1650,27 @@ pub enum Seg {
 mod vec3 {
     use serde::de::{Deserialize, Deserializer, Error};
 
-    /// Message prefix `Scene::parse` recognises to add the key, which serde does not pass down.
-    pub const EXPECTED: &str = "expected 3 numbers";
+    /// Whether `message` is one of this module's ("expected N numbers, found M"), which
+    /// `Scene::parse` recognises to add the key, as serde does not pass it down.
+    pub fn is_count(message: &str) -> bool {
+        message.starts_with("expected ") && message.contains(" numbers, found ")
+    }
+
+    fn counted<E: Error, const N: usize>(v: Vec<f32>) -> Result<[f32; N], E> {
+        <[f32; N]>::try_from(v.as_slice()).map_err(|_| E::custom(format!("expected {N} numbers, found {}", v.len())))
+    }
 
     fn three<E: Error>(v: Vec<f32>) -> Result<[f32; 3], E> {
-        <[f32; 3]>::try_from(v.as_slice()).map_err(|_| E::custom(format!("{EXPECTED}, found {}", v.len())))
+        counted(v)
     }
 
     pub fn exact<'de, D: Deserializer<'de>>(d: D) -> Result<[f32; 3], D::Error> {
         three(Vec::deserialize(d)?)
+    }
+
+    /// Exactly two numbers (`[shader] levels`): serde's own array takes the first two of more.
+    pub fn pair<'de, D: Deserializer<'de>>(d: D) -> Result<[f32; 2], D::Error> {
+        counted(Vec::deserialize(d)?)
     }
 
     pub fn option<'de, D: Deserializer<'de>>(d: D) -> Result<Option<[f32; 3]>, D::Error> {

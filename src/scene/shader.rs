@@ -16,6 +16,7 @@ pub struct ShaderSpec {
     pub relief: f32,
     /// Paint heights that become 0 and 1 of the levelled height (paint units; a stroke of
     /// thickness 1 stands about 2 high).
+    #[serde(deserialize_with = "vec3::pair")]
     pub levels: [f32; 2],
     /// Gamma of the levels.
     pub levels_gamma: f32,

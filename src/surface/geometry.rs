@@ -49,7 +49,8 @@ impl Texture {
     /// Reads an image file (any format `image` reads, at most [`MAX_TEXTURE_SIDE`] a side) as
     /// RGBA, as stored.
     pub fn read(path: &Path) -> Result<Texture, String> {
-        let img = read_image(path, MAX_TEXTURE_SIDE)?.to_rgba8();
+        // Its RGBA copy takes 4 bytes a pixel more.
+        let img = crate::input::image(path, MAX_TEXTURE_SIDE, 4)?.to_rgba8();
         let (width, height) = img.dimensions();
         Ok(Texture {
             width,
@@ -57,30 +58,6 @@ impl Texture {
             rgba: img.into_raw(),
         })
     }
-}
-
-/// Decodes a regular image file of any format `image` reads, guessing the format from its bytes,
-/// and refuses one with a side over `max_side` pixels before decoding it.
-pub(crate) fn read_image(path: &Path, max_side: u32) -> Result<image::DynamicImage, String> {
-    // A FIFO or device would block or never end: only regular files are images.
-    match std::fs::metadata(path) {
-        Ok(m) if !m.is_file() => return Err("not a regular file".into()),
-        Err(e) => return Err(e.to_string()),
-        Ok(_) => {}
-    }
-    let open = || {
-        image::ImageReader::open(path)
-            .map_err(|e| e.to_string())?
-            .with_guessed_format()
-            .map_err(|e| e.to_string())
-    };
-    let (w, h) = open()?.into_dimensions().map_err(|e| e.to_string())?;
-    if w > max_side || h > max_side {
-        return Err(format!(
-            "it is {w}×{h} pixels, more than the {max_side}×{max_side} it may be"
-        ));
-    }
-    open()?.decode().map_err(|e| e.to_string())
 }
 
 /// A named piece of the model (skin, hair, a glTF primitive, an OBJ group). Layers select parts by name.

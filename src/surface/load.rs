@@ -101,7 +101,7 @@ pub fn builtin_head(cell: f32) -> MeshData {
 /// (exports often leave it behind); one that is there must parse. `Kd` above 1 (some exporters
 /// write it) is clamped to 1.
 pub fn load_obj(path: &Path) -> Result<MeshData> {
-    let bytes = read_regular(path, u64::MAX).map_err(|e| Error::io(path, e))?;
+    let bytes = crate::input::read(path, u64::MAX).map_err(|e| Error::io(path, e))?;
     let text = String::from_utf8_lossy(&bytes);
     let text = strip_bom(&text);
     let dir = path.parent().unwrap_or(Path::new("."));
@@ -240,7 +240,7 @@ fn obj_textures(
 /// Reads a material library as bytes, like the OBJ. One that is missing gives no materials; one
 /// that cannot be read or does not parse is an error (said with its line), for the OBJ to name.
 fn load_mtl(file: &Path) -> std::result::Result<tobj::MTLLoadResult, String> {
-    let bytes = match read_regular(file, u64::MAX) {
+    let bytes = match crate::input::read(file, crate::input::MAX_TEXT_BYTES) {
         Ok(bytes) => bytes,
         Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(Err(tobj::LoadError::OpenFileFailed)),
         Err(e) => return Err(e.to_string()),
@@ -450,7 +450,7 @@ fn find_non_finite_line(text: &str) -> Option<usize> {
 /// view inside its buffer, each accessor read (type, component, count inside its view), the node
 /// tree (a cycle would recurse forever) and each node's transform.
 pub fn load_gltf(path: &Path) -> Result<Vec<(String, Mat4, MeshData)>> {
-    let bytes = read_regular(path, u64::MAX).map_err(|e| Error::io(path, e))?;
+    let bytes = crate::input::read(path, u64::MAX).map_err(|e| Error::io(path, e))?;
     let (json, blob) = split_glb(path, &bytes)?;
     check_json(path, json)?;
     let doc = gltf::Gltf::from_slice(json)
@@ -758,8 +758,12 @@ fn load_buffers(
             }
             gltf::buffer::Source::Uri(uri) => {
                 let file = uri_file(path, base, &label, uri)?;
-                read_regular(&file, buffer.length() as u64)
-                    .map_err(|e| Error::mesh(path, format!("{label} refers to {}: {e}", file.display())))?
+                // The first byteLength bytes: a file may run on past its buffer.
+                let mut data = Vec::new();
+                crate::input::open(&file)
+                    .and_then(|f| f.take(buffer.length() as u64).read_to_end(&mut data))
+                    .map_err(|e| Error::mesh(path, format!("{label} refers to {}: {e}", file.display())))?;
+                data
             }
         };
         if data.len() < buffer.length() {
@@ -789,27 +793,17 @@ fn load_images(
     for image in doc.images() {
         let label = format!("image {}{}", image.index(), quoted_name(image.name()));
         let source = image.source();
-        let mut what = label.clone();
         if let gltf::image::Source::Uri { uri, .. } = source
             && !uri.starts_with("data:")
         {
             let file = uri_file(path, base, &label, uri)?;
-            match std::fs::metadata(&file) {
-                Ok(m) if m.is_file() => {}
-                Ok(_) => {
-                    return Err(Error::mesh(
-                        path,
-                        format!("{label} refers to {}, which is not a regular file", file.display()),
-                    ));
-                }
-                Err(e) => {
-                    return Err(Error::mesh(path, format!("{label} refers to {}: {e}", file.display())));
-                }
-            }
-            what = format!("{label} ({})", file.display());
+            let texture = Texture::read(&file)
+                .map_err(|e| Error::mesh(path, format!("{label} refers to {}: {e}", file.display())))?;
+            out.push(Some(Arc::new(texture)));
+            continue;
         }
         let data = gltf::image::Data::from_source(source, Some(base), buffers)
-            .map_err(|e| Error::mesh(path, format!("{what}: {e}")))?;
+            .map_err(|e| Error::mesh(path, format!("{label}: {e}")))?;
         out.push(texture_from_gltf(&data));
     }
     Ok(out)
@@ -848,21 +842,6 @@ fn percent_decode(s: &str) -> String {
         }
     }
     String::from_utf8_lossy(&out).into_owned()
-}
-
-/// At most `limit` bytes of a regular file. A path may name a device or a FIFO (`mtllib
-/// /dev/zero`, a buffer URI): those are refused before opening, as reading them never ends.
-fn read_regular(file: &Path, limit: u64) -> std::io::Result<Vec<u8>> {
-    if !std::fs::metadata(file)?.is_file() {
-        return Err(std::io::Error::new(
-            std::io::ErrorKind::InvalidInput,
-            "not a regular file",
-        ));
-    }
-    let f = std::fs::File::open(file)?;
-    let mut data = Vec::new();
-    f.take(limit).read_to_end(&mut data)?;
-    Ok(data)
 }
 
 /// The nodes of `scene` depth first, each with the position of its parent in the list. glTF nodes

@@ -144,7 +144,7 @@ struct LayerKeys {
 
 /// Reads a TOML file of layers (see the README's "Pattern maps"); paths in it are relative to it.
 pub fn read_layers_file(path: &Path) -> Result<PatternInput> {
-    let source = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
+    let source = crate::input::read_text(path, crate::input::MAX_TEXT_BYTES).map_err(|e| Error::io(path, e))?;
     let at = |offset: usize| crate::scene::location(Some(path), &source, offset);
     let keys: FileKeys = toml::from_str(&source).map_err(|e| Error::Scene {
         location: at(e.span().map_or(0, |s| s.start)),
@@ -226,6 +226,7 @@ pub fn check(input: &PatternInput) -> Result<(PatternSpec, ReliefSpec)> {
         .map(|l| load_layer(l, &input.base))
         .collect::<Result<_>>()?;
     let (width, height) = pattern_size(input, &loaded)?;
+    check_work(&loaded, width, height)?;
     let mut layers = Vec::with_capacity(loaded.len());
     for l in loaded {
         let shape = |path: &Path, what: &str, size: Option<(u32, u32)>| match size {
@@ -263,6 +264,55 @@ pub fn check(input: &PatternInput) -> Result<(PatternSpec, ReliefSpec)> {
         layers,
     };
     Ok((spec, relief))
+}
+
+/// The most pixels a pattern may stamp, over all its layers' strokes: about a minute at the
+/// 10-30 M stamped pixels a second tiny-skia manages here (20,000 strokes 51 px long on a 1024²
+/// pattern take 1.8 s, 200 the pattern's width long 2.4 s).
+const MAX_STAMPED_PIXELS: f64 = 1.5e9;
+
+/// What a stroke costs beyond the pixels it covers, in pixels: its tint and set-up (a million
+/// strokes 5 px long take 3.7 s).
+const STROKE_OVERHEAD_PIXELS: f64 = 100.0;
+
+/// Refuses layers whose strokes would stamp more than [`MAX_STAMPED_PIXELS`] in all, as the
+/// render's particle budget bounds its strokes: each stroke covers its length squared over its
+/// brush's aspect (the mean over its random length), at most the whole pattern. The error is at
+/// the amount of the layer with the most work.
+fn check_work(loaded: &[LoadedLayer], width: u32, height: u32) -> Result<()> {
+    let (w, area) = (width as f64, width as f64 * height as f64);
+    let work: Vec<(f64, f64)> = loaded
+        .iter()
+        .map(|l| {
+            let (a, b) = (l.sizes.0 as f64 * w, l.sizes.1 as f64 * w);
+            let aspect = l
+                .brushes
+                .iter()
+                .map(|b| b.aspect() as f64)
+                .fold(f64::MAX, f64::min)
+                .max(1e-3);
+            let stroke = ((a * a + a * b + b * b) / 3.0 / aspect).min(area);
+            (stroke, l.amount as f64 * (STROKE_OVERHEAD_PIXELS + stroke))
+        })
+        .collect();
+    let total: f64 = work.iter().map(|(_, w)| w).sum();
+    if total <= MAX_STAMPED_PIXELS {
+        return Ok(());
+    }
+    let (worst, (stroke, _)) = work
+        .iter()
+        .enumerate()
+        .max_by(|a, b| a.1.1.total_cmp(&b.1.1))
+        .expect("a pattern has a layer");
+    let layer = &loaded[worst];
+    Err(layer.input.amount.error(format!(
+        "{}: {} strokes of about {} pixels each stamp about {} pixels in all layers, over the limit of {}; use fewer or shorter strokes, or a smaller pattern",
+        layer.input.name,
+        crate::budget::count(layer.amount as f64),
+        crate::budget::count(*stroke),
+        crate::budget::count(total),
+        crate::budget::count(MAX_STAMPED_PIXELS)
+    )))
 }
 
 fn relief(input: &PatternInput) -> Result<ReliefSpec> {
@@ -375,10 +425,11 @@ fn load_layer<'a>(input: &'a LayerInput, base: &Path) -> Result<LoadedLayer<'a>>
     })
 }
 
-/// `base/relative` when that file exists; else an error at `given` naming the file.
+/// `base/relative` when something is there (what is not a file is refused as it is read); else
+/// an error at `given` naming the file.
 fn existing<T>(base: &Path, relative: &str, given: &Given<T>, what: &str) -> Result<PathBuf> {
     let path = base.join(relative);
-    if path.is_file() {
+    if path.exists() {
         return Ok(path);
     }
     let extra = if what == "brush" {

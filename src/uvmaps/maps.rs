@@ -112,7 +112,7 @@ impl FlowMap {
 
 /// Reads a colour map image.
 pub fn read_colour_map(path: &Path) -> Result<ColourMap> {
-    let img = read(path, "colour map")?.into_rgb8();
+    let img = read(path, "colour map", 15)?.into_rgb8();
     let (width, height) = img.dimensions();
     let texels = img.pixels().map(|p| p.0.map(f32::from)).collect();
     Ok(ColourMap::Image(Grid { width, height, texels }))
@@ -120,7 +120,7 @@ pub fn read_colour_map(path: &Path) -> Result<ColourMap> {
 
 /// Reads a flow map image (8 or 16 bits a channel).
 pub fn read_flow_map(path: &Path) -> Result<FlowMap> {
-    let img = read(path, "flow map")?.into_rgb32f();
+    let img = read(path, "flow map", 20)?.into_rgb32f();
     let (width, height) = img.dimensions();
     let texels = img.pixels().map(|p| [2.0 * p[0] - 1.0, 2.0 * p[1] - 1.0]).collect();
     Ok(FlowMap::Image(Grid { width, height, texels }))
@@ -128,14 +128,15 @@ pub fn read_flow_map(path: &Path) -> Result<FlowMap> {
 
 /// Reads a mask image as luma 0..1 (white paints, black does not; an alpha channel multiplies in).
 pub fn read_mask(path: &Path) -> Result<Grid<1>> {
-    let img = read(path, "mask")?.to_luma_alpha32f();
+    let img = read(path, "mask", 12)?.to_luma_alpha32f();
     let (width, height) = img.dimensions();
     let texels = img.pixels().map(|p| [(p[0] * p[1]).clamp(0.0, 1.0)]).collect();
     Ok(Grid { width, height, texels })
 }
 
-fn read(path: &Path, what: &str) -> Result<image::DynamicImage> {
-    crate::surface::geometry::read_image(path, crate::surface::geometry::MAX_TEXTURE_SIDE)
+/// The image at `path`, budgeted with the `extra` bytes a pixel its map is made of.
+fn read(path: &Path, what: &str, extra: u64) -> Result<image::DynamicImage> {
+    crate::input::image(path, crate::surface::geometry::MAX_TEXTURE_SIDE, extra)
         .map_err(|e| Error::image(path, format!("cannot read the {what}: {e}")))
 }
 
