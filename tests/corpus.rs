@@ -154,27 +154,29 @@ fn run_case(case: &Case) -> Result<(), String> {
                 .replace("{out}", out.to_str().unwrap())
         })
         .collect();
-    let target = args
-        .iter()
-        .position(|a| a == "-o")
-        .map(|i| PathBuf::from(&args[i + 1]))
-        .unwrap_or_else(|| panic!("{}: args have no `-o OUT`", case.name));
+    // Commands that only read (`coherence`) have no `-o`.
+    let target = args.iter().position(|a| a == "-o").map(|i| PathBuf::from(&args[i + 1]));
+    let special_target = || {
+        target
+            .clone()
+            .unwrap_or_else(|| panic!("{}: an `output` case needs `-o OUT`", case.name))
+    };
 
     let fifo_done = Arc::new(AtomicBool::new(false));
     let fifo = match case.output {
         Some(Special::Fifo) => {
-            let made = Command::new("mkfifo").arg(&target).status().unwrap();
+            let made = Command::new("mkfifo").arg(special_target()).status().unwrap();
             assert!(made.success(), "{}: mkfifo failed", case.name);
-            Some(drain_fifo(target.clone(), fifo_done.clone()))
+            Some(drain_fifo(special_target(), fifo_done.clone()))
         }
         Some(Special::Symlink) => {
             fs::write(out.join("target.png"), OLD).unwrap();
-            std::os::unix::fs::symlink("target.png", &target).unwrap();
+            std::os::unix::fs::symlink("target.png", special_target()).unwrap();
             None
         }
         Some(Special::Readonly) => {
-            fs::write(&target, KEEP).unwrap();
-            fs::set_permissions(&target, fs::Permissions::from_mode(0o444)).unwrap();
+            fs::write(special_target(), KEEP).unwrap();
+            fs::set_permissions(special_target(), fs::Permissions::from_mode(0o444)).unwrap();
             None
         }
         None => None,
@@ -232,6 +234,7 @@ fn run_case(case: &Case) -> Result<(), String> {
                 return Err(format!("output folder changed: {before:?} -> {after:?}: {said}"));
             }
             if case.output == Some(Special::Readonly) {
+                let target = special_target();
                 let meta = fs::metadata(&target).map_err(|e| format!("read-only file gone: {e}"))?;
                 if fs::read(&target).ok().as_deref() != Some(KEEP) || meta.permissions().mode() & 0o222 != 0 {
                     return Err(format!("read-only file was changed: {said}"));
@@ -243,6 +246,9 @@ fn run_case(case: &Case) -> Result<(), String> {
             if code != 0 {
                 return Err(format!("exit {code}: {said}"));
             }
+            let Some(target) = target else {
+                return Ok(());
+            };
             let png = match case.output {
                 Some(Special::Fifo) => {
                     let is_fifo = fs::symlink_metadata(&target).is_ok_and(|m| m.file_type().is_fifo());
@@ -327,6 +333,9 @@ fn generate(rule: &str, dir: &Path) -> Result<(), String> {
         return Err("expected RULE:N:FILE".into());
     };
     let n: usize = n.parse().map_err(|e| format!("N: {e}"))?;
+    if *kind == "folder" {
+        return fs::create_dir(dir.join(file)).map_err(|e| e.to_string());
+    }
     if *kind == "fifo" {
         // A FIFO no one writes: a reader that opens it blocks, so it must be refused unopened.
         let made = Command::new("mkfifo")
@@ -335,12 +344,117 @@ fn generate(rule: &str, dir: &Path) -> Result<(), String> {
             .map_err(|e| e.to_string())?;
         return made.success().then_some(()).ok_or_else(|| "mkfifo failed".to_string());
     }
-    let text = match *kind {
-        "obj-groups" => obj_groups(n),
-        "obj-repeated-triangle" => obj_repeated_triangle(n),
+    let bytes = match *kind {
+        "obj-groups" => obj_groups(n).into_bytes(),
+        "obj-grid" => obj_grid(n).into_bytes(),
+        "obj-repeated-triangle" => obj_repeated_triangle(n).into_bytes(),
+        "png-side" => png_header(n as u32),
+        "exr-side" => exr_header(n as i32),
+        "exr-rgb" => exr_rgb(n as u32),
         _ => return Err(format!("unknown rule `{kind}`")),
     };
-    fs::write(dir.join(file), text).map_err(|e| e.to_string())
+    fs::write(dir.join(file), bytes).map_err(|e| e.to_string())
+}
+
+/// One square of `n` quads (two triangles each) in one group, `ceil(√n)` a side.
+fn obj_grid(n: usize) -> String {
+    use std::fmt::Write;
+    let side = (n as f64).sqrt().ceil() as usize;
+    let mut s = String::new();
+    for y in 0..=side {
+        for x in 0..=side {
+            writeln!(s, "v {:.5} {:.5} 0", x as f64 / side as f64, y as f64 / side as f64).unwrap();
+        }
+    }
+    for q in 0..n {
+        let a = (q / side) * (side + 1) + q % side + 1;
+        writeln!(
+            s,
+            "f {a} {} {}\nf {a} {} {}",
+            a + 1,
+            a + side + 2,
+            a + side + 2,
+            a + side + 1
+        )
+        .unwrap();
+    }
+    s
+}
+
+/// The start of a greyscale PNG whose header says `side` × `side` pixels, with a token of pixel
+/// data: a reader that trusts the header before budgeting it allocates `side`² bytes.
+fn png_header(side: u32) -> Vec<u8> {
+    fn chunk(out: &mut Vec<u8>, kind: &[u8; 4], data: &[u8]) {
+        out.extend_from_slice(&(data.len() as u32).to_be_bytes());
+        let start = out.len();
+        out.extend_from_slice(kind);
+        out.extend_from_slice(data);
+        let crc = crc32(&out[start..]);
+        out.extend_from_slice(&crc.to_be_bytes());
+    }
+    let mut png = b"\x89PNG\r\n\x1a\n".to_vec();
+    let mut ihdr = Vec::new();
+    ihdr.extend_from_slice(&side.to_be_bytes());
+    ihdr.extend_from_slice(&side.to_be_bytes());
+    ihdr.extend_from_slice(&[8, 0, 0, 0, 0]);
+    chunk(&mut png, b"IHDR", &ihdr);
+    chunk(
+        &mut png,
+        b"IDAT",
+        &[0x78, 0x9c, 0x63, 0x00, 0x00, 0x00, 0x01, 0x00, 0x01],
+    );
+    chunk(&mut png, b"IEND", &[]);
+    png
+}
+
+/// CRC-32 (ISO-HDLC), as PNG chunks carry it.
+fn crc32(bytes: &[u8]) -> u32 {
+    let mut crc = !0u32;
+    for &b in bytes {
+        crc ^= b as u32;
+        for _ in 0..8 {
+            crc = if crc & 1 == 1 {
+                (crc >> 1) ^ 0xEDB8_8320
+            } else {
+                crc >> 1
+            };
+        }
+    }
+    !crc
+}
+
+/// A one-pixel depth AOV (`Z`) whose data and display windows say `side` × `side` pixels.
+fn exr_header(side: i32) -> Vec<u8> {
+    use impasto::output::{Channel, encode_exr};
+    let mut exr = encode_exr(1, 1, vec![Channel::F32("Z", vec![1.0])]);
+    for name in [&b"dataWindow\0box2i\0"[..], &b"displayWindow\0box2i\0"[..]] {
+        let at = exr
+            .windows(name.len())
+            .position(|w| w == name)
+            .expect("an EXR header has both windows")
+            + name.len()
+            + 4;
+        exr[at + 8..at + 12].copy_from_slice(&(side - 1).to_le_bytes());
+        exr[at + 12..at + 16].copy_from_slice(&(side - 1).to_le_bytes());
+    }
+    exr
+}
+
+/// A `2n` × `n` float RGB OpenEXR environment: a bright sky over a dark ground.
+fn exr_rgb(n: u32) -> Vec<u8> {
+    use impasto::output::{Channel, encode_exr};
+    let pixels = (2 * n * n) as usize;
+    let sky = |i: usize| if i < pixels / 2 { 2.0 } else { 0.1 };
+    let plane = |scale: f32| (0..pixels).map(|i| sky(i) * scale).collect();
+    encode_exr(
+        2 * n,
+        n,
+        vec![
+            Channel::F32("R", plane(1.0)),
+            Channel::F32("G", plane(0.9)),
+            Channel::F32("B", plane(0.8)),
+        ],
+    )
 }
 
 /// A square grid of `n` quads over a gentle dome, each quad its own group: one surface of `n` parts.
