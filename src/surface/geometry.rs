@@ -50,13 +50,22 @@ impl Texture {
     /// RGBA, as stored.
     pub fn read(path: &Path) -> Result<Texture, String> {
         // Its RGBA copy takes 4 bytes a pixel more.
-        let img = crate::input::image(path, MAX_TEXTURE_SIDE, 4)?.to_rgba8();
+        Ok(Texture::of(&crate::input::image(path, MAX_TEXTURE_SIDE, 4)?))
+    }
+
+    /// Decodes image `bytes` (a texture embedded in a glTF buffer), as [`Texture::read`] does a file.
+    pub fn decode(bytes: &[u8]) -> Result<Texture, String> {
+        Ok(Texture::of(&crate::input::decode_image(bytes, MAX_TEXTURE_SIDE, 4)?))
+    }
+
+    fn of(image: &image::DynamicImage) -> Texture {
+        let img = image.to_rgba8();
         let (width, height) = img.dimensions();
-        Ok(Texture {
+        Texture {
             width,
             height,
             rgba: img.into_raw(),
-        })
+        }
     }
 }
 

@@ -782,7 +782,8 @@ fn load_buffers(
 }
 
 /// Every image decoded (a missing or broken one is an error even when unused, as it is in
-/// every other glTF reader); those in a format we cannot sample become `None`.
+/// every other glTF reader): files and buffer views through the checked, budgeted reader; data
+/// URIs by the gltf crate, those in a format we cannot sample becoming `None`.
 fn load_images(
     path: &Path,
     base: &Path,
@@ -799,6 +800,13 @@ fn load_images(
             let file = uri_file(path, base, &label, uri)?;
             let texture = Texture::read(&file)
                 .map_err(|e| Error::mesh(path, format!("{label} refers to {}: {e}", file.display())))?;
+            out.push(Some(Arc::new(texture)));
+            continue;
+        }
+        if let gltf::image::Source::View { view, .. } = source {
+            // Every view lies inside its buffer, which holds its byteLength (checked on load).
+            let bytes = &buffers[view.buffer().index()][view.offset()..view.offset() + view.length()];
+            let texture = Texture::decode(bytes).map_err(|e| Error::mesh(path, format!("{label}: {e}")))?;
             out.push(Some(Arc::new(texture)));
             continue;
         }
