@@ -60,6 +60,9 @@ pub fn read(path: &Path, limit: u64) -> io::Result<Vec<u8>> {
     if len > limit {
         return Err(too_large());
     }
+    // A sparse file can claim more than the machine has.
+    crate::budget::check_memory(len as f64)
+        .map_err(|m| io::Error::new(io::ErrorKind::OutOfMemory, format!("is {len} bytes, which {m}")))?;
     let mut bytes = Vec::with_capacity(len as usize);
     // A file that grows while it is read stops one byte past the limit.
     file.take(limit.saturating_add(1)).read_to_end(&mut bytes)?;

@@ -336,6 +336,11 @@ fn generate(rule: &str, dir: &Path) -> Result<(), String> {
     if *kind == "folder" {
         return fs::create_dir(dir.join(file)).map_err(|e| e.to_string());
     }
+    if *kind == "sparse" {
+        // N GiB that take no disk: a reader that trusts the length allocates it all.
+        let f = fs::File::create(dir.join(file)).map_err(|e| e.to_string())?;
+        return f.set_len((n as u64) << 30).map_err(|e| e.to_string());
+    }
     if *kind == "fifo" {
         // A FIFO no one writes: a reader that opens it blocks, so it must be refused unopened.
         let made = Command::new("mkfifo")
