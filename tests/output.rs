@@ -126,6 +126,32 @@ fn exr_output_is_the_linear_image_before_tone_and_srgb() {
     assert_eq!(worst, 0, "the PNG is the EXR toned and encoded as sRGB");
 }
 
+/// The compression of each part of the OpenEXR file at `path`.
+fn exr_compressions(path: &Path) -> Vec<exr::compression::Compression> {
+    let meta = exr::meta::MetaData::read_from_file(path, false).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+    meta.headers.iter().map(|h| h.compression).collect()
+}
+
+#[test]
+fn every_exr_is_zip_compressed() {
+    let dir = common::scratch("output-exr-zip");
+    let input = sphere(&dir);
+    render(
+        &input,
+        &dir.join("s.exr"),
+        &["--aov", "depth,height,normal,albedo,stroke-id"],
+    );
+    let exrs: Vec<String> = names(&dir).into_iter().filter(|n| n.ends_with(".exr")).collect();
+    assert_eq!(exrs.len(), 6, "{exrs:?}");
+    for name in exrs {
+        assert_eq!(
+            exr_compressions(&dir.join(&name)),
+            [exr::compression::Compression::ZIP16],
+            "{name}"
+        );
+    }
+}
+
 #[test]
 fn a_sixteen_bit_png_decodes_to_the_eight_bit_render() {
     let dir = common::scratch("output-16-bit");
@@ -152,8 +178,9 @@ fn every_output_file_is_the_same_bytes_with_one_thread_and_two() {
     let runs = ["one", "two"].map(|name| dir.join(name));
     for (run, threads) in runs.iter().zip(["1", "2"]) {
         std::fs::create_dir(run).unwrap();
-        // 640 × 800 is 130 tiles of 64 px per EXR: with the exr crate's completion order three of
-        // the five EXRs differed between the two runs; at 96 × 120 (4 tiles) all came out the same.
+        // 640 × 800 is 50 blocks of 16 lines per EXR: with the exr crate's completion order (then in
+        // tiles of 64 px) three of the five EXRs differed between the two runs; at 96 × 120 all came
+        // out the same.
         render_at(
             (640, 800),
             &input,

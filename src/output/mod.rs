@@ -182,32 +182,60 @@ pub enum Channel<'a> {
     U32(&'static str, &'a [u32]),
 }
 
-/// Encodes channels (row-major, top row first) as a run-length compressed OpenEXR image, tiles
-/// in increasing line order: the tiles compress in parallel but are written in file order, so the
-/// bytes do not depend on which thread finishes first (in the crate's default unspecified order,
-/// encoding a 300 × 200 image of 20 tiles twice gave different bytes).
+/// One part of an OpenEXR file: its name and its channels.
+pub struct ExrPart<'a> {
+    /// The part's name (an AOV's word, or `beauty`).
+    pub name: &'static str,
+    /// Its channels, each one value per pixel.
+    pub channels: Vec<Channel<'a>>,
+}
+
+/// Encodes channels (row-major, top row first) as a one-part OpenEXR image.
 pub fn encode_exr(width: u32, height: u32, channels: Vec<Channel>) -> Vec<u8> {
+    encode_exr_parts(
+        width,
+        height,
+        vec![ExrPart {
+            name: "impasto",
+            channels,
+        }],
+    )
+}
+
+/// Encodes `parts` (row-major, top row first, each `width × height`) as one OpenEXR file, a
+/// multi-part file when there are several. Each part is ZIP compressed in blocks of 16 scan lines,
+/// the compression compositors read fastest and that every OpenEXR reader knows; the blocks are
+/// compressed in parallel but written in increasing line order, so the bytes do not depend on
+/// which thread finishes first (in the crate's default unspecified order, encoding a 300 × 200
+/// image of 20 tiles twice gave different bytes).
+pub fn encode_exr_parts(width: u32, height: u32, parts: Vec<ExrPart>) -> Vec<u8> {
     use exr::prelude::{
-        AnyChannel, AnyChannels, Encoding, FlatSamples, Image, Layer, LayerAttributes, LineOrder, WritableImage,
+        AnyChannel, AnyChannels, Encoding, FlatSamples, Image, ImageAttributes, IntegerBounds, Layer, LayerAttributes,
+        WritableImage,
     };
-    let list = channels
+    let size = (width as usize, height as usize);
+    let layers: Vec<_> = parts
         .into_iter()
-        .map(|c| match c {
-            Channel::F32(name, v) => AnyChannel::new(name, FlatSamples::F32(v)),
-            Channel::U32(name, v) => AnyChannel::new(name, FlatSamples::U32(v.to_vec())),
+        .map(|part| {
+            let list = part
+                .channels
+                .into_iter()
+                .map(|c| match c {
+                    Channel::F32(name, v) => AnyChannel::new(name, FlatSamples::F32(v)),
+                    Channel::U32(name, v) => AnyChannel::new(name, FlatSamples::U32(v.to_vec())),
+                })
+                .collect();
+            Layer::new(
+                size,
+                LayerAttributes::named(part.name),
+                Encoding::SMALL_LOSSLESS,
+                AnyChannels::sort(list),
+            )
         })
         .collect();
-    let layer = Layer::new(
-        (width as usize, height as usize),
-        LayerAttributes::named("impasto"),
-        Encoding {
-            line_order: LineOrder::Increasing,
-            ..Encoding::FAST_LOSSLESS
-        },
-        AnyChannels::sort(list),
-    );
+    let image = Image::from_layers(ImageAttributes::new(IntegerBounds::from_dimensions(size)), layers);
     let mut bytes = std::io::Cursor::new(Vec::new());
-    let result = Image::from_layer(layer).write().to_buffered(&mut bytes);
+    let result = image.write().to_buffered(&mut bytes);
     // Writing into memory fails only for malformed images; ours are built right here.
     debug_assert!(result.is_ok(), "{result:?}");
     bytes.into_inner()
@@ -525,8 +553,8 @@ mod tests {
     }
 
     #[test]
-    fn exr_tiles_are_written_in_increasing_order_whatever_the_threads() {
-        // 300 × 200 is 5 × 4 tiles of 64 px: enough for parallel compression to finish out of order.
+    fn exr_blocks_are_zip_compressed_and_written_in_increasing_order_whatever_the_threads() {
+        // 300 × 200 is 13 blocks of 16 lines: enough for parallel compression to finish out of order.
         let (w, h) = (300u32, 200u32);
         let noise: Vec<f32> = (0..w * h)
             .map(|i| (i.wrapping_mul(2_654_435_761) >> 8) as f32 / 16_777_216.0)
@@ -535,6 +563,7 @@ mod tests {
         let first = encode();
         let meta = exr::meta::MetaData::read_from_buffered(std::io::Cursor::new(&first), false).unwrap();
         assert_eq!(meta.headers[0].line_order, exr::meta::attribute::LineOrder::Increasing);
+        assert_eq!(meta.headers[0].compression, exr::compression::Compression::ZIP16);
         for threads in [1, 2, 4] {
             let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
             for _ in 0..4 {
