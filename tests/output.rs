@@ -153,6 +153,26 @@ fn every_exr_is_zip_compressed() {
 }
 
 #[test]
+fn colour_pngs_are_tagged_srgb() {
+    let dir = common::scratch("output-srgb");
+    let input = sphere(&dir);
+    render(&input, &dir.join("eight.png"), &["--aov", "base"]);
+    render(&input, &dir.join("sixteen.png"), &["--depth", "16"]);
+    for name in ["eight.png", "eight.base.png", "sixteen.png"] {
+        assert!(common::tagged_srgb(&dir.join(name)), "{name} has no sRGB chunk");
+    }
+    // gAMA and cHRM say the same for readers that do not know sRGB: 1/2.2 and the sRGB primaries.
+    let chunks = common::png_chunks(&std::fs::read(dir.join("eight.png")).unwrap());
+    let data = |kind: &[u8; 4]| chunks.iter().find(|(k, _)| k == kind).map(|(_, d)| d.clone());
+    assert_eq!(data(b"gAMA"), Some(45455u32.to_be_bytes().to_vec()));
+    let chrm: Vec<u8> = [31270u32, 32900, 64000, 33000, 30000, 60000, 15000, 6000]
+        .iter()
+        .flat_map(|v| v.to_be_bytes())
+        .collect();
+    assert_eq!(data(b"cHRM"), Some(chrm));
+}
+
+#[test]
 fn a_sixteen_bit_png_decodes_to_the_eight_bit_render() {
     let dir = common::scratch("output-16-bit");
     let input = sphere(&dir);

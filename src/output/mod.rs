@@ -11,8 +11,6 @@ use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicU32, Ordering};
 
 use glam::Vec3;
-use image::ImageEncoder;
-use image::codecs::png::PngEncoder;
 
 use crate::error::{Error, Result};
 use crate::field::flow::FlowField;
@@ -71,43 +69,93 @@ pub fn rgb8(pixels: &[Vec3]) -> Vec<u8> {
         .collect()
 }
 
-/// Encodes linear RGB pixels (row-major, top row first) as PNG bytes.
+/// Encodes linear RGB pixels (row-major, top row first) as sRGB PNG bytes, tagged as sRGB.
 pub fn encode_png(pixels: &[Vec3], width: u32, height: u32, depth: BitDepth) -> Vec<u8> {
     let encoded = |v: f32| srgb::from_linear(display(v));
     match depth {
-        BitDepth::Eight => encode_rgb_png(&rgb8(pixels), width, height),
+        BitDepth::Eight => encode_raw_png(
+            &rgb8(pixels),
+            (width, height),
+            png::ColorType::Rgb,
+            EIGHT,
+            Samples::Srgb,
+        ),
         BitDepth::Sixteen => {
             let data: Vec<u8> = pixels
                 .iter()
                 .flat_map(|c| c.to_array().map(|v| (encoded(v) * 65535.0 + 0.5) as u16))
-                // The encoder takes native-endian samples and writes them big-endian itself.
-                .flat_map(u16::to_ne_bytes)
+                .flat_map(u16::to_be_bytes)
                 .collect();
-            encode_raw_png(&data, width, height, image::ExtendedColorType::Rgb16)
+            encode_raw_png(&data, (width, height), png::ColorType::Rgb, SIXTEEN, Samples::Srgb)
         }
     }
 }
 
-/// Encodes 8-bit straight-alpha RGBA pixels (row-major, top row first) as PNG bytes, as they are.
+/// Encodes 8-bit straight-alpha sRGB RGBA pixels (row-major, top row first) as PNG bytes, as they
+/// are, tagged as sRGB.
 pub fn encode_rgba_png(rgba: &[u8], width: u32, height: u32) -> Vec<u8> {
-    encode_raw_png(rgba, width, height, image::ExtendedColorType::Rgba8)
+    encode_raw_png(rgba, (width, height), png::ColorType::Rgba, EIGHT, Samples::Srgb)
 }
 
-/// Encodes 8-bit RGB pixels (row-major, top row first) as PNG bytes, as they are.
+/// Encodes 8-bit RGB data (normal and flow maps, masks: row-major, top row first) as PNG bytes, as
+/// they are, untagged: no colour-managed tool should convert them.
 pub fn encode_rgb_png(rgb: &[u8], width: u32, height: u32) -> Vec<u8> {
-    encode_raw_png(rgb, width, height, image::ExtendedColorType::Rgb8)
+    encode_raw_png(rgb, (width, height), png::ColorType::Rgb, EIGHT, Samples::Data)
 }
 
-/// Encodes 16-bit greyscale samples (row-major, top row first) as PNG bytes.
+/// Encodes 16-bit greyscale data (row-major, top row first) as PNG bytes, untagged.
 pub fn encode_grey16_png(samples: &[u16], width: u32, height: u32) -> Vec<u8> {
-    // The encoder takes native-endian samples and writes them big-endian itself.
-    let data: Vec<u8> = samples.iter().copied().flat_map(u16::to_ne_bytes).collect();
-    encode_raw_png(&data, width, height, image::ExtendedColorType::L16)
+    let data: Vec<u8> = samples.iter().copied().flat_map(u16::to_be_bytes).collect();
+    encode_raw_png(
+        &data,
+        (width, height),
+        png::ColorType::Grayscale,
+        SIXTEEN,
+        Samples::Data,
+    )
 }
 
-fn encode_raw_png(data: &[u8], width: u32, height: u32, colour: image::ExtendedColorType) -> Vec<u8> {
+const EIGHT: png::BitDepth = png::BitDepth::Eight;
+const SIXTEEN: png::BitDepth = png::BitDepth::Sixteen;
+
+/// What a PNG's samples are. Colour is tagged sRGB (the `sRGB` chunk, with the
+/// `gAMA` and `cHRM` the PNG specification pairs with it for older readers), so a compositor or
+/// browser that manages colour reads it as the display image it is; data is left untagged.
+#[derive(Clone, Copy, PartialEq)]
+enum Samples {
+    Srgb,
+    Data,
+}
+
+/// Encodes big-endian samples (row-major, top row first) as PNG bytes.
+fn encode_raw_png(
+    data: &[u8],
+    (width, height): (u32, u32),
+    colour: png::ColorType,
+    depth: png::BitDepth,
+    samples: Samples,
+) -> Vec<u8> {
     let mut bytes = Vec::new();
-    let result = PngEncoder::new(&mut bytes).write_image(data, width, height, colour);
+    let mut encoder = png::Encoder::new(&mut bytes, width, height);
+    encoder.set_color(colour);
+    encoder.set_depth(depth);
+    // The `image` crate's defaults, which wrote every PNG before.
+    encoder.set_compression(png::Compression::Fast);
+    encoder.set_filter(png::Filter::Adaptive);
+    if samples == Samples::Srgb {
+        encoder.set_source_srgb(png::SrgbRenderingIntent::Perceptual);
+        encoder.set_source_gamma(png::ScaledFloat::from_scaled(45455));
+        let at = |x: u32, y: u32| (png::ScaledFloat::from_scaled(x), png::ScaledFloat::from_scaled(y));
+        encoder.set_source_chromaticities(png::SourceChromaticities {
+            white: at(31270, 32900),
+            red: at(64000, 33000),
+            green: at(30000, 60000),
+            blue: at(15000, 6000),
+        });
+    }
+    let result = encoder
+        .write_header()
+        .and_then(|mut writer| writer.write_image_data(data).and_then(|()| writer.finish()));
     // Encoding into memory cannot fail for a well-formed buffer; the sizes are ours.
     debug_assert!(result.is_ok(), "{result:?}");
     bytes
@@ -547,7 +595,7 @@ mod tests {
         let sixteen = image::load_from_memory(&encode_png(&pixels, 2, 1, BitDepth::Sixteen)).unwrap();
         assert_eq!(sixteen.color(), image::ColorType::Rgb16);
         let sixteen: Vec<u32> = sixteen.to_rgb16().into_raw().into_iter().map(u32::from).collect();
-        // linear 0.5 is sRGB 0.7354: 48192 = 0xBC40, which a second byte swap turned into 0x40BC.
+        // linear 0.5 is sRGB 0.7354: 48192 = 0xBC40, which a byte swap would turn into 0x40BC.
         assert_eq!(sixteen[2], 48192);
         assert_eq!(sixteen, expected(65535.0));
     }

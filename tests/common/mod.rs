@@ -158,3 +158,39 @@ pub fn uv_sphere(dir: &Path, rings: u32, segments: u32) -> PathBuf {
     std::fs::write(&path, obj).unwrap();
     path
 }
+
+/// The chunks of a PNG file, in order: each one's type and data.
+pub fn png_chunks(bytes: &[u8]) -> Vec<([u8; 4], Vec<u8>)> {
+    assert_eq!(&bytes[..8], b"\x89PNG\r\n\x1a\n", "not a PNG");
+    let mut chunks = Vec::new();
+    let mut at = 8;
+    while at < bytes.len() {
+        let length = u32::from_be_bytes(bytes[at..at + 4].try_into().unwrap()) as usize;
+        let kind: [u8; 4] = bytes[at + 4..at + 8].try_into().unwrap();
+        let data = bytes[at + 8..at + 8 + length].to_vec();
+        chunks.push((kind, data));
+        at += 12 + length;
+    }
+    chunks
+}
+
+/// Whether the PNG file at `path` is tagged sRGB: an `sRGB` chunk (perceptual intent) before
+/// its image data.
+pub fn tagged_srgb(path: &Path) -> bool {
+    let chunks = png_chunks(&std::fs::read(path).unwrap());
+    let at = |kind: &[u8; 4]| chunks.iter().position(|(k, _)| k == kind);
+    let idat = at(b"IDAT").expect("an IDAT chunk");
+    match at(b"sRGB") {
+        Some(i) => {
+            assert_eq!(
+                chunks[i].1,
+                [0],
+                "{}: the sRGB chunk's rendering intent",
+                path.display()
+            );
+            assert!(i < idat, "{}: sRGB after IDAT", path.display());
+            true
+        }
+        None => false,
+    }
+}
