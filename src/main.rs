@@ -7,8 +7,9 @@ use std::time::Instant;
 use clap::builder::PossibleValuesParser;
 use clap::{Parser, Subcommand};
 use impasto::output::{self, BitDepth};
+use impasto::render::FrameOutputs;
 use impasto::scene::{Input, Overrides};
-use impasto::vocab::{Aov, Axis, BakeColor, FlowMode, Palette, Preset, Show, UpAxis};
+use impasto::vocab::{Aov, AovFile, Axis, BakeColor, FlowMode, Palette, Preset, Show, UpAxis};
 use impasto::{Error, FrameBuffers, FrameSpec, Scene};
 
 /// The words of a vocabulary, for clap's value checking and `--help`.
@@ -32,12 +33,12 @@ struct Cli {
 enum Command {
     /// Render a scene file (.toml) or a bare mesh (.obj, .gltf, .glb) to a PNG or a linear OpenEXR image.
     #[command(
-        after_help = "A bare mesh is fitted to a head's size, framed in three-quarter view and painted with the default layers.\nKEY for --set: `seed`, `width`, `SECTION.KEY` (e.g. camera.fov, lighting.preset) or `layer.NAME.KEY`."
+        after_help = "A bare mesh is fitted to a head's size, framed in three-quarter view and painted with the default layers.\nKEY for --set: `seed`, `width`, `SECTION.KEY` (e.g. camera.fov, lighting.preset) or `layer.NAME.KEY`.\nA PNG is tagged sRGB; an OpenEXR is ZIP compressed, and with --aov-file single holds the AOVs as parts named by them.\n\nExamples:\n  impasto render scenes/portrait.toml -o p.png --aov depth,normal,albedo\n  impasto render scenes/portrait.toml -o p.exr --aov depth,normal,albedo,stroke-id --aov-file single\n  impasto render scenes/portrait.toml -o p.exr --linear"
     )]
     Render {
         /// Scene file or mesh.
         input: PathBuf,
-        /// Output image: .png (sRGB) or .exr (the linear image, float RGB).
+        /// Output image: .png (sRGB) or .exr (float RGB: the graded display-linear image, or with --linear the scene-linear one).
         #[arg(short, long)]
         output: PathBuf,
         #[command(flatten)]
@@ -45,7 +46,7 @@ enum Command {
     },
     /// Render a turntable: a full revolution of the model (the lights stay with the camera) or, with --camera, of the camera round the still model and lights.
     #[command(
-        after_help = "Frame 1 is the scene's own view; frame N is turned (N - 1) × 360° / FRAMES. Each frame writes NAME.####.png, its\nNAME.####.json sidecar and the AOVs asked for. A frame depends only on the scene and its number, so machines can\nsplit a sequence with --range and the frames are the same bytes as those of a whole run.\n\nExamples:\n  impasto turntable scenes/portrait.toml --frames 72 -o frames/head.####.png\n  impasto turntable head.glb --frames 36 --range 1..12 --aov depth,stroke-id,base -o out/head.###.png\n  impasto turntable scenes/portrait.toml --camera --resume --gif head.gif -o frames/head.####.png"
+        after_help = "Frame 1 is the scene's own view; frame N is turned (N - 1) × 360° / FRAMES. Each frame writes NAME.####.png, its\nNAME.####.json sidecar and the AOVs asked for. A frame depends only on the scene and its number, so machines can\nsplit a sequence with --range and the frames are the same bytes as those of a whole run.\n\nExamples:\n  impasto turntable scenes/portrait.toml --frames 72 -o frames/head.####.png\n  impasto turntable head.glb --frames 36 --range 1..12 --aov depth,stroke-id,base -o out/head.###.png\n  impasto turntable scenes/portrait.toml --camera --resume --gif head.gif -o frames/head.####.png\n  impasto turntable head.glb --frames 36 --aov all --aov-file single --linear -o out/head.####.exr"
     )]
     Turntable {
         /// Scene file or mesh.
@@ -305,6 +306,14 @@ struct FrameArgs {
     /// (float/uint OpenEXR: OUT.<name>.exr), base (the smooth lit surface: OUT.base.png), or all.
     #[arg(long, value_delimiter = ',', value_parser = words(Aov::ALL, Aov::word, &["all"]))]
     aov: Vec<String>,
+    /// Where the AOVs go: separate (each its own file beside the image) or single (parts of the
+    /// image's own multi-part OpenEXR, beside its `beauty` part; needs -o NAME.exr).
+    #[arg(long, default_value = "separate", value_parser = words(AovFile::ALL, AovFile::word, &[]))]
+    aov_file: String,
+    /// Write the OpenEXR image scene-linear: the light of the impasto pass before the grade
+    /// (exposure, white balance, contrast, saturation, filmic curve); needs -o NAME.exr.
+    #[arg(long)]
+    linear: bool,
     /// What to draw: the painting, or the flow field as streaks over the smooth surface.
     #[arg(long, default_value = "paint", value_parser = words(Show::ALL, Show::word, &[]))]
     show: String,
@@ -390,8 +399,7 @@ impl ModelArgs {
 /// A frame's options, checked: the scene with the command line's overrides, and how to write.
 struct Job {
     scene: Scene,
-    depth: BitDepth,
-    aovs: Vec<Aov>,
+    outputs: FrameOutputs,
     show: Show,
     budget: impasto::budget::Budget,
     pool: rayon::ThreadPool,
@@ -399,18 +407,28 @@ struct Job {
 }
 
 impl FrameArgs {
-    /// Loads the scene or mesh with these overrides and `flags` (as [`ModelArgs::job`]) and checks
-    /// the rest.
-    fn job(self, input: &Path, flags: Vec<(String, String)>) -> Result<Job, Error> {
-        let model = self.model.job(input, flags, (self.width, self.height))?;
-        Ok(Job {
-            scene: model.scene,
+    /// How the frames are written, as the flags say.
+    fn outputs(&self) -> FrameOutputs {
+        FrameOutputs {
             depth: if self.depth == "16" {
                 BitDepth::Sixteen
             } else {
                 BitDepth::Eight
             },
             aovs: wanted_aovs(&self.aov),
+            aov_file: AovFile::from_word(&self.aov_file).unwrap_or(AovFile::Separate),
+            linear: self.linear,
+        }
+    }
+
+    /// Loads the scene or mesh with these overrides and `flags` (as [`ModelArgs::job`]) and checks
+    /// the rest.
+    fn job(self, input: &Path, flags: Vec<(String, String)>) -> Result<Job, Error> {
+        let outputs = self.outputs();
+        let model = self.model.job(input, flags, (self.width, self.height))?;
+        Ok(Job {
+            scene: model.scene,
+            outputs,
             show: Show::from_word(&self.show).unwrap_or(Show::Paint),
             budget: model.budget,
             pool: model.pool,
@@ -616,7 +634,7 @@ fn run(cli: Cli) -> Result<(), Error> {
             )
         }
         Command::Render { input, output, frame } => {
-            let target = render_destination(&output, &frame.depth, &wanted_aovs(&frame.aov))?;
+            let target = render_destination(&output, &frame.outputs())?;
             let job = frame.job(&input, Vec::new())?;
             job.pool.install(|| render(&job, &target))
         }
@@ -650,7 +668,7 @@ fn run(cli: Cli) -> Result<(), Error> {
             if let Some(g) = &gif {
                 output::destination(g, &[output::Format::Gif])?;
             }
-            let (depth, aovs) = (frame.depth.clone(), wanted_aovs(&frame.aov));
+            let outputs = frame.outputs();
             let job = frame.job(&input, sets)?;
             let frames = job.scene.file.turntable.frames;
             pattern.check_fits(frames, &output)?;
@@ -661,7 +679,7 @@ fn run(cli: Cli) -> Result<(), Error> {
             if let Some(folder) = first.parent().filter(|f| !f.as_os_str().is_empty()) {
                 std::fs::create_dir_all(folder).map_err(|e| Error::io(folder, e))?;
             }
-            render_destination(&first, &depth, &aovs)?;
+            render_destination(&first, &outputs)?;
             let run = SequenceRun {
                 pattern,
                 output: &output,
@@ -777,17 +795,35 @@ fn wanted_aovs(names: &[String]) -> Vec<Aov> {
 }
 
 /// Checks the render's output and the sidecars beside it before any work: the format from the
-/// extension, `--depth 16` only for a PNG, and `--aov` only beside a regular file (beside
-/// `/dev/null` the AOVs would go into `/dev`). A device or FIFO gets no `OUT.json` either.
-fn render_destination(out: &Path, depth: &str, aovs: &[Aov]) -> Result<output::Destination, Error> {
+/// extension, `--depth 16` only for a PNG, `--linear` and `--aov-file single` only for an
+/// OpenEXR, and separate AOVs only beside a regular file (beside `/dev/null` they would go into
+/// `/dev`). A device or FIFO gets no `OUT.json` either.
+fn render_destination(out: &Path, outputs: &FrameOutputs) -> Result<output::Destination, Error> {
     use output::Format;
     let target = output::destination(out, &[Format::Png, Format::Exr])?;
-    if target.format == Format::Exr && depth == "16" {
+    if target.format == Format::Exr && outputs.depth == BitDepth::Sixteen {
         return Err(Error::Usage(format!(
             "--depth 16: {} is OpenEXR, which holds the linear image as 32-bit floats; --depth sets the bits of a PNG",
             out.display()
         )));
     }
+    if target.format == Format::Png {
+        let exr_only = [
+            ("--linear", outputs.linear, "the scene-linear image is float"),
+            (
+                "--aov-file single",
+                outputs.aov_file == AovFile::Single,
+                "the AOVs go into the image's own file as its parts",
+            ),
+        ];
+        if let Some((flag, _, why)) = exr_only.iter().find(|(_, given, _)| *given) {
+            return Err(Error::Usage(format!(
+                "{flag}: {} is a PNG, which holds the graded 8- or 16-bit display image; {why}: write -o NAME.exr",
+                out.display()
+            )));
+        }
+    }
+    let aovs = outputs.separate_aovs();
     if !target.is_file {
         if let Some(first) = aovs.first() {
             return Err(Error::Usage(format!(
@@ -1141,7 +1177,7 @@ fn render(job: &Job, target: &output::Destination) -> Result<(), Error> {
     let mut buffers = FrameBuffers::default();
     let frame = impasto::render_frame(&model, &spec, &mut buffers);
     bar.set_message("writing");
-    impasto::render::write_frame(&model, &frame, target, job.depth, &job.aovs, None)?;
+    impasto::render::write_frame(&model, &frame, target, &job.outputs, None)?;
     bar.finish_and_clear();
     if !job.quiet {
         let surface = &model.surface;
@@ -1190,7 +1226,10 @@ fn turntable(job: &Job, run: &SequenceRun) -> Result<(), Error> {
     // With --resume, the frames already done (their image, AOVs and a sidecar of this hash).
     let todo: Vec<u32> = frames
         .clone()
-        .filter(|&f| !(run.resume && impasto::render::frame_done(&run.pattern.path(f.into()), &job.aovs, &hash)))
+        .filter(|&f| {
+            !(run.resume
+                && impasto::render::frame_done(&run.pattern.path(f.into()), job.outputs.separate_aovs(), &hash))
+        })
         .collect();
     let skipped = frames.clone().count() - todo.len();
     let mut rendered = 0;
@@ -1235,7 +1274,7 @@ fn turntable(job: &Job, run: &SequenceRun) -> Result<(), Error> {
             let clock = Instant::now();
             let target = output::destination(&path, &[output::Format::Png, output::Format::Exr])?;
             let frame = impasto::render_frame(&model, spec, &mut buffers);
-            impasto::render::write_frame(&model, &frame, &target, job.depth, &job.aovs, Some(&info))?;
+            impasto::render::write_frame(&model, &frame, &target, &job.outputs, Some(&info))?;
             rendered += 1;
             bar.set_message(format!("{:.2}s a frame", clock.elapsed().as_secs_f32()));
             bar.inc(1);

@@ -285,6 +285,16 @@ vocabulary! {
     }
 }
 
+vocabulary! {
+    /// Where a render's AOVs go.
+    AovFile, "aov file" {
+        /// Each in its own file beside the image (OUT.<name>.exr, OUT.base.png).
+        Separate = "separate",
+        /// All in the image's own OpenEXR, one part each beside its `beauty` part.
+        Single = "single",
+    }
+}
+
 /// An sRGB colour as a scene writes it, `"#rrggbb"`; kept as its bytes so a scene written back
 /// (for `--set`) says exactly what was read.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]

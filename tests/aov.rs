@@ -8,19 +8,25 @@ use std::process::Command;
 
 use exr::prelude::{FlatSamples, read_all_flat_layers_from_file};
 
+/// Renders the default portrait to `dir/p.png` with `extra` flags.
 fn render(dir: &Path, extra: &[&str]) -> PathBuf {
     let scene = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/portrait.toml");
     let png = dir.join("p.png");
-    let out = Command::new(env!("CARGO_BIN_EXE_impasto"))
+    render_to(&scene, &png, extra);
+    png
+}
+
+/// Renders `input` to `out` with `extra` flags, expecting success.
+fn render_to(input: &Path, out: &Path, extra: &[&str]) {
+    let done = Command::new(env!("CARGO_BIN_EXE_impasto"))
         .arg("render")
-        .arg(&scene)
+        .arg(input)
         .args(extra)
         .args(["-q", "-o"])
-        .arg(&png)
+        .arg(out)
         .output()
         .unwrap();
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
-    png
+    assert!(done.status.success(), "{}", String::from_utf8_lossy(&done.stderr));
 }
 
 fn channel(path: &Path, name: &str) -> FlatSamples {
@@ -210,4 +216,147 @@ fn neighbouring_strokes_differ_in_hue() {
     let mean = sum / count.max(1) as f64;
     assert!(count > 1000, "{count} stroke borders");
     assert!(mean > 0.2, "mean hue step between neighbouring strokes {mean:.3} rad");
+}
+
+#[test]
+fn albedo_stays_within_0_and_1_where_the_palette_pushes_paint_out_of_gamut() {
+    let dir = common::scratch("aov-albedo-range");
+    common::uv_sphere(&dir, 24, 48);
+    let scene = dir.join("saturated.toml");
+    // Pure red and white graded by the warm 1887 palette leave the sRGB gamut on both sides.
+    std::fs::write(
+        &scene,
+        r##"seed = 3
+width = 96
+height = 120
+palette = "1887"
+
+[[mesh]]
+path = "sphere.obj"
+
+[[layer]]
+name = "red"
+color = "#ff0000"
+spacing = 0.08
+size = 0.12
+
+[[layer]]
+name = "white"
+color = "#ffffff"
+spacing = 0.1
+size = 0.1
+"##,
+    )
+    .unwrap();
+    render_to(&scene, &dir.join("s.png"), &["--aov", "albedo"]);
+    let albedo = dir.join("s.albedo.exr");
+    for name in ["R", "G", "B"] {
+        let v = f32s(channel(&albedo, name));
+        let (lo, hi) = v.iter().fold((f32::MAX, f32::MIN), |(a, b), &x| (a.min(x), b.max(x)));
+        assert!(
+            (0.0..=1.0).contains(&lo) && (0.0..=1.0).contains(&hi),
+            "{name}: {lo}..{hi}"
+        );
+    }
+}
+
+/// Each part of the OpenEXR file at `path`: its name, its channels' names (sorted, as stored)
+/// and its compression.
+fn parts(path: &Path) -> Vec<(String, Vec<String>, exr::compression::Compression)> {
+    let image = read_all_flat_layers_from_file(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+    image
+        .layer_data
+        .iter()
+        .map(|layer| {
+            let name = layer
+                .attributes
+                .layer_name
+                .as_ref()
+                .map(|n| n.to_string())
+                .unwrap_or_default();
+            let channels = layer.channel_data.list.iter().map(|c| c.name.to_string()).collect();
+            (name, channels, layer.encoding.compression)
+        })
+        .collect()
+}
+
+#[test]
+fn a_single_aov_file_holds_every_aov_as_a_named_part() {
+    let dir = common::scratch("aov-single");
+    let sphere = common::uv_sphere(&dir, 24, 48);
+    let run = |out: &str, extra: &[&str]| {
+        let flags = [&["--width", "96", "--height", "120", "--aov", "all"], extra].concat();
+        render_to(&sphere, &dir.join(out), &flags);
+    };
+    std::fs::create_dir(dir.join("single")).unwrap();
+    run("single/s.exr", &["--aov-file", "single"]);
+    assert_eq!(common::names(&dir.join("single")), ["s.exr", "s.json"]);
+    let zip = exr::compression::Compression::ZIP16;
+    let rgb = || vec!["B".to_string(), "G".into(), "R".into()];
+    let expected: Vec<(String, Vec<String>, _)> = [
+        ("beauty", rgb()),
+        ("depth", vec!["Z".into()]),
+        ("height", vec!["Y".into()]),
+        ("normal", rgb()),
+        ("albedo", rgb()),
+        ("stroke-id", vec!["id".into()]),
+        ("base", rgb()),
+    ]
+    .into_iter()
+    .map(|(name, channels)| (name.to_string(), channels, zip))
+    .collect();
+    assert_eq!(parts(&dir.join("single/s.exr")), expected);
+    // Each part holds what the AOV's own file holds.
+    std::fs::create_dir(dir.join("separate")).unwrap();
+    run("separate/s.exr", &[]);
+    let single = read_all_flat_layers_from_file(dir.join("single/s.exr")).unwrap();
+    let part = |name: &str| {
+        let layer = single
+            .layer_data
+            .iter()
+            .find(|l| l.attributes.layer_name.as_ref().is_some_and(|n| n == name));
+        layer.unwrap().channel_data.list.clone()
+    };
+    let depth = &part("depth")[0].sample_data;
+    assert_eq!(*depth, channel(&dir.join("separate/s.depth.exr"), "Z"));
+    assert_eq!(
+        part("stroke-id")[0].sample_data,
+        channel(&dir.join("separate/s.stroke-id.exr"), "id")
+    );
+    let beauty = &part("beauty")[2];
+    assert_eq!(beauty.sample_data, channel(&dir.join("separate/s.exr"), "R"));
+}
+
+#[test]
+fn a_turntable_of_single_aov_files_resumes_without_separate_files() {
+    let dir = common::scratch("aov-single-turntable");
+    let sphere = common::uv_sphere(&dir, 24, 48);
+    let pattern = dir.join("frames/t.#.exr");
+    let run = |extra: &[&str]| {
+        let done = Command::new(env!("CARGO_BIN_EXE_impasto"))
+            .arg("turntable")
+            .arg(&sphere)
+            .args(["--frames", "2", "--width", "64", "--height", "80", "--aov", "depth"])
+            .args(["--aov-file", "single", "--linear", "-o"])
+            .arg(&pattern)
+            .args(extra)
+            .output()
+            .unwrap();
+        assert!(done.status.success(), "{}", String::from_utf8_lossy(&done.stderr));
+        String::from_utf8_lossy(&done.stderr).into_owned()
+    };
+    run(&["-q"]);
+    assert_eq!(
+        common::names(&dir.join("frames")),
+        ["t.1.exr", "t.1.json", "t.2.exr", "t.2.json"]
+    );
+    let names_of = |f: &str| {
+        parts(&dir.join("frames").join(f))
+            .into_iter()
+            .map(|p| p.0)
+            .collect::<Vec<_>>()
+    };
+    assert_eq!(names_of("t.2.exr"), ["beauty", "depth"]);
+    let summary = run(&["--resume"]);
+    assert!(summary.contains("0 rendered, 2 already done"), "{summary}");
 }

@@ -12,7 +12,7 @@ use glam::{Mat4, Quat};
 use impasto::coherence::{Frames, PairMeasures, Report, measure};
 use impasto::output::{self, BitDepth, Format};
 use impasto::paint::camera::Camera;
-use impasto::vocab::Aov;
+use impasto::vocab::{Aov, AovFile};
 use impasto::{FrameBuffers, FrameSpec, Scene, prepare, render_frame};
 
 /// The files a frame `NAME.png` is written with.
@@ -56,15 +56,13 @@ fn frames() -> &'static Path {
             };
             let frame = render_frame(&model, &spec, &mut buffers);
             let target = output::destination(&dir.join(format!("{name}.png")), &[Format::Png]).unwrap();
-            impasto::render::write_frame(
-                &model,
-                &frame,
-                &target,
-                BitDepth::Eight,
-                &[Aov::Depth, Aov::StrokeId, Aov::Base],
-                None,
-            )
-            .unwrap();
+            let outputs = impasto::render::FrameOutputs {
+                depth: BitDepth::Eight,
+                aovs: vec![Aov::Depth, Aov::StrokeId, Aov::Base],
+                aov_file: AovFile::Separate,
+                linear: false,
+            };
+            impasto::render::write_frame(&model, &frame, &target, &outputs, None).unwrap();
         }
         dir
     })

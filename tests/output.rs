@@ -49,15 +49,6 @@ fn assert_refused(run: &Output, expected: &[&str]) {
     }
 }
 
-fn names(dir: &Path) -> Vec<String> {
-    let mut names: Vec<String> = std::fs::read_dir(dir)
-        .unwrap()
-        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
-        .collect();
-    names.sort();
-    names
-}
-
 fn mkfifo(path: &Path) {
     let status = Command::new("mkfifo").arg(path).status().unwrap();
     assert!(status.success(), "mkfifo {}", path.display());
@@ -97,7 +88,7 @@ fn unsupported_formats_are_refused_by_name_before_any_work() {
         &impasto(&["render", "--depth", "16"], &input, &dir.join("x.exr")),
         &["--depth 16", "x.exr is OpenEXR"],
     );
-    assert_eq!(names(&dir), ["sphere.obj"]);
+    assert_eq!(common::names(&dir), ["sphere.obj"]);
 }
 
 #[test]
@@ -141,7 +132,10 @@ fn every_exr_is_zip_compressed() {
         &dir.join("s.exr"),
         &["--aov", "depth,height,normal,albedo,stroke-id"],
     );
-    let exrs: Vec<String> = names(&dir).into_iter().filter(|n| n.ends_with(".exr")).collect();
+    let exrs: Vec<String> = common::names(&dir)
+        .into_iter()
+        .filter(|n| n.ends_with(".exr"))
+        .collect();
     assert_eq!(exrs.len(), 6, "{exrs:?}");
     for name in exrs {
         assert_eq!(
@@ -170,6 +164,71 @@ fn colour_pngs_are_tagged_srgb() {
         .flat_map(|v| v.to_be_bytes())
         .collect();
     assert_eq!(data(b"cHRM"), Some(chrm));
+}
+
+/// The float channel `name` of the first part of the OpenEXR file at `path`.
+fn exr_channel(path: &Path, name: &str) -> Vec<f32> {
+    let image = exr::prelude::read_all_flat_layers_from_file(path).unwrap();
+    let channel = image.layer_data[0].channel_data.list.iter().find(|c| c.name == *name);
+    match channel.map(|c| &c.sample_data) {
+        Some(exr::prelude::FlatSamples::F32(v)) => v.clone(),
+        other => panic!("{}: {name} is {other:?}", path.display()),
+    }
+}
+
+#[test]
+fn linear_exr_is_the_image_before_the_grade() {
+    let dir = common::scratch("output-linear");
+    let input = sphere(&dir);
+    render(&input, &dir.join("graded.exr"), &[]);
+    render(&input, &dir.join("linear.exr"), &["--linear"]);
+    let scene = impasto::Scene::for_mesh(&input, &impasto::scene::Overrides::default()).unwrap();
+    let shader = impasto::prepare(&scene, &|_| {}).unwrap().shader;
+    let pixels = |path: &Path| -> Vec<glam::Vec3> {
+        let [r, g, b] = ["R", "G", "B"].map(|c| exr_channel(path, c));
+        (0..r.len()).map(|i| glam::Vec3::new(r[i], g[i], b[i])).collect()
+    };
+    let (linear, graded) = (pixels(&dir.join("linear.exr")), pixels(&dir.join("graded.exr")));
+    let mut regraded = linear.clone();
+    impasto::shade::impasto::grade(&mut regraded, &shader);
+    assert!(regraded == graded, "grading the linear EXR gives the graded one");
+    // The grade is no identity here (a tenth of the sphere's pixels move by more than 0.01), so
+    // the equality above tells the two images apart.
+    let moved = linear
+        .iter()
+        .zip(&graded)
+        .filter(|(l, g)| (**l - **g).abs().max_element() > 0.01)
+        .count();
+    assert!(
+        moved > linear.len() / 20,
+        "{moved} of {} pixels moved by the grade",
+        linear.len()
+    );
+}
+
+#[test]
+fn linear_and_a_single_aov_file_are_refused_for_a_png() {
+    let dir = common::scratch("output-exr-only");
+    let input = sphere(&dir);
+    assert_refused(
+        &impasto(&["render", "--linear"], &input, &dir.join("x.png")),
+        &["--linear: ", "x.png is a PNG", "write -o NAME.exr"],
+    );
+    assert_refused(
+        &impasto(
+            &["render", "--aov", "depth", "--aov-file", "single"],
+            &input,
+            &dir.join("x.png"),
+        ),
+        &["--aov-file single: ", "x.png is a PNG", "write -o NAME.exr"],
+    );
+    let turntable = impasto(
+        &["turntable", "--frames", "2", "--linear"],
+        &input,
+        &dir.join("f.#.png"),
+    );
+    assert_refused(&turntable, &["--linear: ", "f.1.png is a PNG"]);
+    assert_eq!(common::names(&dir), ["sphere.obj"]);
 }
 
 #[test]
@@ -208,7 +267,7 @@ fn every_output_file_is_the_same_bytes_with_one_thread_and_two() {
             &["--aov", "all", "--threads", threads],
         );
     }
-    let files = names(&runs[0]);
+    let files = common::names(&runs[0]);
     assert_eq!(
         files,
         [
@@ -222,7 +281,7 @@ fn every_output_file_is_the_same_bytes_with_one_thread_and_two() {
             "s.stroke-id.exr"
         ]
     );
-    assert_eq!(names(&runs[1]), files);
+    assert_eq!(common::names(&runs[1]), files);
     for name in &files {
         let [a, b] = runs.clone().map(|r| std::fs::read(r.join(name)).unwrap());
         if name.ends_with(".json") {
@@ -267,7 +326,11 @@ fn a_fifo_is_written_in_place_without_sidecars_and_stays_a_fifo() {
     let png = image::load_from_memory_with_format(&bytes, image::ImageFormat::Png).unwrap();
     assert_eq!((png.width(), png.height()), (96, 120));
     assert!(std::fs::symlink_metadata(&fifo).unwrap().file_type().is_fifo());
-    assert_eq!(names(&dir), ["pipe", "sphere.obj"], "no pipe.json beside the FIFO");
+    assert_eq!(
+        common::names(&dir),
+        ["pipe", "sphere.obj"],
+        "no pipe.json beside the FIFO"
+    );
 }
 
 #[test]
@@ -289,7 +352,7 @@ fn a_symlink_is_followed_and_its_target_replaced() {
     }
     let png = image::open(dir.join("real/target.png")).unwrap();
     assert_eq!((png.width(), png.height()), (96, 120));
-    assert_eq!(names(&dir.join("real")), ["target.png"]);
+    assert_eq!(common::names(&dir.join("real")), ["target.png"]);
     // The brush catalogue goes through the same writer.
     std::fs::create_dir(dir.join("brushes")).unwrap();
     std::os::unix::fs::symlink("../real/general-1.png", dir.join("brushes/general-1.png")).unwrap();
@@ -351,7 +414,7 @@ fn read_only_files_directories_and_missing_folders_are_refused_before_rendering(
         assert_eq!(std::fs::read(dir.join(name)).unwrap(), b"keep", "{name}");
     }
     assert_eq!(
-        names(&dir),
+        common::names(&dir),
         ["d.png", "p.json", "q.depth.exr", "ro.ply", "ro.png", "sphere.obj"]
     );
 }

@@ -56,6 +56,7 @@ pub struct FrameBuffers {
     under: Vec<Vec3>,
     canvas: Canvas,
     image: Vec<Vec3>,
+    linear: Vec<Vec3>,
     levelled: Vec<f32>,
     base: Vec<Vec3>,
     strokes: Vec<ScreenStroke>,
@@ -82,6 +83,7 @@ impl FrameBuffers {
             at(&self.canvas.height_map),
             at(&self.canvas.stroke_id),
             at(&self.image),
+            at(&self.linear),
             at(&self.levelled),
             at(&self.base),
             at(&self.ids),
@@ -107,6 +109,8 @@ pub struct Frame<'a> {
     pub shader: Shader,
     /// Display-linear RGB (0..1) after the impasto pass and the grade.
     pub image: &'a [Vec3],
+    /// Scene-linear RGB after the impasto pass, before the grade (`--linear`'s image).
+    pub linear: &'a [Vec3],
     /// The smooth lit surface without strokes, over the bare ground, linear RGB before the grade
     /// (the `base` AOV grades it as `image` is, when it is written).
     pub base: &'a [Vec3],
@@ -150,6 +154,7 @@ pub fn render_frame<'a>(model: &Model, spec: &FrameSpec, buffers: &'a mut FrameB
         under,
         canvas,
         image,
+        linear,
         levelled,
         base,
         strokes,
@@ -268,6 +273,8 @@ pub fn render_frame<'a>(model: &Model, spec: &FrameSpec, buffers: &'a mut FrameB
             image.extend_from_slice(&canvas.color);
         }
     }
+    linear.clear();
+    linear.extend_from_slice(image);
     impasto::grade(image, &model.shader);
     stages.lap("impasto");
     ids.clear();
@@ -283,6 +290,7 @@ pub fn render_frame<'a>(model: &Model, spec: &FrameSpec, buffers: &'a mut FrameB
         lighting,
         shader: model.shader,
         image,
+        linear,
         base,
         strokes_drawn: strokes.len(),
         strokes_visible: ids.len(),

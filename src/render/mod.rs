@@ -27,7 +27,7 @@ pub use check::check_frame;
 pub use frame::{Frame, FrameBuffers, FrameSpec, Lights, render_frame};
 pub use sequence::{SequenceFrame, Turntable, frame_done, frame_range, sequence_hash};
 pub use sidecar::sidecar_json;
-pub use write::{aov_suffix, write_frame};
+pub use write::{FrameOutputs, aov_suffix, write_frame};
 
 use crate::budget::Budget;
 use crate::error::Result;

@@ -1,13 +1,39 @@
-//! Writing a frame: the image, the AOVs asked for, and the JSON sidecar, each file replaced
-//! atomically.
+//! Writing a frame: the image, the AOVs asked for (each in its own file, or all as parts of the
+//! image's OpenEXR) and the JSON sidecar, each file replaced atomically.
 
 use std::path::Path;
 
+use glam::Vec3;
+
 use super::{Frame, Model, SequenceFrame, sidecar_json};
 use crate::error::Result;
-use crate::output::{self, BitDepth, Channel, Destination, Format, encode_exr, vec3_channels};
+use crate::output::{self, BitDepth, Channel, Destination, ExrPart, Format, encode_exr, vec3_channels};
 use crate::shade::impasto;
-use crate::vocab::Aov;
+use crate::vocab::{Aov, AovFile};
+
+/// How a frame's files are written.
+#[derive(Debug, Clone)]
+pub struct FrameOutputs {
+    /// Bits per channel of a PNG image.
+    pub depth: BitDepth,
+    /// The AOVs asked for, in order.
+    pub aovs: Vec<Aov>,
+    /// Whether the AOVs go into files of their own or into the image's OpenEXR.
+    pub aov_file: AovFile,
+    /// Whether an OpenEXR image (and its `base` part) is scene-linear, before the grade, rather
+    /// than the graded display-linear image a PNG encodes.
+    pub linear: bool,
+}
+
+impl FrameOutputs {
+    /// The AOVs written to files of their own beside the image: none when they are parts of it.
+    pub fn separate_aovs(&self) -> &[Aov] {
+        match self.aov_file {
+            AovFile::Separate => &self.aovs,
+            AovFile::Single => &[],
+        }
+    }
+}
 
 /// The file an AOV goes into beside `OUT.png`: `OUT.<suffix>`.
 pub fn aov_suffix(aov: Aov) -> &'static str {
@@ -21,51 +47,89 @@ pub fn aov_suffix(aov: Aov) -> &'static str {
     }
 }
 
-/// An AOV's file contents.
-fn encode_aov(aov: Aov, frame: &Frame, depth: BitDepth) -> Vec<u8> {
-    let (w, h) = (frame.camera.width, frame.camera.height);
+/// The smooth lit surface graded as the image is, or scene-linear when `linear`.
+fn base(frame: &Frame, linear: bool) -> Vec<Vec3> {
+    let mut base = frame.base.to_vec();
+    if !linear {
+        impasto::grade(&mut base, &frame.shader);
+    }
+    base
+}
+
+/// An AOV as OpenEXR channels. Albedo is clamped to 0..1, a reflectance: the palette's grade can
+/// take paint out of the sRGB gamut (pure red graded warm reached 2.9). `base` is as [`base`].
+fn aov_channels<'a>(aov: Aov, frame: &'a Frame, linear: bool) -> Vec<Channel<'a>> {
+    const RGB: [&str; 3] = ["R", "G", "B"];
     match aov {
-        Aov::Depth => encode_exr(w, h, vec![Channel::F32("Z", frame.depth())]),
-        Aov::Height => encode_exr(w, h, vec![Channel::F32("Y", frame.canvas.height_map.clone())]),
+        Aov::Depth => vec![Channel::F32("Z", frame.depth())],
+        Aov::Height => vec![Channel::F32("Y", frame.canvas.height_map.clone())],
         Aov::Normal => {
             let scene = impasto::Scene {
                 view: frame.view,
                 camera: &frame.object_camera,
                 lighting: &frame.lighting,
             };
-            let normals = impasto::normals(frame.canvas, &scene, &frame.shader);
-            encode_exr(w, h, vec3_channels(&normals, ["R", "G", "B"]))
+            vec3_channels(&impasto::normals(frame.canvas, &scene, &frame.shader), RGB)
         }
-        Aov::Albedo => encode_exr(w, h, vec3_channels(&frame.canvas.color, ["R", "G", "B"])),
-        Aov::StrokeId => encode_exr(w, h, vec![Channel::U32("id", &frame.canvas.stroke_id)]),
-        Aov::Base => {
-            let mut base = frame.base.to_vec();
-            impasto::grade(&mut base, &frame.shader);
-            output::encode_png(&base, w, h, depth)
+        Aov::Albedo => {
+            let albedo: Vec<Vec3> = frame
+                .canvas
+                .color
+                .iter()
+                .map(|c| c.clamp(Vec3::ZERO, Vec3::ONE))
+                .collect();
+            vec3_channels(&albedo, RGB)
         }
+        Aov::StrokeId => vec![Channel::U32("id", &frame.canvas.stroke_id)],
+        Aov::Base => vec3_channels(&base(frame, linear), RGB),
     }
 }
 
-/// Writes `frame` to `target` (PNG at `depth` bits, or linear OpenEXR); beside a regular file
-/// also the `aovs` and the sidecar `OUT.json`, which records the frame's place in a `sequence`.
+/// An AOV's own file: float (or integer) OpenEXR, the `base` picture a PNG at `depth` bits.
+fn encode_aov(aov: Aov, frame: &Frame, depth: BitDepth) -> Vec<u8> {
+    let (w, h) = (frame.camera.width, frame.camera.height);
+    match aov {
+        Aov::Base => output::encode_png(&base(frame, false), w, h, depth),
+        _ => encode_exr(w, h, aov_channels(aov, frame, false)),
+    }
+}
+
+/// Writes `frame` to `target` (PNG, or OpenEXR holding its AOVs as parts when `outputs` says so);
+/// beside a regular file also the separate AOVs and the sidecar `OUT.json`, which records the
+/// frame's place in a `sequence`.
 pub fn write_frame(
     model: &Model,
     frame: &Frame,
     target: &Destination,
-    depth: BitDepth,
-    aovs: &[Aov],
+    outputs: &FrameOutputs,
     sequence: Option<&SequenceFrame>,
 ) -> Result<()> {
     let out: &Path = &target.path;
     let (w, h) = (frame.camera.width, frame.camera.height);
     let image = match target.format {
-        Format::Exr => encode_exr(w, h, vec3_channels(frame.image, ["R", "G", "B"])),
-        _ => output::encode_png(frame.image, w, h, depth),
+        Format::Exr => {
+            let beauty = if outputs.linear { frame.linear } else { frame.image };
+            let mut parts = vec![ExrPart {
+                name: "beauty",
+                channels: vec3_channels(beauty, ["R", "G", "B"]),
+            }];
+            if outputs.aov_file == AovFile::Single {
+                parts.extend(outputs.aovs.iter().map(|&aov| ExrPart {
+                    name: aov.word(),
+                    channels: aov_channels(aov, frame, outputs.linear),
+                }));
+            }
+            output::encode_exr_parts(w, h, parts)
+        }
+        _ => output::encode_png(frame.image, w, h, outputs.depth),
     };
     output::write_atomic(out, &image)?;
     if target.is_file {
-        for &aov in aovs {
-            output::write_atomic(&output::beside(out, aov_suffix(aov)), &encode_aov(aov, frame, depth))?;
+        for &aov in outputs.separate_aovs() {
+            output::write_atomic(
+                &output::beside(out, aov_suffix(aov)),
+                &encode_aov(aov, frame, outputs.depth),
+            )?;
         }
         let sidecar = sidecar_json(model, frame, sequence);
         output::write_atomic(&output::beside(out, "json"), sidecar.as_bytes())?;
