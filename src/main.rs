@@ -200,13 +200,13 @@ enum Command {
     },
     /// Bake the surface painting of a mesh with UVs (or a scene's model) into colour, height and normal textures, written as a glTF 2.0.
     #[command(
-        after_help = "Writes DIR/NAME.gltf, NAME.bin, NAME.color.png (sRGB), NAME.height.png (16-bit paint height) and NAME.normal.png\n(tangent space, +Y up, as glTF reads it); NAME is the input's stem. The strokes are those a render paints (paint layers;\ncontour lines and the backdrop follow one camera and are left out), composited per texel from their 3D geometry.\n\nExamples:\n  impasto bake head.glb -o baked/ --size 2048\n  impasto bake scenes/head.toml -o baked/ --color reference --set seed=3"
+        after_help = "Writes DIR/NAME.gltf, NAME.bin, NAME.color.png (sRGB), NAME.height.png (16-bit paint height) and NAME.normal.png\n(tangent space, +Y up, as glTF reads it); NAME is the input's stem. With -o DIR/NAME.glb it writes one binary NAME.glb\nholding the mesh and the colour and normal textures, and NAME.height.png beside it. Each part is its own mesh and\nmaterial, named by the part; the parts share the textures, so parts whose UVs overlap get a warning. The strokes are\nthose a render paints (paint layers; contour lines and the backdrop follow one camera and are left out), composited per\ntexel from their 3D geometry.\n\nExamples:\n  impasto bake head.glb -o baked/ --size 2048\n  impasto bake head.obj -o baked/head-painted.glb\n  impasto bake scenes/head.toml -o baked/ --color reference --set seed=3"
     )]
     Bake {
         /// Scene file or mesh (.obj, .gltf, .glb) with UVs.
         input: PathBuf,
-        /// Output folder (made if missing).
-        #[arg(short, long, value_name = "DIR")]
+        /// Output folder (made if missing), or a .glb file.
+        #[arg(short, long, value_name = "DIR|NAME.glb")]
         output: PathBuf,
         /// Side of the square textures, 16..8192 texels.
         #[arg(long, default_value_t = 2048, allow_negative_numbers = true)]
@@ -966,12 +966,30 @@ fn flow_field(
 
 /// `impasto bake`: the model prepared, its paint layers composited in its texture space, written
 /// as a glTF with its textures into `dir`.
-fn bake(job: &ModelJob, input: &Path, dir: &Path, spec: &impasto::render::bake::BakeSpec) -> Result<(), Error> {
+fn bake(job: &ModelJob, input: &Path, out: &Path, spec: &impasto::render::bake::BakeSpec) -> Result<(), Error> {
     let quiet = job.quiet;
-    use impasto::render::bake;
+    use impasto::render::bake::{self, Container};
+    let glb = out.extension().is_some_and(|e| e.eq_ignore_ascii_case("glb"));
+    // A `.glb` goes into its own folder, named as -o says; a folder takes the input's name.
+    let (dir, name, container) = match glb {
+        true => {
+            let dir = out
+                .parent()
+                .filter(|p| !p.as_os_str().is_empty())
+                .unwrap_or(Path::new("."));
+            (dir, bake::bake_name(out), Container::Glb)
+        }
+        false => (out, bake::bake_name(input), Container::Gltf),
+    };
+    if glb && out.is_dir() {
+        return Err(Error::Usage(format!(
+            "-o {}: is a folder; a .glb output is a file (give a folder without .glb for NAME.gltf and its files)",
+            out.display()
+        )));
+    }
     if dir.exists() && !dir.is_dir() {
         return Err(Error::Usage(format!(
-            "-o {}: is not a folder; bake writes NAME.gltf, NAME.bin and three PNGs into a folder",
+            "-o {}: is not a folder; bake writes NAME.gltf, NAME.bin and three PNGs into a folder, or NAME.glb and its height map with -o NAME.glb",
             dir.display()
         )));
     }
@@ -984,6 +1002,19 @@ fn bake(job: &ModelJob, input: &Path, dir: &Path, spec: &impasto::render::bake::
     let model = impasto::prepare_within(&job.scene, &job.budget, &progress)?;
     bake::check_uvs(&model.surface, input)?;
     spinner.finish_and_clear();
+    let overlaps = bake::uv_overlaps(&model.surface, spec.size);
+    if !overlaps.is_empty() {
+        let pairs: Vec<String> = overlaps
+            .iter()
+            .map(|(a, b, texels)| format!("`{a}` and `{b}` ({texels} texels)"))
+            .collect();
+        eprintln!(
+            "warning: {}: the UVs of parts {} overlap at --size {}, so the baked maps there hold one part's paint over the other's",
+            input.display(),
+            pairs.join(", "),
+            spec.size
+        );
+    }
     let bar = if quiet {
         indicatif::ProgressBar::hidden()
     } else {
@@ -996,15 +1027,14 @@ fn bake(job: &ModelJob, input: &Path, dir: &Path, spec: &impasto::render::bake::
     let maps = bake::bake(&model, spec, &|rows| bar.set_position(rows as u64));
     bar.finish_and_clear();
     let baked = start.elapsed() - prepared;
-    let name = bake::bake_name(input);
-    let files = bake::bake_files(&model, &maps, &name);
-    bake::write_bake(&model, &files, dir, &name, spec.size)?;
+    let files = bake::bake_files(&model, &maps, &name, container);
+    bake::write_bake(&model, &files, dir, spec.size)?;
     if !quiet {
         let painted = maps.stroke_id.iter().filter(|&&i| i != 0).count();
         let inside = maps.inside.iter().filter(|&&i| i).count();
         eprintln!(
             "{}: {}x{} textures, {:.1}% of the charts' {} texels under a stroke, {} triangles, {:.1}s (prepare {:.2}s, bake {:.2}s)",
-            dir.join(format!("{name}.gltf")).display(),
+            dir.join(&files[0].0).display(),
             spec.size,
             spec.size,
             100.0 * painted as f64 / inside.max(1) as f64,

@@ -476,3 +476,136 @@ fn a_scene_bakes_its_paint_layers_and_leaves_its_contours_out() {
         .count();
     assert_eq!(blue, 0, "{blue} blue texels");
 }
+
+/// Two unit quads side by side as OBJ groups `left` and `right`, each UV-mapped onto `uv_of`'s
+/// square of the texture (u0, v0, side), written to `path`.
+fn two_quads(path: &Path, uv_of: [(f32, f32, f32); 2]) {
+    let mut obj = String::new();
+    for (k, (group, (u0, v0, side))) in ["left", "right"].iter().zip(uv_of).enumerate() {
+        let x0 = k as f32 * 1.2;
+        obj += &format!("g {group}\n");
+        for (a, b) in [(0.0, 0.0), (1.0, 0.0), (1.0, 1.0), (0.0, 1.0)] {
+            obj += &format!("v {} {b} 0\nvt {} {}\n", x0 + a, u0 + a * side, v0 + b * side);
+        }
+        let i = 4 * k + 1;
+        obj += &format!(
+            "f {0}/{0} {1}/{1} {2}/{2}\nf {0}/{0} {2}/{2} {3}/{3}\n",
+            i,
+            i + 1,
+            i + 2,
+            i + 3
+        );
+    }
+    std::fs::write(path, obj).unwrap();
+}
+
+/// Per mesh of the glTF document: its name, its one primitive's material's name and its triangles.
+fn meshes_and_materials(doc: &gltf::Document) -> Vec<(String, String, usize)> {
+    doc.meshes()
+        .map(|mesh| {
+            let primitives: Vec<_> = mesh.primitives().collect();
+            assert_eq!(primitives.len(), 1, "one primitive per mesh");
+            let material = primitives[0].material().name().unwrap_or_default().to_string();
+            let triangles = primitives[0].indices().unwrap().count() / 3;
+            (mesh.name().unwrap_or_default().to_string(), material, triangles)
+        })
+        .collect()
+}
+
+fn per_part() -> Vec<(String, String, usize)> {
+    vec![("left".into(), "left".into(), 2), ("right".into(), "right".into(), 2)]
+}
+
+#[test]
+fn each_part_is_its_own_mesh_and_material_and_only_overlapping_uvs_warn() {
+    let dir = common::scratch("bake-parts");
+    let apart = dir.join("apart.obj");
+    two_quads(&apart, [(0.05, 0.05, 0.4), (0.55, 0.55, 0.4)]);
+    let out = dir.join("baked");
+    let run = bake(&apart, &out, &["--size", "64"]);
+    ok(&run);
+    assert_eq!(String::from_utf8_lossy(&run.stderr), "", "no warning for charts apart");
+    let doc = gltf::Gltf::open(out.join("apart.gltf")).unwrap().document;
+    assert_eq!(meshes_and_materials(&doc), per_part());
+    assert_eq!(doc.materials().count(), 2);
+    assert_eq!(doc.nodes().count(), 2);
+    // The parts share the maps; colour is tagged sRGB, the data maps are not.
+    assert!(common::tagged_srgb(&out.join("apart.color.png")));
+    assert!(!common::tagged_srgb(&out.join("apart.normal.png")));
+    assert!(!common::tagged_srgb(&out.join("apart.height.png")));
+    // Charts that touch along an edge share no texel.
+    let touching = dir.join("touching.obj");
+    two_quads(&touching, [(0.0, 0.0, 0.5), (0.5, 0.0, 0.5)]);
+    let run = bake(&touching, &out, &["--size", "64"]);
+    ok(&run);
+    assert_eq!(
+        String::from_utf8_lossy(&run.stderr),
+        "",
+        "no warning for charts that only touch"
+    );
+
+    let over = dir.join("over.obj");
+    two_quads(&over, [(0.1, 0.1, 0.6), (0.3, 0.3, 0.6)]);
+    let run = bake(&over, &out, &["--size", "64"]);
+    ok(&run);
+    let stderr = String::from_utf8_lossy(&run.stderr);
+    assert_eq!(stderr.lines().count(), 1, "{stderr}");
+    assert!(
+        stderr.starts_with("warning: ") && stderr.contains("over.obj"),
+        "{stderr}"
+    );
+    // The shared square is 0.4 of the texture a side: 25.6² texels.
+    let texels: usize = stderr
+        .split("` (")
+        .nth(1)
+        .and_then(|s| s.split(' ').next())
+        .and_then(|n| n.parse().ok())
+        .unwrap_or_else(|| panic!("{stderr}"));
+    assert!((600..=700).contains(&texels), "{stderr}");
+    assert!(stderr.contains("`left` and `right`"), "{stderr}");
+    let doc = gltf::Gltf::open(out.join("over.gltf")).unwrap().document;
+    assert_eq!(meshes_and_materials(&doc), per_part());
+}
+
+#[test]
+fn a_glb_output_is_one_binary_file_with_its_textures_and_the_height_map_beside_it() {
+    let dir = common::scratch("bake-glb");
+    let apart = dir.join("apart.obj");
+    two_quads(&apart, [(0.05, 0.05, 0.4), (0.55, 0.55, 0.4)]);
+    let out = dir.join("out");
+    ok(&bake(&apart, &out.join("Painted.GLB"), &["--size", "64"]));
+    assert_eq!(common::names(&out), ["Painted.glb", "Painted.height.png"]);
+    let glb = std::fs::read(out.join("Painted.glb")).unwrap();
+    assert_eq!(&glb[..4], b"glTF");
+    assert_eq!(u32::from_le_bytes(glb[8..12].try_into().unwrap()) as usize, glb.len());
+    let (doc, buffers, images) = gltf::import(out.join("Painted.glb")).unwrap();
+    assert_eq!(meshes_and_materials(&doc), per_part());
+    assert!(doc.buffers().all(|b| matches!(b.source(), gltf::buffer::Source::Bin)));
+    assert_eq!(buffers.len(), 1);
+    assert_eq!(images.len(), 2);
+    for (image, data) in doc.images().zip(&images) {
+        assert!(matches!(
+            image.source(),
+            gltf::image::Source::View {
+                mime_type: "image/png",
+                ..
+            }
+        ));
+        assert_eq!((data.width, data.height), (64, 64));
+    }
+    // The same geometry and maps as the folder bake.
+    let folder = dir.join("folder");
+    ok(&bake(&apart, &folder, &["--size", "64"]));
+    let (colour, _) = image::load_from_memory(&std::fs::read(folder.join("apart.color.png")).unwrap())
+        .map(|i| (i.to_rgb8().into_raw(), ()))
+        .unwrap();
+    assert_eq!(images[0].pixels, colour);
+    let surface = |path: &Path| Surface::assemble(load_gltf(path).unwrap());
+    let (a, b) = (surface(&out.join("Painted.glb")), surface(&folder.join("apart.gltf")));
+    assert_eq!((a.positions, a.triangles, a.uvs), (b.positions, b.triangles, b.uvs));
+    // A folder named .glb is refused.
+    std::fs::create_dir(dir.join("taken.glb")).unwrap();
+    let run = bake(&apart, &dir.join("taken.glb"), &["--size", "64"]);
+    assert_eq!(run.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&run.stderr).contains("taken.glb: is a folder"));
+}

@@ -1,17 +1,21 @@
-//! A textured mesh as glTF 2.0 (`NAME.gltf` + `NAME.bin` beside its PNG textures), and the
-//! writer that puts a set of files into a folder all at once or not at all.
+//! A textured mesh as glTF 2.0 (`NAME.gltf` + `NAME.bin` beside its PNG textures, or one binary
+//! `NAME.glb` holding them), and the writer that puts a set of files into a folder all at once or
+//! not at all.
 //!
-//! The mesh is written as one primitive with positions, normals, UVs and tangents, and one
-//! material: the base colour texture, and the normal texture in glTF's convention (tangent space,
-//! +X along +u, +Y up the image, that is toward −v, +Z out). glTF asks for tangents with a normal
-//! map or has the viewer derive them (MikkTSpace); they are written here, per vertex, from each
-//! triangle's UV derivatives (Lengyel's method), so the map reads as baked in every viewer.
+//! Each part of the surface is its own node, mesh and material, named by the part, so a pipeline
+//! can assign and override them part by part. The parts share one texture space (the bake's one
+//! set of maps): every material takes the same base colour texture, and the normal texture in
+//! glTF's convention (tangent space, +X along +u, +Y up the image, that is toward −v, +Z out).
+//! Each mesh is one primitive with positions, normals, UVs and tangents of its own vertices.
+//! glTF asks for tangents with a normal map or has the viewer derive them (MikkTSpace); they are
+//! written here, per vertex, from each triangle's UV derivatives (Lengyel's method), so the map
+//! reads as baked in every viewer.
 
 use std::io::Write;
 use std::path::{Path, PathBuf};
 
 use glam::{Vec3, Vec4};
-use serde_json::json;
+use serde_json::{Value, json};
 
 use crate::error::{Error, Result};
 use crate::surface::geometry::Surface;
@@ -24,83 +28,184 @@ pub struct MaterialMaps<'a> {
     pub normal: &'a str,
 }
 
+/// The textures' PNG bytes, for a `.glb` that holds them.
+pub struct EmbeddedMaps<'a> {
+    /// The base colour PNG (sRGB).
+    pub base_color: &'a [u8],
+    /// The tangent-space normal map PNG.
+    pub normal: &'a [u8],
+}
+
 /// Roughness of the material: glossy oil paint (the impasto pass's GGX at 0.01 is widened there
 /// by each light's size and the relief's turn across a pixel, which a glTF viewer does not do; at
 /// 0.35 a studio light's highlight spreads over a cheek rather than a pin-point).
 const ROUGHNESS: f32 = 0.35;
 
+const ARRAY: u32 = 34962;
+const ELEMENTS: u32 = 34963;
+const FLOAT: u32 = 5126;
+const UINT: u32 = 5125;
+
+/// The binary buffer as it is laid out, with its views and accessors.
+#[derive(Default)]
+struct Buffer {
+    bytes: Vec<u8>,
+    views: Vec<Value>,
+    accessors: Vec<Value>,
+}
+
+impl Buffer {
+    /// Appends `bytes` as a view (for `target`, if any), padded to 4 bytes; returns its index.
+    fn view(&mut self, bytes: &[u8], target: Option<u32>) -> usize {
+        let mut view = json!({"buffer": 0, "byteOffset": self.bytes.len(), "byteLength": bytes.len()});
+        if let Some(t) = target {
+            view["target"] = json!(t);
+        }
+        self.bytes.extend_from_slice(bytes);
+        self.bytes.resize(self.bytes.len().next_multiple_of(4), 0);
+        self.views.push(view);
+        self.views.len() - 1
+    }
+
+    /// Appends `bytes` as a view and an accessor of `count` elements of `kind` over it (with
+    /// `extra` keys: min and max); returns the accessor's index.
+    fn accessor(&mut self, bytes: &[u8], target: u32, component: u32, count: usize, kind: &str, extra: Value) -> usize {
+        let view = self.view(bytes, Some(target));
+        let mut accessor = json!({"bufferView": view, "componentType": component, "count": count, "type": kind});
+        if let (Value::Object(a), Value::Object(e)) = (&mut accessor, extra) {
+            a.extend(e);
+        }
+        self.accessors.push(accessor);
+        self.accessors.len() - 1
+    }
+}
+
+/// Where the document's images are: URIs beside it, or PNG bytes in its buffer.
+enum Images<'a> {
+    Files(&'a MaterialMaps<'a>),
+    Embedded(&'a EmbeddedMaps<'a>),
+}
+
 /// The glTF JSON and its binary buffer for `surface` (its positions as they are, world units),
 /// named `name`, its buffer at URI `bin` and its textures at `maps`. The surface has UVs.
 pub fn encode_gltf(surface: &Surface, name: &str, bin: &str, maps: &MaterialMaps) -> (String, Vec<u8>) {
-    debug_assert_eq!(surface.uvs.len(), surface.positions.len());
-    let n = surface.positions.len();
-    let tangents = vertex_tangents(surface);
-    let floats = |v: &mut dyn Iterator<Item = f32>| v.flat_map(f32::to_le_bytes).collect::<Vec<u8>>();
-    const ARRAY: u32 = 34962;
-    const ELEMENTS: u32 = 34963;
-    // Positions, normals, UVs, tangents and indices, each its own view (the accessors' order);
-    // all are 4-byte aligned, so the views follow one another.
-    let parts: [(Vec<u8>, u32); 5] = [
-        (floats(&mut surface.positions.iter().flat_map(|p| p.to_array())), ARRAY),
-        (floats(&mut surface.normals.iter().flat_map(|p| p.to_array())), ARRAY),
-        (floats(&mut surface.uvs.iter().flat_map(|p| p.to_array())), ARRAY),
-        (floats(&mut tangents.iter().flat_map(|t| t.to_array())), ARRAY),
-        (
-            surface
-                .triangles
-                .iter()
-                .flatten()
-                .flat_map(|i| i.to_le_bytes())
-                .collect(),
-            ELEMENTS,
-        ),
-    ];
-    let mut buffer: Vec<u8> = Vec::new();
-    let mut views = Vec::new();
-    for (bytes, target) in &parts {
-        views.push(json!({"buffer": 0, "byteOffset": buffer.len(), "byteLength": bytes.len(), "target": target}));
-        buffer.extend_from_slice(bytes);
+    let (mut doc, buffer) = document(surface, name, Images::Files(maps));
+    doc["buffers"][0]["uri"] = json!(bin);
+    let text = serde_json::to_string_pretty(&doc).expect("a JSON value serialises");
+    (text, buffer)
+}
+
+/// `surface` as one binary glTF (`.glb`): the JSON chunk, then the buffer chunk holding the
+/// geometry and the textures' PNGs.
+pub fn encode_glb(surface: &Surface, name: &str, maps: &EmbeddedMaps) -> Vec<u8> {
+    let (doc, buffer) = document(surface, name, Images::Embedded(maps));
+    let mut json = serde_json::to_vec(&doc).expect("a JSON value serialises");
+    // Chunks are 4-byte aligned: the JSON padded with spaces, the buffer (already) with zeros.
+    json.resize(json.len().next_multiple_of(4), b' ');
+    debug_assert_eq!(buffer.len() % 4, 0);
+    let length = 12 + 8 + json.len() + 8 + buffer.len();
+    let mut out = Vec::with_capacity(length);
+    out.extend_from_slice(b"glTF");
+    out.extend_from_slice(&2u32.to_le_bytes());
+    out.extend_from_slice(&(length as u32).to_le_bytes());
+    for (chunk, kind) in [(&json, b"JSON"), (&buffer, b"BIN\0")] {
+        out.extend_from_slice(&(chunk.len() as u32).to_le_bytes());
+        out.extend_from_slice(kind);
+        out.extend_from_slice(chunk);
     }
-    let (lo, hi) = surface.bounds();
-    const FLOAT: u32 = 5126;
-    const UINT: u32 = 5125;
-    let accessors = json!([
-        {"bufferView": 0, "componentType": FLOAT, "count": n, "type": "VEC3",
-         "min": lo.to_array(), "max": hi.to_array()},
-        {"bufferView": 1, "componentType": FLOAT, "count": n, "type": "VEC3"},
-        {"bufferView": 2, "componentType": FLOAT, "count": n, "type": "VEC2"},
-        {"bufferView": 3, "componentType": FLOAT, "count": n, "type": "VEC4"},
-        {"bufferView": 4, "componentType": UINT, "count": surface.triangles.len() * 3, "type": "SCALAR"},
-    ]);
-    // Linear magnification, trilinear minification, clamped at the edges (the charts are padded).
-    let (linear, trilinear, clamp) = (9729, 9987, 33071);
-    let doc = json!({
-        "asset": {"version": "2.0", "generator": concat!("impasto ", env!("CARGO_PKG_VERSION"))},
-        "scene": 0,
-        "scenes": [{"nodes": [0]}],
-        "nodes": [{"mesh": 0, "name": name}],
-        "meshes": [{"name": name, "primitives": [{
-            "attributes": {"POSITION": 0, "NORMAL": 1, "TEXCOORD_0": 2, "TANGENT": 3},
-            "indices": 4, "material": 0, "mode": 4
-        }]}],
-        "materials": [{
-            "name": format!("{name} paint"),
+    out
+}
+
+/// The document (without a buffer URI) and its buffer: per part with triangles, in part order,
+/// a node, a mesh and a material named by the part.
+fn document(surface: &Surface, name: &str, images: Images) -> (Value, Vec<u8>) {
+    debug_assert_eq!(surface.uvs.len(), surface.positions.len());
+    let tangents = vertex_tangents(surface);
+    let mut triangles: Vec<Vec<[u32; 3]>> = vec![Vec::new(); surface.parts.len()];
+    for (tri, &part) in surface.triangles.iter().zip(&surface.triangle_part) {
+        triangles[part as usize].push(*tri);
+    }
+    let floats = |v: &mut dyn Iterator<Item = f32>| v.flat_map(f32::to_le_bytes).collect::<Vec<u8>>();
+    let mut buffer = Buffer::default();
+    let (mut nodes, mut meshes, mut materials) = (Vec::new(), Vec::new(), Vec::new());
+    let mut local = vec![u32::MAX; surface.positions.len()];
+    for (part, tris) in surface.parts.iter().zip(&triangles).filter(|(_, t)| !t.is_empty()) {
+        // The part's own vertices, in order of first use, and its triangles over them.
+        let mut used: Vec<u32> = Vec::new();
+        let indices: Vec<u8> = tris
+            .iter()
+            .flatten()
+            .flat_map(|&v| {
+                if local[v as usize] == u32::MAX {
+                    local[v as usize] = used.len() as u32;
+                    used.push(v);
+                }
+                local[v as usize].to_le_bytes()
+            })
+            .collect();
+        let at = |v: &u32| *v as usize;
+        let n = used.len();
+        let (lo, hi) = used
+            .iter()
+            .map(|&v| surface.positions[v as usize])
+            .fold((Vec3::splat(f32::MAX), Vec3::splat(f32::MIN)), |(lo, hi), p| {
+                (lo.min(p), hi.max(p))
+            });
+        let bounds = json!({"min": lo.to_array(), "max": hi.to_array()});
+        let position = floats(&mut used.iter().flat_map(|v| surface.positions[at(v)].to_array()));
+        let position = buffer.accessor(&position, ARRAY, FLOAT, n, "VEC3", bounds);
+        let normal = floats(&mut used.iter().flat_map(|v| surface.normals[at(v)].to_array()));
+        let normal = buffer.accessor(&normal, ARRAY, FLOAT, n, "VEC3", json!({}));
+        let uv = floats(&mut used.iter().flat_map(|v| surface.uvs[at(v)].to_array()));
+        let uv = buffer.accessor(&uv, ARRAY, FLOAT, n, "VEC2", json!({}));
+        let tangent = floats(&mut used.iter().flat_map(|v| tangents[at(v)].to_array()));
+        let tangent = buffer.accessor(&tangent, ARRAY, FLOAT, n, "VEC4", json!({}));
+        let index = buffer.accessor(&indices, ELEMENTS, UINT, tris.len() * 3, "SCALAR", json!({}));
+        used.iter().for_each(|&v| local[v as usize] = u32::MAX);
+        let k = meshes.len();
+        nodes.push(json!({"mesh": k, "name": part.name}));
+        meshes.push(json!({"name": part.name, "primitives": [{
+            "attributes": {"POSITION": position, "NORMAL": normal, "TEXCOORD_0": uv, "TANGENT": tangent},
+            "indices": index, "material": k, "mode": 4
+        }]}));
+        materials.push(json!({
+            "name": part.name,
             "pbrMetallicRoughness": {
                 "baseColorTexture": {"index": 0},
                 "metallicFactor": 0.0,
                 "roughnessFactor": ROUGHNESS
             },
             "normalTexture": {"index": 1}
-        }],
+        }));
+    }
+    let image_list = match images {
+        Images::Files(maps) => json!([{"uri": maps.base_color}, {"uri": maps.normal}]),
+        Images::Embedded(maps) => {
+            let color = buffer.view(maps.base_color, None);
+            let normal = buffer.view(maps.normal, None);
+            json!([
+                {"bufferView": color, "mimeType": "image/png", "name": format!("{name}.color")},
+                {"bufferView": normal, "mimeType": "image/png", "name": format!("{name}.normal")}
+            ])
+        }
+    };
+    // Linear magnification, trilinear minification, clamped at the edges (the charts are padded).
+    let (linear, trilinear, clamp) = (9729, 9987, 33071);
+    let doc = json!({
+        "asset": {"version": "2.0", "generator": concat!("impasto ", env!("CARGO_PKG_VERSION"))},
+        "scene": 0,
+        "scenes": [{"name": name, "nodes": (0..nodes.len()).collect::<Vec<_>>()}],
+        "nodes": nodes,
+        "meshes": meshes,
+        "materials": materials,
         "textures": [{"source": 0, "sampler": 0}, {"source": 1, "sampler": 0}],
-        "images": [{"uri": maps.base_color}, {"uri": maps.normal}],
+        "images": image_list,
         "samplers": [{"magFilter": linear, "minFilter": trilinear, "wrapS": clamp, "wrapT": clamp}],
-        "buffers": [{"uri": bin, "byteLength": buffer.len()}],
-        "bufferViews": views,
-        "accessors": accessors,
+        "buffers": [{"byteLength": buffer.bytes.len()}],
+        "bufferViews": buffer.views,
+        "accessors": buffer.accessors,
     });
-    let text = serde_json::to_string_pretty(&doc).expect("a JSON value serialises");
-    (text, buffer)
+    (doc, buffer.bytes)
 }
 
 /// Unit tangents per vertex along +u, with w the sign that makes `cross(normal, tangent) · w`
@@ -235,5 +340,10 @@ mod tests {
         // 4 vertices × (12 + 12 + 8 + 16) bytes and 6 indices × 4.
         assert_eq!(bin.len(), 4 * 48 + 24);
         assert_eq!(doc["images"][1]["uri"], "sq.normal.png");
+        assert_eq!(doc["buffers"][0]["uri"], "sq.bin");
+        assert_eq!(
+            (doc["meshes"][0]["name"].as_str(), doc["materials"][0]["name"].as_str()),
+            (Some("square"), Some("square"))
+        );
     }
 }

@@ -24,6 +24,7 @@ use crate::output::{self, BitDepth, gltf};
 use crate::shade::light::Lighting;
 use crate::surface::geometry::Surface;
 use crate::surface::load;
+use crate::uvmaps;
 use crate::uvmaps::displace::Displacement;
 use crate::uvmaps::texels::{self, TexelMaps, TexelStroke, TexelSurface};
 use crate::vocab::{BakeColor, LayerKind};
@@ -144,11 +145,21 @@ pub fn bake(model: &Model, spec: &BakeSpec, progress: &(dyn Fn(usize) + Sync)) -
     )
 }
 
-/// The files of a bake named `name`: `NAME.gltf`, `NAME.bin`, `NAME.color.png` (8-bit sRGB),
-/// `NAME.height.png` (16-bit: the paint height through the scene's shader levels, 0..1) and
-/// `NAME.normal.png` (the tangent-space normal map of that height, at the shader's relief per
-/// texel), in that order.
-pub fn bake_files(model: &Model, maps: &TexelMaps, name: &str) -> Vec<(String, Vec<u8>)> {
+/// How a bake's glTF is written.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Container {
+    /// `NAME.gltf` with `NAME.bin` and the textures beside it.
+    Gltf,
+    /// One binary `NAME.glb` holding the geometry and the colour and normal textures.
+    Glb,
+}
+
+/// The files of a bake named `name`, the glTF first: `NAME.gltf` and `NAME.bin` (or one
+/// `NAME.glb` holding them and the two textures), `NAME.color.png` (8-bit sRGB), `NAME.height.png`
+/// (16-bit: the paint height through the scene's shader levels, 0..1) and `NAME.normal.png` (the
+/// tangent-space normal map of that height, at the shader's relief per texel). A `.glb` keeps only
+/// the height map beside it: no glTF material takes one.
+pub fn bake_files(model: &Model, maps: &TexelMaps, name: &str, container: Container) -> Vec<(String, Vec<u8>)> {
     let (w, h) = (maps.width, maps.height);
     let shader = &model.shader;
     let [low, high] = shader.levels;
@@ -167,33 +178,41 @@ pub fn bake_files(model: &Model, maps: &TexelMaps, name: &str) -> Vec<(String, V
         heights,
     };
     let file = |suffix: &str| format!("{name}.{suffix}");
-    let maps_uri = gltf::MaterialMaps {
-        base_color: &file("color.png"),
-        normal: &file("normal.png"),
-    };
-    let (json, bin) = gltf::encode_gltf(&model.surface, name, &file("bin"), &maps_uri);
-    vec![
-        (file("gltf"), json.into_bytes()),
-        (file("bin"), bin),
-        (
-            file("color.png"),
-            output::encode_png(&maps.color, w, h, BitDepth::Eight),
-        ),
-        (file("height.png"), relief.encode_png()),
-        (
-            file("normal.png"),
-            output::encode_rgb_png(&relief.normal_map(shader.relief), w, h),
-        ),
-    ]
+    let color = output::encode_png(&maps.color, w, h, BitDepth::Eight);
+    let normal = output::encode_rgb_png(&relief.normal_map(shader.relief), w, h);
+    let height = (file("height.png"), relief.encode_png());
+    match container {
+        Container::Gltf => {
+            let maps_uri = gltf::MaterialMaps {
+                base_color: &file("color.png"),
+                normal: &file("normal.png"),
+            };
+            let (json, bin) = gltf::encode_gltf(&model.surface, name, &file("bin"), &maps_uri);
+            vec![
+                (file("gltf"), json.into_bytes()),
+                (file("bin"), bin),
+                (file("color.png"), color),
+                height,
+                (file("normal.png"), normal),
+            ]
+        }
+        Container::Glb => {
+            let embedded = gltf::EmbeddedMaps {
+                base_color: &color,
+                normal: &normal,
+            };
+            vec![(file("glb"), gltf::encode_glb(&model.surface, name, &embedded)), height]
+        }
+    }
 }
 
-/// Writes `files` (of [`bake_files`] for `name`) into `dir` all together, after loading the glTF
-/// back with the project's own loader: it must give the model's triangles and its base colour
-/// texture at the maps' size, or nothing is written.
-pub fn write_bake(model: &Model, files: &[(String, Vec<u8>)], dir: &Path, name: &str, size: u32) -> Result<()> {
+/// Writes `files` (of [`bake_files`], the glTF first) into `dir` all together, after loading the
+/// glTF back with the project's own loader: it must give the model's triangles and its base
+/// colour texture at the maps' size, or nothing is written.
+pub fn write_bake(model: &Model, files: &[(String, Vec<u8>)], dir: &Path, size: u32) -> Result<()> {
+    let gltf_name = &files[0].0;
     gltf::write_folder(dir, files, |staged| {
-        let path = staged.join(format!("{name}.gltf"));
-        let meshes = load::load_gltf(&path)?;
+        let meshes = load::load_gltf(&staged.join(gltf_name))?;
         let triangles: usize = meshes.iter().map(|(_, _, m)| m.triangles.len()).sum();
         let texture = meshes
             .iter()
@@ -203,7 +222,7 @@ pub fn write_bake(model: &Model, files: &[(String, Vec<u8>)], dir: &Path, name: 
         match texture {
             Some(t) if triangles == expected && (t.width, t.height) == (size, size) => Ok(()),
             _ => Err(Error::mesh(
-                &dir.join(format!("{name}.gltf")),
+                &dir.join(gltf_name),
                 format!(
                     "the glTF written does not load back as baked: {triangles} triangles for {expected}, texture {:?} for {size}x{size}",
                     texture.map(|t| (t.width, t.height))
@@ -211,6 +230,49 @@ pub fn write_bake(model: &Model, files: &[(String, Vec<u8>)], dir: &Path, name: 
             )),
         }
     })
+}
+
+/// Pairs of parts whose UVs cover the same texels of the `size`² maps, by name, with how many
+/// texels (those of the part rasterised first, once per covering triangle of the other), most
+/// first. The maps hold one paint per texel, so there one part's paint is lost to
+/// the other's. A texel counts when its centre lies inside a triangle of each part by more than a
+/// hundredth of a texel, so charts that only share an edge do not overlap.
+pub fn uv_overlaps(surface: &Surface, size: u32) -> Vec<(String, String, usize)> {
+    const NONE: u32 = u32::MAX;
+    let n = size as usize;
+    let mut owner = vec![NONE; n * n];
+    let mut shared: std::collections::BTreeMap<(u32, u32), usize> = Default::default();
+    for (tri, &part) in surface.triangles.iter().zip(&surface.triangle_part) {
+        let uv = tri.map(|i| surface.uvs[i as usize] * size as f32);
+        let area = (uv[1] - uv[0]).perp_dot(uv[2] - uv[0]).abs();
+        // Barycentric k times twice the area is the distance to the edge opposite corner k times
+        // that edge's length.
+        let edges = [
+            (uv[2] - uv[1]).length(),
+            (uv[0] - uv[2]).length(),
+            (uv[1] - uv[0]).length(),
+        ];
+        uvmaps::bake::raster(uv, n, n, |x, y, bary| {
+            if (0..3).any(|k| bary[k] * area <= 0.01 * edges[k]) {
+                return;
+            }
+            let slot = &mut owner[y * n + x];
+            if *slot == NONE {
+                *slot = part;
+            } else if *slot != part {
+                *shared.entry(((*slot).min(part), (*slot).max(part))).or_default() += 1;
+            }
+        });
+    }
+    let mut pairs: Vec<(String, String, usize)> = shared
+        .into_iter()
+        .map(|((a, b), texels)| {
+            let name = |p: u32| surface.parts[p as usize].name.clone();
+            (name(a), name(b), texels)
+        })
+        .collect();
+    pairs.sort_by_key(|p| std::cmp::Reverse(p.2));
+    pairs
 }
 
 /// The file name stem of a bake of `input`: its own stem, with every character but ASCII letters,
