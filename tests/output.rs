@@ -49,15 +49,6 @@ fn assert_refused(run: &Output, expected: &[&str]) {
     }
 }
 
-fn names(dir: &Path) -> Vec<String> {
-    let mut names: Vec<String> = std::fs::read_dir(dir)
-        .unwrap()
-        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
-        .collect();
-    names.sort();
-    names
-}
-
 fn mkfifo(path: &Path) {
     let status = Command::new("mkfifo").arg(path).status().unwrap();
     assert!(status.success(), "mkfifo {}", path.display());
@@ -97,7 +88,7 @@ fn unsupported_formats_are_refused_by_name_before_any_work() {
         &impasto(&["render", "--depth", "16"], &input, &dir.join("x.exr")),
         &["--depth 16", "x.exr is OpenEXR"],
     );
-    assert_eq!(names(&dir), ["sphere.obj"]);
+    assert_eq!(common::names(&dir), ["sphere.obj"]);
 }
 
 #[test]
@@ -126,6 +117,120 @@ fn exr_output_is_the_linear_image_before_tone_and_srgb() {
     assert_eq!(worst, 0, "the PNG is the EXR toned and encoded as sRGB");
 }
 
+/// The compression of each part of the OpenEXR file at `path`.
+fn exr_compressions(path: &Path) -> Vec<exr::compression::Compression> {
+    let meta = exr::meta::MetaData::read_from_file(path, false).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+    meta.headers.iter().map(|h| h.compression).collect()
+}
+
+#[test]
+fn every_exr_is_zip_compressed() {
+    let dir = common::scratch("output-exr-zip");
+    let input = sphere(&dir);
+    render(
+        &input,
+        &dir.join("s.exr"),
+        &["--aov", "depth,height,normal,albedo,stroke-id"],
+    );
+    let exrs: Vec<String> = common::names(&dir)
+        .into_iter()
+        .filter(|n| n.ends_with(".exr"))
+        .collect();
+    assert_eq!(exrs.len(), 6, "{exrs:?}");
+    for name in exrs {
+        assert_eq!(
+            exr_compressions(&dir.join(&name)),
+            [exr::compression::Compression::ZIP16],
+            "{name}"
+        );
+    }
+}
+
+#[test]
+fn colour_pngs_are_tagged_srgb() {
+    let dir = common::scratch("output-srgb");
+    let input = sphere(&dir);
+    render(&input, &dir.join("eight.png"), &["--aov", "base"]);
+    render(&input, &dir.join("sixteen.png"), &["--depth", "16"]);
+    for name in ["eight.png", "eight.base.png", "sixteen.png"] {
+        assert!(common::tagged_srgb(&dir.join(name)), "{name} has no sRGB chunk");
+    }
+    // gAMA and cHRM say the same for readers that do not know sRGB: 1/2.2 and the sRGB primaries.
+    let chunks = common::png_chunks(&std::fs::read(dir.join("eight.png")).unwrap());
+    let data = |kind: &[u8; 4]| chunks.iter().find(|(k, _)| k == kind).map(|(_, d)| d.clone());
+    assert_eq!(data(b"gAMA"), Some(45455u32.to_be_bytes().to_vec()));
+    let chrm: Vec<u8> = [31270u32, 32900, 64000, 33000, 30000, 60000, 15000, 6000]
+        .iter()
+        .flat_map(|v| v.to_be_bytes())
+        .collect();
+    assert_eq!(data(b"cHRM"), Some(chrm));
+}
+
+/// The float channel `name` of the first part of the OpenEXR file at `path`.
+fn exr_channel(path: &Path, name: &str) -> Vec<f32> {
+    let image = exr::prelude::read_all_flat_layers_from_file(path).unwrap();
+    let channel = image.layer_data[0].channel_data.list.iter().find(|c| c.name == *name);
+    match channel.map(|c| &c.sample_data) {
+        Some(exr::prelude::FlatSamples::F32(v)) => v.clone(),
+        other => panic!("{}: {name} is {other:?}", path.display()),
+    }
+}
+
+#[test]
+fn linear_exr_is_the_image_before_the_grade() {
+    let dir = common::scratch("output-linear");
+    let input = sphere(&dir);
+    render(&input, &dir.join("graded.exr"), &[]);
+    render(&input, &dir.join("linear.exr"), &["--linear"]);
+    let scene = impasto::Scene::for_mesh(&input, &impasto::scene::Overrides::default()).unwrap();
+    let shader = impasto::prepare(&scene, &|_| {}).unwrap().shader;
+    let pixels = |path: &Path| -> Vec<glam::Vec3> {
+        let [r, g, b] = ["R", "G", "B"].map(|c| exr_channel(path, c));
+        (0..r.len()).map(|i| glam::Vec3::new(r[i], g[i], b[i])).collect()
+    };
+    let (linear, graded) = (pixels(&dir.join("linear.exr")), pixels(&dir.join("graded.exr")));
+    let mut regraded = linear.clone();
+    impasto::shade::impasto::grade(&mut regraded, &shader);
+    assert!(regraded == graded, "grading the linear EXR gives the graded one");
+    // The grade is no identity here (a tenth of the sphere's pixels move by more than 0.01), so
+    // the equality above tells the two images apart.
+    let moved = linear
+        .iter()
+        .zip(&graded)
+        .filter(|(l, g)| (**l - **g).abs().max_element() > 0.01)
+        .count();
+    assert!(
+        moved > linear.len() / 20,
+        "{moved} of {} pixels moved by the grade",
+        linear.len()
+    );
+}
+
+#[test]
+fn linear_and_a_single_aov_file_are_refused_for_a_png() {
+    let dir = common::scratch("output-exr-only");
+    let input = sphere(&dir);
+    assert_refused(
+        &impasto(&["render", "--linear"], &input, &dir.join("x.png")),
+        &["--linear: ", "x.png is a PNG", "write -o NAME.exr"],
+    );
+    assert_refused(
+        &impasto(
+            &["render", "--aov", "depth", "--aov-file", "single"],
+            &input,
+            &dir.join("x.png"),
+        ),
+        &["--aov-file single: ", "x.png is a PNG", "write -o NAME.exr"],
+    );
+    let turntable = impasto(
+        &["turntable", "--frames", "2", "--linear"],
+        &input,
+        &dir.join("f.#.png"),
+    );
+    assert_refused(&turntable, &["--linear: ", "f.1.png is a PNG"]);
+    assert_eq!(common::names(&dir), ["sphere.obj"]);
+}
+
 #[test]
 fn a_sixteen_bit_png_decodes_to_the_eight_bit_render() {
     let dir = common::scratch("output-16-bit");
@@ -152,8 +257,9 @@ fn every_output_file_is_the_same_bytes_with_one_thread_and_two() {
     let runs = ["one", "two"].map(|name| dir.join(name));
     for (run, threads) in runs.iter().zip(["1", "2"]) {
         std::fs::create_dir(run).unwrap();
-        // 640 × 800 is 130 tiles of 64 px per EXR: with the exr crate's completion order three of
-        // the five EXRs differed between the two runs; at 96 × 120 (4 tiles) all came out the same.
+        // 640 × 800 is 50 blocks of 16 lines per EXR: with the exr crate's completion order (then in
+        // tiles of 64 px) three of the five EXRs differed between the two runs; at 96 × 120 all came
+        // out the same.
         render_at(
             (640, 800),
             &input,
@@ -161,7 +267,7 @@ fn every_output_file_is_the_same_bytes_with_one_thread_and_two() {
             &["--aov", "all", "--threads", threads],
         );
     }
-    let files = names(&runs[0]);
+    let files = common::names(&runs[0]);
     assert_eq!(
         files,
         [
@@ -175,7 +281,7 @@ fn every_output_file_is_the_same_bytes_with_one_thread_and_two() {
             "s.stroke-id.exr"
         ]
     );
-    assert_eq!(names(&runs[1]), files);
+    assert_eq!(common::names(&runs[1]), files);
     for name in &files {
         let [a, b] = runs.clone().map(|r| std::fs::read(r.join(name)).unwrap());
         if name.ends_with(".json") {
@@ -220,7 +326,11 @@ fn a_fifo_is_written_in_place_without_sidecars_and_stays_a_fifo() {
     let png = image::load_from_memory_with_format(&bytes, image::ImageFormat::Png).unwrap();
     assert_eq!((png.width(), png.height()), (96, 120));
     assert!(std::fs::symlink_metadata(&fifo).unwrap().file_type().is_fifo());
-    assert_eq!(names(&dir), ["pipe", "sphere.obj"], "no pipe.json beside the FIFO");
+    assert_eq!(
+        common::names(&dir),
+        ["pipe", "sphere.obj"],
+        "no pipe.json beside the FIFO"
+    );
 }
 
 #[test]
@@ -242,7 +352,7 @@ fn a_symlink_is_followed_and_its_target_replaced() {
     }
     let png = image::open(dir.join("real/target.png")).unwrap();
     assert_eq!((png.width(), png.height()), (96, 120));
-    assert_eq!(names(&dir.join("real")), ["target.png"]);
+    assert_eq!(common::names(&dir.join("real")), ["target.png"]);
     // The brush catalogue goes through the same writer.
     std::fs::create_dir(dir.join("brushes")).unwrap();
     std::os::unix::fs::symlink("../real/general-1.png", dir.join("brushes/general-1.png")).unwrap();
@@ -304,7 +414,7 @@ fn read_only_files_directories_and_missing_folders_are_refused_before_rendering(
         assert_eq!(std::fs::read(dir.join(name)).unwrap(), b"keep", "{name}");
     }
     assert_eq!(
-        names(&dir),
+        common::names(&dir),
         ["d.png", "p.json", "q.depth.exr", "ro.ply", "ro.png", "sphere.obj"]
     );
 }

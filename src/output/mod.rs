@@ -11,8 +11,6 @@ use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicU32, Ordering};
 
 use glam::Vec3;
-use image::ImageEncoder;
-use image::codecs::png::PngEncoder;
 
 use crate::error::{Error, Result};
 use crate::field::flow::FlowField;
@@ -74,43 +72,93 @@ pub fn rgb8(pixels: &[Vec3]) -> Vec<u8> {
         .collect()
 }
 
-/// Encodes linear RGB pixels (row-major, top row first) as PNG bytes.
+/// Encodes linear RGB pixels (row-major, top row first) as sRGB PNG bytes, tagged as sRGB.
 pub fn encode_png(pixels: &[Vec3], width: u32, height: u32, depth: BitDepth) -> Vec<u8> {
     let encoded = |v: f32| srgb::from_linear(display(v));
     match depth {
-        BitDepth::Eight => encode_rgb_png(&rgb8(pixels), width, height),
+        BitDepth::Eight => encode_raw_png(
+            &rgb8(pixels),
+            (width, height),
+            png::ColorType::Rgb,
+            EIGHT,
+            Samples::Srgb,
+        ),
         BitDepth::Sixteen => {
             let data: Vec<u8> = pixels
                 .iter()
                 .flat_map(|c| c.to_array().map(|v| (encoded(v) * 65535.0 + 0.5) as u16))
-                // The encoder takes native-endian samples and writes them big-endian itself.
-                .flat_map(u16::to_ne_bytes)
+                .flat_map(u16::to_be_bytes)
                 .collect();
-            encode_raw_png(&data, width, height, image::ExtendedColorType::Rgb16)
+            encode_raw_png(&data, (width, height), png::ColorType::Rgb, SIXTEEN, Samples::Srgb)
         }
     }
 }
 
-/// Encodes 8-bit straight-alpha RGBA pixels (row-major, top row first) as PNG bytes, as they are.
+/// Encodes 8-bit straight-alpha sRGB RGBA pixels (row-major, top row first) as PNG bytes, as they
+/// are, tagged as sRGB.
 pub fn encode_rgba_png(rgba: &[u8], width: u32, height: u32) -> Vec<u8> {
-    encode_raw_png(rgba, width, height, image::ExtendedColorType::Rgba8)
+    encode_raw_png(rgba, (width, height), png::ColorType::Rgba, EIGHT, Samples::Srgb)
 }
 
-/// Encodes 8-bit RGB pixels (row-major, top row first) as PNG bytes, as they are.
+/// Encodes 8-bit RGB data (normal and flow maps, masks: row-major, top row first) as PNG bytes, as
+/// they are, untagged: no colour-managed tool should convert them.
 pub fn encode_rgb_png(rgb: &[u8], width: u32, height: u32) -> Vec<u8> {
-    encode_raw_png(rgb, width, height, image::ExtendedColorType::Rgb8)
+    encode_raw_png(rgb, (width, height), png::ColorType::Rgb, EIGHT, Samples::Data)
 }
 
-/// Encodes 16-bit greyscale samples (row-major, top row first) as PNG bytes.
+/// Encodes 16-bit greyscale data (row-major, top row first) as PNG bytes, untagged.
 pub fn encode_grey16_png(samples: &[u16], width: u32, height: u32) -> Vec<u8> {
-    // The encoder takes native-endian samples and writes them big-endian itself.
-    let data: Vec<u8> = samples.iter().copied().flat_map(u16::to_ne_bytes).collect();
-    encode_raw_png(&data, width, height, image::ExtendedColorType::L16)
+    let data: Vec<u8> = samples.iter().copied().flat_map(u16::to_be_bytes).collect();
+    encode_raw_png(
+        &data,
+        (width, height),
+        png::ColorType::Grayscale,
+        SIXTEEN,
+        Samples::Data,
+    )
 }
 
-fn encode_raw_png(data: &[u8], width: u32, height: u32, colour: image::ExtendedColorType) -> Vec<u8> {
+const EIGHT: png::BitDepth = png::BitDepth::Eight;
+const SIXTEEN: png::BitDepth = png::BitDepth::Sixteen;
+
+/// What a PNG's samples are. Colour is tagged sRGB (the `sRGB` chunk, with the
+/// `gAMA` and `cHRM` the PNG specification pairs with it for older readers), so a compositor or
+/// browser that manages colour reads it as the display image it is; data is left untagged.
+#[derive(Clone, Copy, PartialEq)]
+enum Samples {
+    Srgb,
+    Data,
+}
+
+/// Encodes big-endian samples (row-major, top row first) as PNG bytes.
+fn encode_raw_png(
+    data: &[u8],
+    (width, height): (u32, u32),
+    colour: png::ColorType,
+    depth: png::BitDepth,
+    samples: Samples,
+) -> Vec<u8> {
     let mut bytes = Vec::new();
-    let result = PngEncoder::new(&mut bytes).write_image(data, width, height, colour);
+    let mut encoder = png::Encoder::new(&mut bytes, width, height);
+    encoder.set_color(colour);
+    encoder.set_depth(depth);
+    // The `image` crate's defaults, which wrote every PNG before.
+    encoder.set_compression(png::Compression::Fast);
+    encoder.set_filter(png::Filter::Adaptive);
+    if samples == Samples::Srgb {
+        encoder.set_source_srgb(png::SrgbRenderingIntent::Perceptual);
+        encoder.set_source_gamma(png::ScaledFloat::from_scaled(45455));
+        let at = |x: u32, y: u32| (png::ScaledFloat::from_scaled(x), png::ScaledFloat::from_scaled(y));
+        encoder.set_source_chromaticities(png::SourceChromaticities {
+            white: at(31270, 32900),
+            red: at(64000, 33000),
+            green: at(30000, 60000),
+            blue: at(15000, 6000),
+        });
+    }
+    let result = encoder
+        .write_header()
+        .and_then(|mut writer| writer.write_image_data(data).and_then(|()| writer.finish()));
     // Encoding into memory cannot fail for a well-formed buffer; the sizes are ours.
     debug_assert!(result.is_ok(), "{result:?}");
     bytes
@@ -185,32 +233,60 @@ pub enum Channel<'a> {
     U32(&'static str, &'a [u32]),
 }
 
-/// Encodes channels (row-major, top row first) as a run-length compressed OpenEXR image, tiles
-/// in increasing line order: the tiles compress in parallel but are written in file order, so the
-/// bytes do not depend on which thread finishes first (in the crate's default unspecified order,
-/// encoding a 300 × 200 image of 20 tiles twice gave different bytes).
+/// One part of an OpenEXR file: its name and its channels.
+pub struct ExrPart<'a> {
+    /// The part's name (an AOV's word, or `beauty`).
+    pub name: &'static str,
+    /// Its channels, each one value per pixel.
+    pub channels: Vec<Channel<'a>>,
+}
+
+/// Encodes channels (row-major, top row first) as a one-part OpenEXR image.
 pub fn encode_exr(width: u32, height: u32, channels: Vec<Channel>) -> Vec<u8> {
+    encode_exr_parts(
+        width,
+        height,
+        vec![ExrPart {
+            name: "impasto",
+            channels,
+        }],
+    )
+}
+
+/// Encodes `parts` (row-major, top row first, each `width × height`) as one OpenEXR file, a
+/// multi-part file when there are several. Each part is ZIP compressed in blocks of 16 scan lines,
+/// the compression compositors read fastest and that every OpenEXR reader knows; the blocks are
+/// compressed in parallel but written in increasing line order, so the bytes do not depend on
+/// which thread finishes first (in the crate's default unspecified order, encoding a 300 × 200
+/// image of 20 tiles twice gave different bytes).
+pub fn encode_exr_parts(width: u32, height: u32, parts: Vec<ExrPart>) -> Vec<u8> {
     use exr::prelude::{
-        AnyChannel, AnyChannels, Encoding, FlatSamples, Image, Layer, LayerAttributes, LineOrder, WritableImage,
+        AnyChannel, AnyChannels, Encoding, FlatSamples, Image, ImageAttributes, IntegerBounds, Layer, LayerAttributes,
+        WritableImage,
     };
-    let list = channels
+    let size = (width as usize, height as usize);
+    let layers: Vec<_> = parts
         .into_iter()
-        .map(|c| match c {
-            Channel::F32(name, v) => AnyChannel::new(name, FlatSamples::F32(v)),
-            Channel::U32(name, v) => AnyChannel::new(name, FlatSamples::U32(v.to_vec())),
+        .map(|part| {
+            let list = part
+                .channels
+                .into_iter()
+                .map(|c| match c {
+                    Channel::F32(name, v) => AnyChannel::new(name, FlatSamples::F32(v)),
+                    Channel::U32(name, v) => AnyChannel::new(name, FlatSamples::U32(v.to_vec())),
+                })
+                .collect();
+            Layer::new(
+                size,
+                LayerAttributes::named(part.name),
+                Encoding::SMALL_LOSSLESS,
+                AnyChannels::sort(list),
+            )
         })
         .collect();
-    let layer = Layer::new(
-        (width as usize, height as usize),
-        LayerAttributes::named("impasto"),
-        Encoding {
-            line_order: LineOrder::Increasing,
-            ..Encoding::FAST_LOSSLESS
-        },
-        AnyChannels::sort(list),
-    );
+    let image = Image::from_layers(ImageAttributes::new(IntegerBounds::from_dimensions(size)), layers);
     let mut bytes = std::io::Cursor::new(Vec::new());
-    let result = Image::from_layer(layer).write().to_buffered(&mut bytes);
+    let result = image.write().to_buffered(&mut bytes);
     // Writing into memory fails only for malformed images; ours are built right here.
     debug_assert!(result.is_ok(), "{result:?}");
     bytes.into_inner()
@@ -522,14 +598,14 @@ mod tests {
         let sixteen = image::load_from_memory(&encode_png(&pixels, 2, 1, BitDepth::Sixteen)).unwrap();
         assert_eq!(sixteen.color(), image::ColorType::Rgb16);
         let sixteen: Vec<u32> = sixteen.to_rgb16().into_raw().into_iter().map(u32::from).collect();
-        // linear 0.5 is sRGB 0.7354: 48192 = 0xBC40, which a second byte swap turned into 0x40BC.
+        // linear 0.5 is sRGB 0.7354: 48192 = 0xBC40, which a byte swap would turn into 0x40BC.
         assert_eq!(sixteen[2], 48192);
         assert_eq!(sixteen, expected(65535.0));
     }
 
     #[test]
-    fn exr_tiles_are_written_in_increasing_order_whatever_the_threads() {
-        // 300 × 200 is 5 × 4 tiles of 64 px: enough for parallel compression to finish out of order.
+    fn exr_blocks_are_zip_compressed_and_written_in_increasing_order_whatever_the_threads() {
+        // 300 × 200 is 13 blocks of 16 lines: enough for parallel compression to finish out of order.
         let (w, h) = (300u32, 200u32);
         let noise: Vec<f32> = (0..w * h)
             .map(|i| (i.wrapping_mul(2_654_435_761) >> 8) as f32 / 16_777_216.0)
@@ -538,6 +614,7 @@ mod tests {
         let first = encode();
         let meta = exr::meta::MetaData::read_from_buffered(std::io::Cursor::new(&first), false).unwrap();
         assert_eq!(meta.headers[0].line_order, exr::meta::attribute::LineOrder::Increasing);
+        assert_eq!(meta.headers[0].compression, exr::compression::Compression::ZIP16);
         for threads in [1, 2, 4] {
             let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
             for _ in 0..4 {
