@@ -13,6 +13,7 @@ pub mod budget;
 pub mod coherence;
 pub mod error;
 pub mod field;
+pub mod inputs;
 pub mod measure;
 pub mod noise;
 pub mod output;

@@ -1182,24 +1182,40 @@ struct SequenceRun<'a> {
 }
 
 fn turntable(job: &Job, run: &SequenceRun) -> Result<(), Error> {
-    use impasto::render::{Turntable, sequence_hash};
+    use impasto::render::{FrameOnDisk, SequenceOutput, Turntable, frame_on_disk, sequence_digest};
     let start = Instant::now();
     let spec = &job.scene.file.turntable;
     let frames = run.frames.clone();
-    let hash = sequence_hash(&job.scene, job.show)?;
-    // With --resume, the frames already done (their image, AOVs and a sidecar of this hash).
-    let todo: Vec<u32> = frames
-        .clone()
-        .filter(|&f| !(run.resume && impasto::render::frame_done(&run.pattern.path(f.into()), &job.aovs, &hash)))
+    let bar = progress_bar(job.quiet, None);
+    bar.enable_steady_tick(std::time::Duration::from_millis(120));
+    let progress = |stage: &str| bar.set_message(stage.to_string());
+    let resolved = impasto::render::resolve_within(&job.scene, &job.budget, &progress)?;
+    let output = SequenceOutput {
+        show: job.show,
+        depth: job.depth,
+        aovs: &job.aovs,
+    };
+    let hash = sequence_digest(&job.scene, resolved.inputs(), &output)?;
+    // With --resume, what is on disk of each frame: only current frames are kept.
+    let size = (job.scene.file.width, job.scene.file.height);
+    let on_disk = |f: u32| match run.resume {
+        true => frame_on_disk(&run.pattern.path(f.into()), f, &job.aovs, &hash, size),
+        false => FrameOnDisk::Missing,
+    };
+    let found: Vec<(u32, FrameOnDisk)> = frames.clone().map(|f| (f, on_disk(f))).collect();
+    let count = |state: FrameOnDisk| found.iter().filter(|(_, s)| *s == state).count();
+    let (kept, stale) = (count(FrameOnDisk::Current), count(FrameOnDisk::Stale));
+    let todo: Vec<u32> = found
+        .iter()
+        .filter(|(_, s)| *s != FrameOnDisk::Current)
+        .map(|(f, _)| *f)
         .collect();
-    let skipped = frames.clone().count() - todo.len();
     let mut rendered = 0;
     let mut timings = String::new();
-    if !todo.is_empty() {
-        let bar = progress_bar(job.quiet, None);
-        bar.enable_steady_tick(std::time::Duration::from_millis(120));
-        let progress = |stage: &str| bar.set_message(stage.to_string());
-        let model = impasto::prepare_within(&job.scene, &job.budget, &progress)?;
+    if todo.is_empty() {
+        bar.finish_and_clear();
+    } else {
+        let model = resolved.build(&progress);
         bar.finish_and_clear();
         let turntable = Turntable {
             frames: spec.frames,
@@ -1248,8 +1264,12 @@ fn turntable(job: &Job, run: &SequenceRun) -> Result<(), Error> {
         output::write_atomic(gif, &output::encode_gif(&paths, spec.fps)?)?;
     }
     if !job.quiet {
+        let resumed = match run.resume {
+            true => format!(" ({kept} kept, {stale} re-rendered over stale frames)"),
+            false => String::new(),
+        };
         eprintln!(
-            "{}: frames {}..{} of {}, {rendered} rendered, {skipped} already done, {:.1}s{timings}",
+            "{}: frames {}..{} of {}, {rendered} rendered{resumed}, {:.1}s{timings}",
             run.output.display(),
             frames.start(),
             frames.end(),

@@ -176,20 +176,13 @@ fn every_output_file_is_the_same_bytes_with_one_thread_and_two() {
         ]
     );
     assert_eq!(names(&runs[1]), files);
+    // The sidecar too: it holds no timings, so a render farm can compare it byte for byte.
     for name in &files {
         let [a, b] = runs.clone().map(|r| std::fs::read(r.join(name)).unwrap());
-        if name.ends_with(".json") {
-            // The metadata holds the time of each stage; everything else must agree.
-            let [a, b] = [a, b].map(|bytes| {
-                let mut v: serde_json::Value = serde_json::from_slice(&bytes).unwrap();
-                v.as_object_mut().unwrap().remove("timings").expect("a timings key");
-                v
-            });
-            assert_eq!(a, b, "{name}");
-        } else {
-            assert!(a == b, "{name} differs between --threads 1 and --threads 2");
-        }
+        assert!(a == b, "{name} differs between --threads 1 and --threads 2");
     }
+    let sidecar: serde_json::Value = serde_json::from_slice(&std::fs::read(runs[0].join("s.json")).unwrap()).unwrap();
+    assert!(sidecar.get("timings").is_none(), "{sidecar}");
 }
 
 #[test]

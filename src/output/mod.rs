@@ -9,6 +9,7 @@ use std::io::{ErrorKind, Write};
 use std::os::unix::fs::{FileTypeExt, PermissionsExt};
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicU32, Ordering};
+use std::sync::{Mutex, PoisonError};
 
 use glam::Vec3;
 use image::ImageEncoder;
@@ -391,35 +392,119 @@ fn follow_links(path: &Path) -> Result<PathBuf> {
 /// a read-only file are refused, naming the path.
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
     match existing(path)? {
-        Existing::Special => std::fs::OpenOptions::new()
-            .write(true)
-            .open(path)
-            .and_then(|mut f| f.write_all(bytes).and_then(|()| f.flush()))
-            .map_err(|e| Error::io(path, e)),
+        Existing::Special => write_in_place(path, bytes),
         Existing::File(target, permissions) => replace(path, &target, bytes, Some(permissions)),
         Existing::Nothing(target) => replace(path, &target, bytes, None),
     }
 }
 
+/// Writes several files as one set: each `(path, bytes)` through a temporary file beside it, as
+/// `write_atomic` does, then every rename while holding an exclusive advisory lock (`flock`) on
+/// the files' folders. Two runs writing the same set (a frame, its AOVs and its sidecar) thus
+/// leave all the files of one run, never an image of one beside the sidecar of the other. A
+/// device or FIFO in the set is written in place first. On failure no temporary is left.
+pub fn write_atomic_set(files: &[(&Path, &[u8])]) -> Result<()> {
+    let mut staged: Vec<Staged> = Vec::new();
+    let result = stage_and_rename(files, &mut staged);
+    if result.is_err() {
+        for s in &staged {
+            // Those already renamed are gone from their temporary name.
+            let _ = std::fs::remove_file(&s.tmp);
+        }
+    }
+    result
+}
+
+/// A file of a set written to its temporary, waiting for its rename.
+struct Staged {
+    tmp: PathBuf,
+    target: PathBuf,
+    /// The path the user gave, for errors.
+    path: PathBuf,
+}
+
+fn stage_and_rename(files: &[(&Path, &[u8])], staged: &mut Vec<Staged>) -> Result<()> {
+    for &(path, bytes) in files {
+        let (target, permissions) = match existing(path)? {
+            Existing::Special => {
+                write_in_place(path, bytes)?;
+                continue;
+            }
+            Existing::File(target, permissions) => (target, Some(permissions)),
+            Existing::Nothing(target) => (target, None),
+        };
+        let tmp = stage(path, &target, bytes, permissions)?;
+        staged.push(Staged {
+            tmp,
+            target,
+            path: path.to_path_buf(),
+        });
+    }
+    let mut folders: Vec<PathBuf> = staged.iter().map(|s| folder_of(&s.target).to_path_buf()).collect();
+    // Locked in one order by every run, so two runs never wait on each other's folders.
+    folders.sort();
+    folders.dedup();
+    let mut locks = Vec::with_capacity(folders.len());
+    for folder in &folders {
+        let lock = std::fs::File::open(folder).and_then(|f| f.lock().map(|()| f));
+        locks.push(lock.map_err(|e| Error::io(folder, e))?);
+    }
+    for s in staged.iter() {
+        std::fs::rename(&s.tmp, &s.target).map_err(|e| Error::io(&s.path, e))?;
+    }
+    drop(locks);
+    Ok(())
+}
+
+/// The folder a file is in (`.` for a bare name).
+fn folder_of(file: &Path) -> &Path {
+    match file.parent() {
+        Some(p) if !p.as_os_str().is_empty() => p,
+        _ => Path::new("."),
+    }
+}
+
+/// Writes into a device or FIFO without creating or truncating it.
+fn write_in_place(path: &Path, bytes: &[u8]) -> Result<()> {
+    std::fs::OpenOptions::new()
+        .write(true)
+        .open(path)
+        .and_then(|mut f| f.write_all(bytes).and_then(|()| f.flush()))
+        .map_err(|e| Error::io(path, e))
+}
+
 /// Writes `target` through a fresh temporary file in its folder and a rename; errors name `path`,
 /// the name the user gave.
 fn replace(path: &Path, target: &Path, bytes: &[u8], permissions: Option<std::fs::Permissions>) -> Result<()> {
-    let (tmp, mut file) = create_temporary(target).map_err(|e| Error::io(path, e))?;
-    let result = permissions
-        .map_or(Ok(()), |p| file.set_permissions(p))
-        .and_then(|()| file.write_all(bytes))
-        .and_then(|()| file.sync_all())
-        .and_then(|()| std::fs::rename(&tmp, target));
-    result.map_err(|e| {
+    let tmp = stage(path, target, bytes, permissions)?;
+    std::fs::rename(&tmp, target).map_err(|e| {
         let _ = std::fs::remove_file(&tmp);
         Error::io(path, e)
     })
 }
 
+/// `bytes` in a fresh temporary file beside `target`, synced, with `permissions`: its path.
+fn stage(path: &Path, target: &Path, bytes: &[u8], permissions: Option<std::fs::Permissions>) -> Result<PathBuf> {
+    let (tmp, mut file) = create_temporary(target).map_err(|e| Error::io(path, e))?;
+    let result = permissions
+        .map_or(Ok(()), |p| file.set_permissions(p))
+        .and_then(|()| file.write_all(bytes))
+        .and_then(|()| file.sync_all());
+    match result {
+        Ok(()) => Ok(tmp),
+        Err(e) => {
+            let _ = std::fs::remove_file(&tmp);
+            Err(Error::io(path, e))
+        }
+    }
+}
+
 /// A new file `.impasto.<pid>.<n>.tmp` beside `target`, never one that exists already. The name
 /// does not repeat the target's, so any name the folder allows (up to 255 bytes) can be written.
+/// The first in a folder clears the folder of what killed runs left (`remove_stale_temporaries`).
 fn create_temporary(target: &Path) -> std::io::Result<(PathBuf, std::fs::File)> {
     static COUNTER: AtomicU32 = AtomicU32::new(0);
+    remove_stale_temporaries(folder_of(target));
     loop {
         let name = format!(
             ".impasto.{}.{}.tmp",
@@ -432,6 +517,46 @@ fn create_temporary(target: &Path) -> std::io::Result<(PathBuf, std::fs::File)> 
             other => return other.map(|f| (tmp, f)),
         }
     }
+}
+
+/// Removes the temporary files (`.impasto.<pid>.<n>.tmp`) in `folder` of runs that are gone
+/// (killed before their rename), once per folder and run. A run is gone when `/proc/<pid>` is;
+/// without `/proc` nothing can be told and nothing is removed.
+fn remove_stale_temporaries(folder: &Path) {
+    static CLEARED: Mutex<Vec<PathBuf>> = Mutex::new(Vec::new());
+    {
+        let mut cleared = CLEARED.lock().unwrap_or_else(PoisonError::into_inner);
+        if cleared.iter().any(|f| f == folder) {
+            return;
+        }
+        cleared.push(folder.to_path_buf());
+    }
+    if !Path::new("/proc/self").exists() {
+        return;
+    }
+    let Ok(entries) = std::fs::read_dir(folder) else {
+        return;
+    };
+    for entry in entries.flatten() {
+        let Some(pid) = entry.file_name().to_str().and_then(temporary_pid) else {
+            continue;
+        };
+        let gone = pid != std::process::id() && !Path::new("/proc").join(pid.to_string()).exists();
+        if gone && entry.file_type().is_ok_and(|t| t.is_file()) {
+            let _ = std::fs::remove_file(entry.path());
+        }
+    }
+}
+
+/// The process id in a temporary file's name, `.impasto.<pid>.<n>.tmp`; `None` for any other name.
+fn temporary_pid(name: &str) -> Option<u32> {
+    let (pid, rest) = name.strip_prefix(".impasto.")?.split_once('.')?;
+    let n = rest.strip_suffix(".tmp")?;
+    let digits = |s: &str| !s.is_empty() && s.bytes().all(|b| b.is_ascii_digit());
+    if !digits(pid) || !digits(n) {
+        return None;
+    }
+    pid.parse().ok()
 }
 
 #[cfg(test)]

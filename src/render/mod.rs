@@ -25,13 +25,16 @@ use rayon::prelude::*;
 
 pub use check::check_frame;
 pub use frame::{Frame, FrameBuffers, FrameSpec, Lights, render_frame};
-pub use sequence::{SequenceFrame, Turntable, frame_done, frame_range, sequence_hash};
+pub use sequence::{
+    FrameOnDisk, SequenceFrame, SequenceOutput, Turntable, frame_on_disk, frame_range, sequence_digest,
+};
 pub use sidecar::sidecar_json;
 pub use write::{aov_suffix, write_frame};
 
 use crate::budget::Budget;
 use crate::error::Result;
 use crate::field::flow::{self, FlowField};
+use crate::inputs::Inputs;
 use crate::paint::brush::Brush;
 use crate::paint::camera::Camera;
 use crate::paint::compositor::Painter;
@@ -121,6 +124,8 @@ pub struct Model {
     pub camera_source: String,
     /// Wall time of each one-time stage.
     pub timings: Vec<(&'static str, Duration)>,
+    /// Every input file the model was made from, with its checksum (see [`Inputs::paths`]).
+    pub inputs: Inputs,
     /// Flow streaks (`Show::Flow`), traced on the first frame that draws them.
     streaks: OnceLock<Vec<Streaks>>,
 }
@@ -166,6 +171,23 @@ pub fn prepare(scene: &Scene, progress: Progress) -> Result<Model> {
 /// buffers before loading, the particles right after (before the BVH and the flow field, which
 /// would otherwise run for seconds before a runaway spacing is refused).
 pub fn prepare_within(scene: &Scene, budget: &Budget, progress: Progress) -> Result<Model> {
+    Ok(resolve_within(scene, budget, progress)?.build(progress))
+}
+
+/// A scene resolved and its seeding planned within a budget: all of `prepare` that reads files or
+/// can fail. What it read (`inputs`) is known before the one-time work, so a sequence can tell
+/// which frames on disk are current without doing that work.
+pub struct Resolved {
+    spec: Spec,
+    plans: Vec<LayerPlan>,
+    width: u32,
+    height: u32,
+    stages: Stages,
+}
+
+/// The first half of `prepare_within`: the image's buffers checked against `budget`, the scene
+/// resolved and its particles planned and checked.
+pub fn resolve_within(scene: &Scene, budget: &Budget, progress: Progress) -> Result<Resolved> {
     let mut stages = Stages::start();
     let f = &scene.file;
     let pixels = f.width as u64 * f.height as u64;
@@ -175,7 +197,25 @@ pub fn prepare_within(scene: &Scene, budget: &Budget, progress: Progress) -> Res
     let spec = resolve::resolve(scene)?;
     let plans = spec.plan(budget, pixels, &image_source)?;
     stages.lap("load");
-    Ok(build(spec, plans, f.width, f.height, stages, progress))
+    Ok(Resolved {
+        spec,
+        plans,
+        width: f.width,
+        height: f.height,
+        stages,
+    })
+}
+
+impl Resolved {
+    /// Every file the scene's resolving read, with its checksum.
+    pub fn inputs(&self) -> &Inputs {
+        &self.spec.inputs
+    }
+
+    /// The one-time work that cannot fail: the BVH, flow fields, particles and the rest.
+    pub fn build(self, progress: Progress) -> Model {
+        build(self.spec, self.plans, self.width, self.height, self.stages, progress)
+    }
 }
 
 /// The one-time work after resolving, none of which can fail.
@@ -225,6 +265,7 @@ fn build(spec: Spec, plans: Vec<LayerPlan>, width: u32, height: u32, mut stages:
         grade: spec.grade,
         camera_source: spec.camera_source,
         surface: spec.surface,
+        inputs: spec.inputs,
         timings: stages.timings,
         streaks: OnceLock::new(),
     };

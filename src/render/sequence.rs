@@ -1,6 +1,6 @@
 //! Turntable sequences: which frame shows what (a full revolution of the model or of the camera),
 //! which frames a task renders (`--range A..B`),
-//! and the hash in each sidecar that lets `--resume` trust a frame already on disk. A frame
+//! and the digest and checksums in each sidecar that let `--resume` trust a frame already on disk. A frame
 //! depends on nothing but the model and its number, so any range rendered alone gives the same
 //! bytes as the same frames of a whole run.
 
@@ -9,12 +9,13 @@ use std::path::Path;
 
 use glam::{Mat4, Quat, Vec3};
 
-use super::{FrameSpec, Lights, Model};
+use super::{FrameSpec, Lights, Model, aov_suffix};
 use crate::error::{Error, Result};
+use crate::inputs::{Checksum, Inputs, checksum_hex};
+use crate::output::BitDepth;
 use crate::paint::camera::Camera;
-use crate::rng::hash;
 use crate::scene::Scene;
-use crate::vocab::Show;
+use crate::vocab::{Aov, Show};
 
 /// A revolution: `frames` frames, frame 1 the scene's own view, each turned 360° / `frames` on
 /// from the last about `axis` through the model's centre.
@@ -93,43 +94,45 @@ pub fn frame_range(range: Option<&str>, frames: u32) -> Result<RangeInclusive<u3
     Ok(a..=b)
 }
 
-/// What a sequence's frames depend on, as a hex string: the program's version, the scene as
-/// resolved from its file and the command line (its `[turntable]` included), the bytes of every
-/// file it reads (meshes, brushes, mask textures) and what is shown. A frame on disk whose
-/// sidecar holds another hash is stale.
-pub fn sequence_hash(scene: &Scene, show: Show) -> Result<String> {
-    let mut words: Vec<u64> = Vec::new();
-    let mut add_bytes = |bytes: &[u8]| {
-        words.push(bytes.len() as u64);
-        words.extend(bytes.chunks(8).map(|c| {
-            let mut w = [0u8; 8];
-            w[..c.len()].copy_from_slice(c);
-            u64::from_le_bytes(w)
-        }));
+/// How a sequence's frames are drawn and written, beyond the scene: what changes their bytes
+/// though no input file does.
+#[derive(Debug, Clone, Copy)]
+pub struct SequenceOutput<'a> {
+    /// What is drawn.
+    pub show: Show,
+    /// Bits per channel of a PNG frame.
+    pub depth: BitDepth,
+    /// The AOVs written beside each frame, in order.
+    pub aovs: &'a [Aov],
+}
+
+/// What a sequence's frames depend on, as 16 hex digits: the program's version, the scene as
+/// resolved from its file and the command line (size, seed, `[turntable]` and every other key),
+/// the checksum of every file resolving read (`inputs`, in order, an absent optional file
+/// included) and how the frames are drawn and written. A frame on disk whose sidecar holds
+/// another digest is stale. File paths are left out, so a sequence moved with its inputs stays
+/// current.
+pub fn sequence_digest(scene: &Scene, inputs: &Inputs, output: &SequenceOutput) -> Result<String> {
+    let mut sum = Checksum::default();
+    let mut add = |bytes: &[u8]| {
+        sum.update(&(bytes.len() as u64).to_le_bytes());
+        sum.update(bytes);
     };
-    add_bytes(env!("CARGO_PKG_VERSION").as_bytes());
+    add(env!("CARGO_PKG_VERSION").as_bytes());
     let text = toml::to_string(&scene.file).map_err(|e| Error::Usage(format!("scene: {e}")))?;
-    add_bytes(text.as_bytes());
-    let f = &scene.file;
-    let files = f
-        .meshes
-        .iter()
-        .filter_map(|m| m.path.as_deref())
-        .chain(f.layers.iter().map(|l| l.brush.as_str()))
-        .chain(
-            f.layers
-                .iter()
-                .flat_map(|l| l.masks.iter().filter_map(|m| m.texture.as_deref())),
-        );
-    for name in files {
-        let path = scene.resolve(name);
-        // A catalogue brush's name is no file; every file the scene names was read by `prepare`.
-        if path.is_file() {
-            add_bytes(&std::fs::read(&path).map_err(|e| Error::io(&path, e))?);
-        }
+    add(text.as_bytes());
+    for file in inputs.files() {
+        add(file.checksum.as_deref().unwrap_or("absent").as_bytes());
     }
-    add_bytes(show.word().as_bytes());
-    Ok(format!("{:016x}", hash(&words)))
+    add(output.show.word().as_bytes());
+    add(match output.depth {
+        BitDepth::Eight => b"8",
+        BitDepth::Sixteen => b"16",
+    });
+    for aov in output.aovs {
+        add(aov.word().as_bytes());
+    }
+    Ok(format!("{:016x}", sum.finish()))
 }
 
 /// A frame of a sequence, as its sidecar records it.
@@ -141,22 +144,90 @@ pub struct SequenceFrame {
     pub frames: u32,
     /// Degrees turned.
     pub angle: f32,
-    /// `sequence_hash` of what the sequence depends on.
+    /// `sequence_digest` of what the sequence depends on.
     pub scene_hash: String,
 }
 
-/// Whether frame `path` is on disk, done: its image, the `aovs` asked for and its sidecar exist,
-/// and the sidecar holds `hash`. Anything unreadable counts as not done.
-pub fn frame_done(path: &Path, aovs: &[crate::vocab::Aov], hash: &str) -> bool {
-    let sidecar = crate::output::beside(path, "json");
-    let files = aovs.iter().map(|a| crate::output::beside(path, super::aov_suffix(*a)));
-    if !path.is_file() || !files.into_iter().all(|f| f.is_file()) {
-        return false;
+/// What `--resume` finds of a frame on disk.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum FrameOnDisk {
+    /// Its image, AOVs and sidecar are there and current: it is kept.
+    Current,
+    /// Something of it is there but cannot be trusted: it is rendered again.
+    Stale,
+    /// Its image is not there.
+    Missing,
+}
+
+/// Largest sidecar `frame_on_disk` reads: a real one is a few kilobytes.
+const MAX_SIDECAR_BYTES: u64 = 1 << 20;
+
+/// Whether frame `frame` at `path` is current: its sidecar holds `digest` and `frame`, the size
+/// `width`×`height`, and a checksum for the image and for each of `aovs`; each of those files is
+/// a regular file whose bytes have that checksum and which decodes at that size. A 0-byte,
+/// truncated or edited file, a missing AOV and an unreadable sidecar all make it stale.
+pub fn frame_on_disk(path: &Path, frame: u32, aovs: &[Aov], digest: &str, (width, height): (u32, u32)) -> FrameOnDisk {
+    if std::fs::symlink_metadata(path).is_err() {
+        return FrameOnDisk::Missing;
     }
-    let Ok(text) = std::fs::read_to_string(&sidecar) else {
+    let sidecar = read_regular(&crate::output::beside(path, "json"), MAX_SIDECAR_BYTES)
+        .and_then(|bytes| serde_json::from_slice::<serde_json::Value>(&bytes).ok());
+    let current = sidecar.is_some_and(|s| {
+        let sequence = &s["sequence"];
+        let files = &s["files"];
+        sequence["scene_hash"].as_str() == Some(digest)
+            && sequence["frame"].as_u64() == Some(u64::from(frame))
+            && s["width"].as_u64() == Some(u64::from(width))
+            && s["height"].as_u64() == Some(u64::from(height))
+            && std::iter::once(path.to_path_buf())
+                .chain(aovs.iter().map(|a| crate::output::beside(path, aov_suffix(*a))))
+                .all(|file| {
+                    let recorded = file
+                        .file_name()
+                        .and_then(|n| files[n.to_string_lossy().as_ref()].as_str());
+                    recorded.is_some_and(|sum| file_is(&file, sum, (width, height)))
+                })
+    });
+    if current {
+        FrameOnDisk::Current
+    } else {
+        FrameOnDisk::Stale
+    }
+}
+
+/// Whether `file` is a regular file with checksum `sum` that decodes (its header) at `size`.
+fn file_is(file: &Path, sum: &str, size: (u32, u32)) -> bool {
+    let Some(bytes) = read_regular(file, u64::MAX) else {
         return false;
     };
-    serde_json::from_str::<serde_json::Value>(&text).is_ok_and(|v| v["sequence"]["scene_hash"].as_str() == Some(hash))
+    if checksum_hex(&bytes) != sum {
+        return false;
+    }
+    let exr = file.extension().is_some_and(|e| e.eq_ignore_ascii_case("exr"));
+    let decoded = if exr {
+        exr::meta::MetaData::read_from_buffered(std::io::Cursor::new(&bytes), false)
+            .ok()
+            .and_then(|m| {
+                m.headers
+                    .first()
+                    .map(|h| (h.layer_size.0 as u32, h.layer_size.1 as u32))
+            })
+    } else {
+        image::ImageReader::new(std::io::Cursor::new(&bytes))
+            .with_guessed_format()
+            .ok()
+            .and_then(|r| r.into_dimensions().ok())
+    };
+    decoded == Some(size)
+}
+
+/// The bytes of `file` if it is a regular file of at most `limit` bytes (a FIFO would never end).
+fn read_regular(file: &Path, limit: u64) -> Option<Vec<u8>> {
+    let meta = std::fs::metadata(file).ok()?;
+    if !meta.is_file() || meta.len() > limit {
+        return None;
+    }
+    std::fs::read(file).ok()
 }
 
 #[cfg(test)]

@@ -1,11 +1,12 @@
 //! The JSON sidecar written beside every render (`OUT.json`): what a compositor or a coherence
-//! tool needs to line the image up with the 3D scene.
+//! tool needs to line the image up with the 3D scene, and what `--resume` needs to trust the
+//! files beside it. It holds nothing that changes from run to run (no timings: those are in the
+//! summary line), so the same render writes the same bytes.
 
-use std::time::Duration;
+use std::collections::BTreeMap;
 
 use glam::Mat4;
 use serde::Serialize;
-use serde::ser::{SerializeMap, Serializer};
 
 use super::{Frame, Model, SequenceFrame};
 
@@ -24,7 +25,9 @@ struct Sidecar<'a> {
     seed: u64,
     strokes_drawn: usize,
     strokes_visible: usize,
-    timings: Timings<'a>,
+    /// The checksum (`inputs::checksum_hex`) of each file written with it, by file name: the
+    /// image and its AOVs.
+    files: BTreeMap<&'a str, &'a str>,
     /// The frame's place in a turntable, for `--resume` and coherence tools.
     #[serde(skip_serializing_if = "Option::is_none")]
     sequence: Option<&'a SequenceFrame>,
@@ -37,19 +40,6 @@ struct Object<'a> {
     model: [f32; 16],
 }
 
-/// Stage wall times in seconds, as a JSON object in stage order.
-struct Timings<'a>(Vec<&'a (&'static str, Duration)>);
-
-impl Serialize for Timings<'_> {
-    fn serialize<S: Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
-        let mut map = s.serialize_map(Some(self.0.len()))?;
-        for (name, d) in &self.0 {
-            map.serialize_entry(name, &d.as_secs_f64())?;
-        }
-        map.end()
-    }
-}
-
 /// A matrix as 16 numbers, row by row.
 fn row_major(m: &Mat4) -> [f32; 16] {
     m.transpose().to_cols_array()
@@ -57,8 +47,14 @@ fn row_major(m: &Mat4) -> [f32; 16] {
 
 /// The frame's metadata as one line of JSON: size, camera matrices (`view` world → camera,
 /// `projection` camera → clip with the near and far planes bounding the model), objects, seed,
-/// stroke counts, the one-time and per-frame stage timings, and its place in a sequence.
-pub fn sidecar_json(model: &Model, frame: &Frame, sequence: Option<&SequenceFrame>) -> String {
+/// stroke counts, the checksum of each of the frame's `files` (file name, checksum), and its
+/// place in a sequence.
+pub fn sidecar_json(
+    model: &Model,
+    frame: &Frame,
+    files: &[(String, String)],
+    sequence: Option<&SequenceFrame>,
+) -> String {
     let cam = &frame.camera;
     let (lo, hi) = model.bounds;
     let centre = frame.object.transform_point3(0.5 * (lo + hi));
@@ -85,7 +81,7 @@ pub fn sidecar_json(model: &Model, frame: &Frame, sequence: Option<&SequenceFram
         seed: model.seed,
         strokes_drawn: frame.strokes_drawn,
         strokes_visible: frame.strokes_visible,
-        timings: Timings(model.timings.iter().chain(&frame.timings).collect()),
+        files: files.iter().map(|(name, sum)| (name.as_str(), sum.as_str())).collect(),
         sequence,
     };
     let mut text = serde_json::to_string(&sidecar).expect("the sidecar is plain data");

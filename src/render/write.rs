@@ -1,10 +1,12 @@
-//! Writing a frame: the image, the AOVs asked for, and the JSON sidecar, each file replaced
-//! atomically.
+//! Writing a frame: the image, the AOVs asked for, and the JSON sidecar with their checksums,
+//! replaced together (`output::write_atomic_set`), so the sidecar always describes the image
+//! beside it.
 
 use std::path::Path;
 
 use super::{Frame, Model, SequenceFrame, sidecar_json};
 use crate::error::Result;
+use crate::inputs::checksum_hex;
 use crate::output::{self, BitDepth, Channel, Destination, Format, encode_exr, vec3_channels};
 use crate::shade::impasto;
 use crate::vocab::Aov;
@@ -47,7 +49,8 @@ fn encode_aov(aov: Aov, frame: &Frame, depth: BitDepth) -> Vec<u8> {
 }
 
 /// Writes `frame` to `target` (PNG at `depth` bits, or linear OpenEXR); beside a regular file
-/// also the `aovs` and the sidecar `OUT.json`, which records the frame's place in a `sequence`.
+/// also the `aovs` and the sidecar `OUT.json`, which records their checksums and the frame's
+/// place in a `sequence`.
 pub fn write_frame(
     model: &Model,
     frame: &Frame,
@@ -62,13 +65,24 @@ pub fn write_frame(
         Format::Exr => encode_exr(w, h, vec3_channels(frame.image, ["R", "G", "B"])),
         _ => output::encode_png(frame.image, w, h, depth),
     };
-    output::write_atomic(out, &image)?;
-    if target.is_file {
-        for &aov in aovs {
-            output::write_atomic(&output::beside(out, aov_suffix(aov)), &encode_aov(aov, frame, depth))?;
-        }
-        let sidecar = sidecar_json(model, frame, sequence);
-        output::write_atomic(&output::beside(out, "json"), sidecar.as_bytes())?;
+    if !target.is_file {
+        return output::write_atomic(out, &image);
     }
-    Ok(())
+    let mut files = vec![(out.to_path_buf(), image)];
+    for &aov in aovs {
+        files.push((output::beside(out, aov_suffix(aov)), encode_aov(aov, frame, depth)));
+    }
+    let checksums: Vec<(String, String)> = files
+        .iter()
+        .map(|(path, bytes)| {
+            let name = path
+                .file_name()
+                .map_or_else(String::new, |n| n.to_string_lossy().into_owned());
+            (name, checksum_hex(bytes))
+        })
+        .collect();
+    let sidecar = sidecar_json(model, frame, &checksums, sequence);
+    files.push((output::beside(out, "json"), sidecar.into_bytes()));
+    let files: Vec<(&Path, &[u8])> = files.iter().map(|(p, b)| (p.as_path(), b.as_slice())).collect();
+    output::write_atomic_set(&files)
 }

@@ -11,6 +11,7 @@ use glam::{EulerRot, Mat4, Quat, Vec3};
 use crate::budget::{Budget, LayerDemand};
 use crate::error::{Error, Result};
 use crate::field::flow::{self, FeaturePoints, Guide, GuideShape, Guides, Topology};
+use crate::inputs::Inputs;
 use crate::paint::brush::Brush;
 use crate::paint::direction::Direction;
 use crate::paint::pattern::PatternTexture;
@@ -84,6 +85,10 @@ pub struct Spec {
     pub solid_brush: Vec<u16>,
     /// Where the camera is set, for errors about the view.
     pub camera_source: String,
+    /// Every file resolving read (the scene file, meshes, material libraries, textures, brushes
+    /// and their height maps, masks, uv layers' pattern files and their maps, the environment
+    /// image), each with the checksum of its bytes.
+    pub inputs: Inputs,
 }
 
 /// The scene's camera: framed automatically around some parts, or placed.
@@ -308,8 +313,20 @@ fn paint_plain_parts_as_flesh(surface: &mut Surface, flesh: Option<FleshPreset>)
 }
 
 /// Resolves a checked scene: loads and places its meshes, resolves every name against the model,
-/// loads brushes and mask textures, and types every value.
+/// loads brushes and mask textures, and types every value. Every file it reads goes into the
+/// spec's `inputs`.
 pub fn resolve(scene: &Scene) -> Result<Spec> {
+    let (spec, inputs) = crate::inputs::record(|| {
+        if let Some(path) = &scene.path {
+            crate::inputs::note_bytes(path, scene.source().as_bytes());
+        }
+        resolve_unrecorded(scene)
+    });
+    spec.map(|spec| Spec { inputs, ..spec })
+}
+
+/// `resolve`'s work, whose file reads `resolve` records.
+fn resolve_unrecorded(scene: &Scene) -> Result<Spec> {
     let f = &scene.file;
     let (mut surface, up) = load_surface(scene)?;
     let flesh = color::flesh(flesh_preset(f.flesh, f.palette));
@@ -397,6 +414,7 @@ pub fn resolve(scene: &Scene) -> Result<Spec> {
         background_brushes,
         solid_brush,
         camera_source: scene.locate(&[Seg::Key("camera")]),
+        inputs: Inputs::default(),
         surface,
         topology,
         adjacency,
@@ -527,6 +545,7 @@ fn environment_image(path: &std::path::Path) -> std::result::Result<(Vec<Vec3>, 
         ));
     }
     let img = image::open(path).map_err(|e| format!("cannot read {}: {e}", path.display()))?;
+    crate::inputs::note_file(path);
     let exr = path.extension().is_some_and(|e| e.eq_ignore_ascii_case("exr"));
     let pixels = if exr {
         img.to_rgb32f()

@@ -795,6 +795,11 @@ impl Scene {
         })
     }
 
+    /// The scene file's text as read (empty for a scene built in code).
+    pub fn source(&self) -> &str {
+        &self.source
+    }
+
     /// Directory relative paths are resolved against.
     pub fn base_dir(&self) -> PathBuf {
         self.path

@@ -80,7 +80,9 @@ pub(crate) fn read_image(path: &Path, max_side: u32) -> Result<image::DynamicIma
             "it is {w}×{h} pixels, more than the {max_side}×{max_side} it may be"
         ));
     }
-    open()?.decode().map_err(|e| e.to_string())
+    let image = open()?.decode().map_err(|e| e.to_string())?;
+    crate::inputs::note_file(path);
+    Ok(image)
 }
 
 /// A named piece of the model (skin, hair, a glTF primitive, an OBJ group). Layers select parts by name.

@@ -242,7 +242,10 @@ fn obj_textures(
 fn load_mtl(file: &Path) -> std::result::Result<tobj::MTLLoadResult, String> {
     let bytes = match read_regular(file, u64::MAX) {
         Ok(bytes) => bytes,
-        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(Err(tobj::LoadError::OpenFileFailed)),
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => {
+            crate::inputs::note_absent(file);
+            return Ok(Err(tobj::LoadError::OpenFileFailed));
+        }
         Err(e) => return Err(e.to_string()),
     };
     let text = String::from_utf8_lossy(&bytes);
@@ -807,6 +810,7 @@ fn load_images(
                 }
             }
             what = format!("{label} ({})", file.display());
+            crate::inputs::note_file(&file);
         }
         let data = gltf::image::Data::from_source(source, Some(base), buffers)
             .map_err(|e| Error::mesh(path, format!("{what}: {e}")))?;
@@ -862,6 +866,7 @@ fn read_regular(file: &Path, limit: u64) -> std::io::Result<Vec<u8>> {
     let f = std::fs::File::open(file)?;
     let mut data = Vec::new();
     f.take(limit).read_to_end(&mut data)?;
+    crate::inputs::note_bytes(file, &data);
     Ok(data)
 }
 

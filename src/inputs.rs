@@ -1,0 +1,227 @@
+//! The input files a render reads, recorded as they are read: each file's path and the checksum
+//! of its bytes. `resolve` records everything it reads into one list, so a sequence's digest (and
+//! a watcher of the inputs) cannot forget a kind of file: the loaders note what they read at the
+//! few places that read files (`note_bytes`, `note_file`), and a reader added later notes its file
+//! there too.
+//!
+//! The record is per thread: `record` collects what its closure reads on the calling thread. The
+//! resolve stage reads every file on its own thread, so nothing read for it is missed.
+
+use std::cell::RefCell;
+use std::io::Read;
+use std::path::{Path, PathBuf};
+
+use crate::rng::mix64;
+
+/// A checksum of bytes, fed in pieces: the bytes as little-endian 64-bit words (the last one
+/// zero-padded) through SplitMix64, then the length. Stable across builds and platforms, so a
+/// sidecar's checksums stay valid for the files they describe.
+#[derive(Debug, Clone)]
+pub struct Checksum {
+    state: u64,
+    /// Bytes of a word not yet complete.
+    pending: [u8; 8],
+    filled: usize,
+    length: u64,
+}
+
+impl Default for Checksum {
+    fn default() -> Self {
+        Checksum {
+            state: 0x51_7CC1_B727_220A,
+            pending: [0; 8],
+            filled: 0,
+            length: 0,
+        }
+    }
+}
+
+impl Checksum {
+    /// Feeds `bytes`, in order.
+    pub fn update(&mut self, mut bytes: &[u8]) {
+        self.length += bytes.len() as u64;
+        while !bytes.is_empty() {
+            let take = (8 - self.filled).min(bytes.len());
+            self.pending[self.filled..self.filled + take].copy_from_slice(&bytes[..take]);
+            self.filled += take;
+            bytes = &bytes[take..];
+            if self.filled == 8 {
+                self.word(u64::from_le_bytes(self.pending));
+                self.filled = 0;
+            }
+        }
+    }
+
+    fn word(&mut self, w: u64) {
+        self.state = mix64(self.state ^ mix64(w));
+    }
+
+    /// The checksum of everything fed.
+    pub fn finish(mut self) -> u64 {
+        if self.filled > 0 {
+            self.pending[self.filled..].fill(0);
+            self.word(u64::from_le_bytes(self.pending));
+        }
+        let length = self.length;
+        self.word(length);
+        self.state
+    }
+}
+
+/// The checksum of `bytes`, as 16 hex digits (how sidecars record it).
+pub fn checksum_hex(bytes: &[u8]) -> String {
+    let mut sum = Checksum::default();
+    sum.update(bytes);
+    format!("{:016x}", sum.finish())
+}
+
+/// The checksum of a regular file's bytes, read in pieces, as 16 hex digits; `None` when it
+/// cannot be read or is not a regular file (a FIFO would never end).
+pub fn file_checksum_hex(path: &Path) -> Option<String> {
+    if !std::fs::metadata(path).ok()?.is_file() {
+        return None;
+    }
+    let mut file = std::fs::File::open(path).ok()?;
+    let mut sum = Checksum::default();
+    let mut buffer = vec![0u8; 1 << 16];
+    loop {
+        match file.read(&mut buffer) {
+            Ok(0) => return Some(format!("{:016x}", sum.finish())),
+            Ok(n) => sum.update(&buffer[..n]),
+            Err(e) if e.kind() == std::io::ErrorKind::Interrupted => {}
+            Err(_) => return None,
+        }
+    }
+}
+
+/// One file read, or looked for: where, and the checksum of the bytes read.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct InputFile {
+    /// The path as the reader opened it.
+    pub path: PathBuf,
+    /// `checksum_hex` of the bytes read; `None` for an optional file that was not there (a
+    /// brush's height map, an OBJ's material library), whose arrival changes the render too.
+    pub checksum: Option<String>,
+}
+
+/// Every file read, in the order first read; a file read twice is listed once, with the
+/// checksum of its first read.
+#[derive(Debug, Clone, Default, PartialEq, Eq)]
+pub struct Inputs {
+    files: Vec<InputFile>,
+}
+
+impl Inputs {
+    /// The files read, with their checksums.
+    pub fn files(&self) -> &[InputFile] {
+        &self.files
+    }
+
+    /// The paths read, in order: what a watcher watches.
+    pub fn paths(&self) -> impl Iterator<Item = &Path> {
+        self.files.iter().map(|f| f.path.as_path())
+    }
+
+    fn add(&mut self, path: &Path, checksum: Option<String>) {
+        if !self.files.iter().any(|f| f.path == path) {
+            self.files.push(InputFile {
+                path: path.to_path_buf(),
+                checksum,
+            });
+        }
+    }
+}
+
+thread_local! {
+    /// The record `record` is collecting on this thread, if any.
+    static RECORDING: RefCell<Option<Inputs>> = const { RefCell::new(None) };
+}
+
+/// Runs `f`, collecting every file it reads on this thread (through `note_bytes` and
+/// `note_file`). Records nest: an inner one collects its own files and hands them to the outer.
+pub fn record<T>(f: impl FnOnce() -> T) -> (T, Inputs) {
+    /// Puts the outer record back even if `f` unwinds.
+    struct Restore(Option<Inputs>);
+    impl Drop for Restore {
+        fn drop(&mut self) {
+            let outer = self.0.take();
+            RECORDING.with(|r| {
+                let inner = std::mem::replace(&mut *r.borrow_mut(), outer);
+                if let (Some(inner), Some(outer)) = (inner, r.borrow_mut().as_mut()) {
+                    for file in inner.files {
+                        outer.add(&file.path, file.checksum);
+                    }
+                }
+            });
+        }
+    }
+    let outer = RECORDING.with(|r| r.borrow_mut().replace(Inputs::default()));
+    let restore = Restore(outer);
+    let value = f();
+    let inputs = RECORDING.with(|r| r.borrow().clone()).unwrap_or_default();
+    drop(restore);
+    (value, inputs)
+}
+
+/// Notes that `path` was read and held `bytes`.
+pub(crate) fn note_bytes(path: &Path, bytes: &[u8]) {
+    RECORDING.with(|r| {
+        if let Some(inputs) = r.borrow_mut().as_mut() {
+            inputs.add(path, Some(checksum_hex(bytes)));
+        }
+    });
+}
+
+/// Notes that `path` was read by a reader that opens the file itself (an image decoder): its
+/// bytes are read again here for their checksum (one gone since counts as absent).
+pub(crate) fn note_file(path: &Path) {
+    RECORDING.with(|r| {
+        if let Some(inputs) = r.borrow_mut().as_mut() {
+            inputs.add(path, file_checksum_hex(path));
+        }
+    });
+}
+
+/// Notes that the optional file `path` was looked for and is not there.
+pub(crate) fn note_absent(path: &Path) {
+    RECORDING.with(|r| {
+        if let Some(inputs) = r.borrow_mut().as_mut() {
+            inputs.add(path, None);
+        }
+    });
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn checksums_do_not_depend_on_how_the_bytes_are_split() {
+        let bytes: Vec<u8> = (0..100u8).collect();
+        let whole = checksum_hex(&bytes);
+        let mut pieces = Checksum::default();
+        for piece in bytes.chunks(7) {
+            pieces.update(piece);
+        }
+        assert_eq!(format!("{:016x}", pieces.finish()), whole);
+        // A trailing zero byte and a changed byte both change it.
+        assert_ne!(checksum_hex(&bytes[..99]), checksum_hex(&[&bytes[..99], &[0]].concat()));
+        assert_ne!(checksum_hex(b"abc"), checksum_hex(b"abd"));
+        assert_ne!(checksum_hex(b""), checksum_hex(&[0]));
+    }
+
+    #[test]
+    fn a_record_collects_reads_once_each_and_passes_them_outward() {
+        note_bytes(Path::new("unrecorded"), b"x");
+        let ((), outer) = record(|| {
+            note_bytes(Path::new("a"), b"1");
+            let ((), inner) = record(|| {
+                note_bytes(Path::new("b"), b"2");
+                note_bytes(Path::new("a"), b"changed");
+            });
+            assert_eq!(inner.paths().collect::<Vec<_>>(), [Path::new("b"), Path::new("a")]);
+        });
+        assert_eq!(outer.paths().collect::<Vec<_>>(), [Path::new("a"), Path::new("b")]);
+        assert_eq!(outer.files()[0].checksum, Some(checksum_hex(b"1")));
+    }
+}
