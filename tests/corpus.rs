@@ -258,7 +258,10 @@ fn run_case(case: &Case) -> Result<(), String> {
                     }
                     fs::read(out.join("target.png")).unwrap_or_default()
                 }
-                _ => fs::read(&target).map_err(|e| format!("exit 0 but no output {}: {e}", target.display()))?,
+                _ => {
+                    let first = first_frame(&target);
+                    fs::read(&first).map_err(|e| format!("exit 0 but no output {}: {e}", first.display()))?
+                }
             };
             image::load_from_memory_with_format(&png, image::ImageFormat::Png)
                 .map(|_| ())
@@ -335,6 +338,10 @@ fn generate(rule: &str, dir: &Path) -> Result<(), String> {
             .map_err(|e| e.to_string())?;
         return made.success().then_some(()).ok_or_else(|| "mkfifo failed".to_string());
     }
+    if *kind == "bytes" {
+        // N bytes of a file a killed run or a broken frame left: a stale temporary, a 0-byte frame.
+        return fs::write(dir.join(file), vec![b'x'; n]).map_err(|e| e.to_string());
+    }
     let text = match *kind {
         "obj-groups" => obj_groups(n),
         "obj-repeated-triangle" => obj_repeated_triangle(n),
@@ -383,6 +390,16 @@ fn listing(dir: &Path) -> Vec<String> {
 
 fn temporaries(dir: &Path) -> Vec<String> {
     listing(dir).into_iter().filter(|n| n.ends_with(".tmp")).collect()
+}
+
+/// A sequence's frame 1 (`t.##.png` → `t.01.png`); any other output as it is.
+fn first_frame(target: &Path) -> PathBuf {
+    let name = target.file_name().unwrap().to_string_lossy();
+    let digits = name.matches('#').count();
+    if digits == 0 {
+        return target.to_path_buf();
+    }
+    target.with_file_name(name.replacen(&"#".repeat(digits), &format!("{:0digits$}", 1), 1))
 }
 
 fn signal(status: ExitStatus) -> Option<i32> {
