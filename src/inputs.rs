@@ -210,6 +210,58 @@ mod tests {
         assert_ne!(checksum_hex(b""), checksum_hex(&[0]));
     }
 
+    /// Calls that read a file's bytes.
+    const READS: &[&str] = &[
+        "fs::read(",
+        "fs::read_to_string(",
+        "File::open(",
+        "image::open(",
+        "ImageReader::open(",
+        "image_dimensions(",
+        "image::Data::from_source(",
+    ];
+
+    /// Every file reached by `resolve` that reads files, outside its tests.
+    fn loader_sources(dir: &Path, out: &mut Vec<(PathBuf, String)>) {
+        for entry in std::fs::read_dir(dir).unwrap() {
+            let path = entry.unwrap().path();
+            if path.is_dir() {
+                loader_sources(&path, out);
+            } else if path.extension().is_some_and(|e| e == "rs") {
+                let text = std::fs::read_to_string(&path).unwrap();
+                let code = text.split("#[cfg(test)]").next().unwrap_or_default().to_string();
+                out.push((path, code));
+            }
+        }
+    }
+
+    #[test]
+    fn every_file_read_of_the_loaders_is_noted_beside_the_read() {
+        let src = Path::new(env!("CARGO_MANIFEST_DIR")).join("src");
+        let mut sources = Vec::new();
+        for folder in ["resolve", "surface", "paint", "uvmaps"] {
+            loader_sources(&src.join(folder), &mut sources);
+        }
+        let mut unnoted = Vec::new();
+        for (path, code) in &sources {
+            let lines: Vec<&str> = code.lines().collect();
+            for (i, line) in lines.iter().enumerate() {
+                if line.trim_start().starts_with("//") || !READS.iter().any(|r| line.contains(r)) {
+                    continue;
+                }
+                let near = &lines[i.saturating_sub(12)..(i + 13).min(lines.len())];
+                if !near.iter().any(|l| l.contains("inputs::note_")) {
+                    unnoted.push(format!("{}:{}: {}", path.display(), i + 1, line.trim()));
+                }
+            }
+        }
+        assert!(
+            unnoted.is_empty(),
+            "file reads that `resolve` would not record: note each file read with crate::inputs::note_bytes or note_file beside the read\n{}",
+            unnoted.join("\n")
+        );
+    }
+
     #[test]
     fn a_record_collects_reads_once_each_and_passes_them_outward() {
         note_bytes(Path::new("unrecorded"), b"x");
