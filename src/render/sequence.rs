@@ -195,9 +195,16 @@ pub fn frame_on_disk(path: &Path, frame: u32, aovs: &[Aov], digest: &str, (width
     }
 }
 
-/// Whether `file` is a regular file with checksum `sum` that decodes (its header) at `size`.
+/// Bytes a pixel of a frame's file may take at most, over a header of `FILE_OVERHEAD`: an AOV of
+/// three 32-bit floats is 12, uncompressed; a 16-bit RGB PNG 6.
+const MAX_BYTES_PER_PIXEL: u64 = 16;
+const FILE_OVERHEAD: u64 = 1 << 20;
+
+/// Whether `file` is a regular file with checksum `sum` that decodes (its header) at `size`. One
+/// too large to be a frame of that size is not read.
 fn file_is(file: &Path, sum: &str, size: (u32, u32)) -> bool {
-    let Some(bytes) = read_regular(file, u64::MAX) else {
+    let limit = u64::from(size.0) * u64::from(size.1) * MAX_BYTES_PER_PIXEL + FILE_OVERHEAD;
+    let Some(bytes) = read_regular(file, limit) else {
         return false;
     };
     if checksum_hex(&bytes) != sum {
