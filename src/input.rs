@@ -1,7 +1,8 @@
 //! Every input file is read here. Only a regular file is opened: a FIFO or a device blocks or
 //! never ends, and a folder cannot be read, so each is refused by name before `open`. A file is
 //! read only up to the size its reader allows, and an image's size is read from its header and
-//! budgeted before its pixels are decoded.
+//! budgeted before its pixels are decoded. Each read is noted in the input record
+//! (`crate::inputs`) that a sequence's digest and a watcher of the inputs use.
 
 use std::fs::{File, FileType};
 use std::io::{self, Cursor, Read};
@@ -69,6 +70,7 @@ pub fn read(path: &Path, limit: u64) -> io::Result<Vec<u8>> {
     if bytes.len() as u64 > limit {
         return Err(too_large());
     }
+    crate::inputs::note_bytes(path, &bytes);
     Ok(bytes)
 }
 

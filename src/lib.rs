@@ -14,6 +14,7 @@ pub mod coherence;
 pub mod error;
 pub mod field;
 pub mod input;
+pub mod inputs;
 pub mod measure;
 pub mod noise;
 pub mod output;

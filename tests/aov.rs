@@ -358,5 +358,5 @@ fn a_turntable_of_single_aov_files_resumes_without_separate_files() {
     };
     assert_eq!(names_of("t.2.exr"), ["beauty", "depth"]);
     let summary = run(&["--resume"]);
-    assert!(summary.contains("0 rendered, 2 already done"), "{summary}");
+    assert!(summary.contains("0 rendered (2 kept"), "{summary}");
 }

@@ -1,5 +1,6 @@
-//! Writing a frame: the image, the AOVs asked for (each in its own file, or all as parts of the
-//! image's OpenEXR) and the JSON sidecar, each file replaced atomically.
+//! Writing a frame: the image, the AOVs asked for, and the JSON sidecar with their checksums,
+//! replaced together (`output::write_atomic_set`), so the sidecar always describes the image
+//! beside it.
 
 use std::path::Path;
 
@@ -7,6 +8,7 @@ use glam::Vec3;
 
 use super::{Frame, Model, SequenceFrame, sidecar_json};
 use crate::error::Result;
+use crate::inputs::checksum_hex;
 use crate::output::{self, BitDepth, Channel, Destination, ExrPart, Format, encode_exr, vec3_channels};
 use crate::shade::impasto;
 use crate::vocab::{Aov, AovFile};
@@ -95,8 +97,8 @@ fn encode_aov(aov: Aov, frame: &Frame, depth: BitDepth) -> Vec<u8> {
 }
 
 /// Writes `frame` to `target` (PNG, or OpenEXR holding its AOVs as parts when `outputs` says so);
-/// beside a regular file also the separate AOVs and the sidecar `OUT.json`, which records the
-/// frame's place in a `sequence`.
+/// beside a regular file also the separate AOVs and the sidecar `OUT.json`, which records their
+/// checksums and the frame's place in a `sequence`.
 pub fn write_frame(
     model: &Model,
     frame: &Frame,
@@ -123,16 +125,27 @@ pub fn write_frame(
         }
         _ => output::encode_png(frame.image, w, h, outputs.depth),
     };
-    output::write_atomic(out, &image)?;
-    if target.is_file {
-        for &aov in outputs.separate_aovs() {
-            output::write_atomic(
-                &output::beside(out, aov_suffix(aov)),
-                &encode_aov(aov, frame, outputs.depth),
-            )?;
-        }
-        let sidecar = sidecar_json(model, frame, sequence);
-        output::write_atomic(&output::beside(out, "json"), sidecar.as_bytes())?;
+    if !target.is_file {
+        return output::write_atomic(out, &image);
     }
-    Ok(())
+    let mut files = vec![(out.to_path_buf(), image)];
+    for &aov in outputs.separate_aovs() {
+        files.push((
+            output::beside(out, aov_suffix(aov)),
+            encode_aov(aov, frame, outputs.depth),
+        ));
+    }
+    let checksums: Vec<(String, String)> = files
+        .iter()
+        .map(|(path, bytes)| {
+            let name = path
+                .file_name()
+                .map_or_else(String::new, |n| n.to_string_lossy().into_owned());
+            (name, checksum_hex(bytes))
+        })
+        .collect();
+    let sidecar = sidecar_json(model, frame, &checksums, sequence);
+    files.push((output::beside(out, "json"), sidecar.into_bytes()));
+    let files: Vec<(&Path, &[u8])> = files.iter().map(|(p, b)| (p.as_path(), b.as_slice())).collect();
+    output::write_atomic_set(&files)
 }

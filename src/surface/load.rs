@@ -242,7 +242,10 @@ fn obj_textures(
 fn load_mtl(file: &Path) -> std::result::Result<tobj::MTLLoadResult, String> {
     let bytes = match crate::input::read(file, crate::input::MAX_TEXT_BYTES) {
         Ok(bytes) => bytes,
-        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(Err(tobj::LoadError::OpenFileFailed)),
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => {
+            crate::inputs::note_absent(file);
+            return Ok(Err(tobj::LoadError::OpenFileFailed));
+        }
         Err(e) => return Err(e.to_string()),
     };
     let text = String::from_utf8_lossy(&bytes);
@@ -810,6 +813,7 @@ fn load_images(
             out.push(Some(Arc::new(texture)));
             continue;
         }
+        // Only a `data:` URI is left: its bytes are in the glTF, read already.
         let data = gltf::image::Data::from_source(source, Some(base), buffers)
             .map_err(|e| Error::mesh(path, format!("{label}: {e}")))?;
         out.push(texture_from_gltf(&data));
