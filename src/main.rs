@@ -647,29 +647,41 @@ fn run(cli: Cli) -> Result<(), Error> {
                 sets.push((format!("turntable.fps={f}"), format!("--fps {f}")));
             }
             let pattern = impasto::output::FramePattern::parse(&output)?;
-            if let Some(g) = &gif {
-                output::destination(g, &[output::Format::Gif])?;
-            }
             let (depth, aovs) = (frame.depth.clone(), wanted_aovs(&frame.aov));
             let job = frame.job(&input, sets)?;
             let frames = job.scene.file.turntable.frames;
             pattern.check_fits(frames, &output)?;
             let frames = impasto::render::frame_range(range.as_deref(), frames)?;
-            // A sequence's folder is made for it (render farms point tasks at a fresh one); the
-            // first frame's path stands for all: same folder, same format.
-            let first = pattern.path(1);
-            if let Some(folder) = first.parent().filter(|f| !f.as_os_str().is_empty()) {
-                std::fs::create_dir_all(folder).map_err(|e| Error::io(folder, e))?;
+            let exr = pattern
+                .path(1)
+                .extension()
+                .is_some_and(|e| e.eq_ignore_ascii_case("exr"));
+            if let Some(g) = gif.as_ref().filter(|_| exr) {
+                return Err(Error::Usage(format!(
+                    "--gif {}: the frames {} are OpenEXR, the linear image, which a GIF preview is not made from; render PNG frames (NAME.####.png) for a GIF",
+                    g.display(),
+                    output.display()
+                )));
             }
-            render_destination(&first, &depth, &aovs)?;
-            let run = SequenceRun {
-                pattern,
-                output: &output,
-                frames,
-                resume,
-                gif: gif.as_deref(),
-            };
-            job.pool.install(|| turntable(&job, &run))
+            // A sequence's folder is made for it (render farms point tasks at a fresh one), and
+            // taken away again when the run fails before it writes a frame.
+            let made = output::create_folders(&pattern.dir)?;
+            let result =
+                sequence_outputs(&pattern, frames.clone(), &depth, &aovs, gif.as_deref()).and_then(|outputs| {
+                    let run = SequenceRun {
+                        pattern,
+                        output: &output,
+                        frames,
+                        resume,
+                        gif: gif.as_deref(),
+                        outputs,
+                    };
+                    job.pool.install(|| turntable(&job, &run))
+                });
+            if result.is_err() {
+                output::remove_empty_folders(&made);
+            }
+            result
         }
     }
 }
@@ -751,6 +763,9 @@ fn measure(
     let job = model.job(input, Vec::new(), size)?;
     job.pool.install(|| {
         let model = impasto::prepare_within(&job.scene, &job.budget, &|_| {})?;
+        if let Some(path) = write_mask {
+            output::alias::refuse_aliases(&[output::alias::Output::new("--write-mask", path)])?;
+        }
         let spec = model.frame_spec();
         impasto::check_frame(&model, &spec)?;
         let mut buffers = FrameBuffers::default();
@@ -798,10 +813,28 @@ fn render_destination(out: &Path, depth: &str, aovs: &[Aov]) -> Result<output::D
         }
         return Ok(target);
     }
-    for suffix in aovs.iter().map(|a| impasto::render::aov_suffix(*a)).chain(["json"]) {
-        output::check_writable(&output::beside(out, suffix))?;
+    for file in frame_outputs(&target, aovs) {
+        output::check_writable(&file.path)?;
     }
     Ok(target)
+}
+
+/// Every file a frame written to `target` makes: the image and, beside a regular file, its AOVs
+/// and sidecar, each named as the error would name it.
+fn frame_outputs(target: &output::Destination, aovs: &[Aov]) -> Vec<output::alias::Output> {
+    use output::alias::Output;
+    let out = &target.path;
+    let mut files = vec![Output::new("-o", out)];
+    if target.is_file {
+        files.extend(aovs.iter().map(|a| {
+            Output::new(
+                format!("the {} AOV of -o", a.word()),
+                output::beside(out, impasto::render::aov_suffix(*a)),
+            )
+        }));
+        files.push(Output::new("the sidecar of -o", output::beside(out, "json")));
+    }
+    files
 }
 
 /// Most `--threads` accepts beyond the machine's cores: more only adds switching, and a pool of
@@ -939,6 +972,13 @@ fn bake(job: &ModelJob, input: &Path, dir: &Path, spec: &impasto::render::bake::
             dir.display()
         )));
     }
+    // Every file the bake writes is checked before the work: none may be a folder, read-only or
+    // one of the bake's inputs (the mesh itself here; its textures once it is loaded).
+    let name = bake::bake_name(input);
+    let names = bake::bake_file_names(&name);
+    output::gltf::check_folder(dir, &names)?;
+    output::alias::note_input(input);
+    output::alias::refuse_aliases(&bake::bake_outputs(dir, &names))?;
     let texels = spec.size as u64 * spec.size as u64;
     job.budget.check(&[], texels, &format!("--size {}", spec.size))?;
     let start = Instant::now();
@@ -960,7 +1000,6 @@ fn bake(job: &ModelJob, input: &Path, dir: &Path, spec: &impasto::render::bake::
     let maps = bake::bake(&model, spec, &|rows| bar.set_position(rows as u64));
     bar.finish_and_clear();
     let baked = start.elapsed() - prepared;
-    let name = bake::bake_name(input);
     let files = bake::bake_files(&model, &maps, &name);
     bake::write_bake(&model, &files, dir, &name, spec.size)?;
     if !quiet {
@@ -1010,6 +1049,7 @@ fn flowmap(
             "has no UVs (texture coordinates), so there is no UV space to bake its flow into",
         ));
     }
+    output::alias::refuse_aliases(&[output::alias::Output::new("-o", out)])?;
     let baked = impasto::uvmaps::bake::bake_flow(&surface, &field, width, height, padding);
     output::write_atomic(out, &output::encode_rgb_png(&baked.rgb, width, height))
 }
@@ -1075,17 +1115,21 @@ fn pattern(
     displacement: Option<&Path>,
     normal: Option<&Path>,
 ) -> Result<(), Error> {
-    let outputs: Vec<&Path> = [Some(out), displacement, normal].into_iter().flatten().collect();
-    for (i, path) in outputs.iter().enumerate() {
-        output::destination(path, &[output::Format::Png])?;
-        if outputs[..i].contains(path) {
-            return Err(Error::Usage(format!(
-                "{}: the pattern, --displacement and --normal need three different files",
-                path.display()
-            )));
-        }
+    use output::alias::Output;
+    let outputs: Vec<Output> = [
+        ("-o", Some(out)),
+        ("--displacement", displacement),
+        ("--normal", normal),
+    ]
+    .into_iter()
+    .filter_map(|(flag, path)| path.map(|p| Output::new(flag, p)))
+    .collect();
+    for file in &outputs {
+        output::destination(&file.path, &[output::Format::Png])?;
     }
     let (spec, relief) = impasto::uvmaps::layers::check(input)?;
+    // The maps and brushes are read now: no output may replace one of them, or another output.
+    output::alias::refuse_aliases(&outputs)?;
     let pattern = impasto::uvmaps::generate(&spec);
     let mut files = vec![(out, pattern.encode_png())];
     if displacement.is_some() || normal.is_some() {
@@ -1132,6 +1176,7 @@ fn render(job: &Job, target: &output::Destination) -> Result<(), Error> {
     bar.enable_steady_tick(std::time::Duration::from_millis(120));
     let progress = |stage: &str| bar.set_message(stage.to_string());
     let model = impasto::prepare_within(&job.scene, &job.budget, &progress)?;
+    output::alias::refuse_aliases(&frame_outputs(target, &job.aovs))?;
     let spec = FrameSpec {
         show: job.show,
         ..model.frame_spec()
@@ -1179,6 +1224,31 @@ struct SequenceRun<'a> {
     frames: std::ops::RangeInclusive<u32>,
     resume: bool,
     gif: Option<&'a Path>,
+    /// Every file the run may write, checked before the first is.
+    outputs: Vec<output::alias::Output>,
+}
+
+/// Checks every file a sequence of `frames` may write (each frame, its AOVs and sidecar, and the
+/// GIF) before the first is written: as [`render_destination`] checks one frame, and none the
+/// same file as another or as an input read so far.
+fn sequence_outputs(
+    pattern: &impasto::output::FramePattern,
+    frames: std::ops::RangeInclusive<u32>,
+    depth: &str,
+    aovs: &[Aov],
+    gif: Option<&Path>,
+) -> Result<Vec<output::alias::Output>, Error> {
+    let mut outputs = Vec::new();
+    for number in frames {
+        let target = render_destination(&pattern.path(number.into()), depth, aovs)?;
+        outputs.extend(frame_outputs(&target, aovs));
+    }
+    if let Some(g) = gif {
+        output::destination(g, &[output::Format::Gif])?;
+        outputs.push(output::alias::Output::new("--gif", g));
+    }
+    output::alias::refuse_aliases(&outputs)?;
+    Ok(outputs)
 }
 
 fn turntable(job: &Job, run: &SequenceRun) -> Result<(), Error> {
@@ -1200,6 +1270,7 @@ fn turntable(job: &Job, run: &SequenceRun) -> Result<(), Error> {
         bar.enable_steady_tick(std::time::Duration::from_millis(120));
         let progress = |stage: &str| bar.set_message(stage.to_string());
         let model = impasto::prepare_within(&job.scene, &job.budget, &progress)?;
+        output::alias::refuse_aliases(&run.outputs)?;
         bar.finish_and_clear();
         let turntable = Turntable {
             frames: spec.frames,

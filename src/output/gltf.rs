@@ -8,7 +8,7 @@
 //! triangle's UV derivatives (Lengyel's method), so the map reads as baked in every viewer.
 
 use std::io::Write;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 use glam::{Vec3, Vec4};
 use serde_json::json;
@@ -136,44 +136,102 @@ pub fn vertex_tangents(surface: &Surface) -> Vec<Vec4> {
         .collect()
 }
 
-/// Writes `files` (name, bytes) into `dir` all together: each into a fresh hidden folder inside
-/// `dir` first (made, with `dir` itself when missing), synced, then `check` is run on that folder,
-/// and only then is each renamed into `dir`, replacing a file of that name. A failure before the
-/// renames leaves `dir` as it was (a folder made for the files is removed again).
-pub fn write_folder(dir: &Path, files: &[(String, Vec<u8>)], check: impl FnOnce(&Path) -> Result<()>) -> Result<()> {
-    let made = !dir.exists();
-    if made {
-        std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, e))?;
-    } else if !dir.is_dir() {
-        return Err(Error::io(dir, std::io::Error::other("is not a folder")));
-    }
-    let staging = dir.join(format!(".impasto.{}.bake.tmp", std::process::id()));
-    let undo = |e: Error| {
-        let _ = std::fs::remove_dir_all(&staging);
-        if made {
-            let _ = std::fs::remove_dir(dir);
+/// Refuses, before any work, what would stop `names` from all being written into `dir`: `dir`
+/// being something other than a folder, or a name there held by a folder, a read-only file, a
+/// device, FIFO or socket. Errors name the path.
+pub fn check_folder(dir: &Path, names: &[String]) -> Result<()> {
+    match std::fs::metadata(dir) {
+        Ok(m) if !m.is_dir() => {
+            return Err(Error::io(dir, std::io::Error::other("is not a folder")));
         }
-        e
-    };
-    let _ = std::fs::remove_dir_all(&staging);
-    std::fs::create_dir(&staging).map_err(|e| undo(Error::io(dir, e)))?;
-    for (name, bytes) in files {
-        let path = staging.join(name);
-        let written = std::fs::File::create(&path)
-            .and_then(|mut f| f.write_all(bytes).and_then(|()| f.sync_all()))
-            .map_err(|e| Error::io(&dir.join(name), e));
-        written.map_err(undo)?;
+        Ok(_) => {}
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(()),
+        Err(e) => return Err(Error::io(dir, e)),
     }
-    check(&staging).map_err(undo)?;
-    let renamed: std::io::Result<Vec<PathBuf>> = files
-        .iter()
-        .map(|(name, _)| {
-            let to = dir.join(name);
-            std::fs::rename(staging.join(name), &to).map(|()| to)
-        })
-        .collect();
+    for name in names {
+        let path = dir.join(name);
+        super::check_writable(&path)?;
+        if std::fs::metadata(&path).is_ok_and(|m| !m.is_file()) {
+            return Err(Error::io(
+                &path,
+                std::io::Error::other("is not a regular file (a device or FIFO): not replacing it"),
+            ));
+        }
+    }
+    Ok(())
+}
+
+/// Writes `files` (name, bytes) into `dir` all together or not at all. Each is written into a
+/// fresh hidden folder beside `dir` and synced, then `check` is run on that folder. A missing
+/// `dir` is that folder renamed into place; into an existing one each file is moved in, the file
+/// it replaces kept aside until all are in, so that a failure at any step puts every replaced
+/// file back. On failure `dir` is as it was, and folders made for it are removed again.
+pub fn write_folder(dir: &Path, files: &[(String, Vec<u8>)], check: impl FnOnce(&Path) -> Result<()>) -> Result<()> {
+    let names: Vec<String> = files.iter().map(|(name, _)| name.clone()).collect();
+    check_folder(dir, &names)?;
+    let beside = match dir.parent() {
+        Some(p) if !p.as_os_str().is_empty() => p,
+        _ => Path::new("."),
+    };
+    let made = super::create_folders(beside)?;
+    let staging = beside.join(format!(".impasto.{}.bake.tmp", std::process::id()));
+    let result = stage(&staging, dir, files)
+        .and_then(|()| check(&staging))
+        .and_then(|()| move_in(&staging, dir, &names));
     let _ = std::fs::remove_dir_all(&staging);
-    renamed.map(|_| ()).map_err(|e| Error::io(dir, e))
+    if result.is_err() {
+        super::remove_empty_folders(&made);
+    }
+    result
+}
+
+/// Writes and syncs `files` into a fresh `staging` folder; errors name the file in `dir`.
+fn stage(staging: &Path, dir: &Path, files: &[(String, Vec<u8>)]) -> Result<()> {
+    let _ = std::fs::remove_dir_all(staging);
+    std::fs::create_dir(staging).map_err(|e| Error::io(staging, e))?;
+    for (name, bytes) in files {
+        std::fs::File::create(staging.join(name))
+            .and_then(|mut f| f.write_all(bytes).and_then(|()| f.sync_all()))
+            .map_err(|e| Error::io(&dir.join(name), e))?;
+    }
+    Ok(())
+}
+
+/// Moves the staged `names` into `dir`: all in one rename when `dir` is missing, else one by one,
+/// each replaced file moved into `staging/old` first and every step undone on a failure.
+fn move_in<'a>(staging: &Path, dir: &Path, names: &'a [String]) -> Result<()> {
+    if std::fs::symlink_metadata(dir).is_err() {
+        return std::fs::rename(staging, dir).map_err(|e| Error::io(dir, e));
+    }
+    let old = staging.join("old");
+    std::fs::create_dir(&old).map_err(|e| Error::io(staging, e))?;
+    // Per name moved in: whether a replaced file was kept aside.
+    let mut done: Vec<(&'a String, bool)> = Vec::new();
+    let mut step = |name: &'a String| -> std::io::Result<()> {
+        let to = dir.join(name);
+        let kept = match std::fs::rename(&to, old.join(name)) {
+            Ok(()) => true,
+            Err(e) if e.kind() == std::io::ErrorKind::NotFound => false,
+            Err(e) => return Err(e),
+        };
+        done.push((name, kept));
+        std::fs::rename(staging.join(name), &to)
+    };
+    let failed = names
+        .iter()
+        .find_map(|name| step(name).err().map(|e| Error::io(&dir.join(name), e)));
+    let Some(error) = failed else {
+        return Ok(());
+    };
+    for (name, kept) in done.into_iter().rev() {
+        let to = dir.join(name);
+        let _ = if kept {
+            std::fs::rename(old.join(name), &to)
+        } else {
+            std::fs::remove_file(&to)
+        };
+    }
+    Err(error)
 }
 
 #[cfg(test)]

@@ -2,6 +2,7 @@
 //! JSON, each through one writer that never leaves a partial file and never replaces what it must not
 //! (a device, a FIFO, a read-only file, a symlink); and the numbered file names of a sequence.
 
+pub mod alias;
 pub mod gltf;
 mod pattern;
 
@@ -430,6 +431,36 @@ fn create_temporary(target: &Path) -> std::io::Result<(PathBuf, std::fs::File)> 
         match std::fs::OpenOptions::new().write(true).create_new(true).open(&tmp) {
             Err(e) if e.kind() == ErrorKind::AlreadyExists => continue,
             other => return other.map(|f| (tmp, f)),
+        }
+    }
+}
+
+/// Makes folder `dir` and any missing folders above it, returning those it made, outermost
+/// first, so that a run failing before it writes can take them away again
+/// ([`remove_empty_folders`]).
+pub fn create_folders(dir: &Path) -> Result<Vec<PathBuf>> {
+    let mut missing = Vec::new();
+    let mut at = Some(dir);
+    while let Some(folder) = at.filter(|f| !f.as_os_str().is_empty() && std::fs::symlink_metadata(f).is_err()) {
+        missing.push(folder.to_path_buf());
+        at = folder.parent();
+    }
+    missing.reverse();
+    for (i, folder) in missing.iter().enumerate() {
+        if let Err(e) = std::fs::create_dir(folder) {
+            remove_empty_folders(&missing[..i]);
+            return Err(Error::io(folder, e));
+        }
+    }
+    Ok(missing)
+}
+
+/// Removes the folders of `made` (outermost first, as [`create_folders`] gives them), innermost
+/// first, each only while it is empty: what a run wrote into them stays.
+pub fn remove_empty_folders(made: &[PathBuf]) {
+    for folder in made.iter().rev() {
+        if std::fs::remove_dir(folder).is_err() {
+            return;
         }
     }
 }

@@ -20,7 +20,7 @@ use rayon::prelude::*;
 use super::Model;
 use super::frame::paint_color;
 use crate::error::{Error, Result};
-use crate::output::{self, BitDepth, gltf};
+use crate::output::{self, BitDepth, alias, gltf};
 use crate::shade::light::Lighting;
 use crate::surface::geometry::Surface;
 use crate::surface::load;
@@ -187,10 +187,27 @@ pub fn bake_files(model: &Model, maps: &TexelMaps, name: &str) -> Vec<(String, V
     ]
 }
 
+/// The names of the files [`bake_files`] writes for `name`, so they can be checked before the work.
+pub fn bake_file_names(name: &str) -> Vec<String> {
+    ["gltf", "bin", "color.png", "height.png", "normal.png"]
+        .map(|suffix| format!("{name}.{suffix}"))
+        .to_vec()
+}
+
+/// `files` as outputs of `-o dir`, for the aliasing check.
+pub fn bake_outputs<'a>(dir: &Path, names: impl IntoIterator<Item = &'a String>) -> Vec<alias::Output> {
+    names
+        .into_iter()
+        .map(|n| alias::Output::new("-o", dir.join(n)))
+        .collect()
+}
+
 /// Writes `files` (of [`bake_files`] for `name`) into `dir` all together, after loading the glTF
 /// back with the project's own loader: it must give the model's triangles and its base colour
-/// texture at the maps' size, or nothing is written.
+/// texture at the maps' size, or nothing is written. A file that would replace one the bake read
+/// (its mesh, a texture, the scene) is refused first.
 pub fn write_bake(model: &Model, files: &[(String, Vec<u8>)], dir: &Path, name: &str, size: u32) -> Result<()> {
+    alias::refuse_aliases(&bake_outputs(dir, files.iter().map(|(n, _)| n)))?;
     gltf::write_folder(dir, files, |staged| {
         let path = staged.join(format!("{name}.gltf"));
         let meshes = load::load_gltf(&path)?;

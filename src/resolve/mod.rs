@@ -519,6 +519,7 @@ fn rig_light(l: &LightSpec) -> RigLight {
 /// An environment image's pixels in linear RGB with its size: an EXR as it is, any other
 /// format (PNG) decoded from sRGB.
 fn environment_image(path: &std::path::Path) -> std::result::Result<(Vec<Vec3>, usize, usize), String> {
+    crate::output::alias::note_input(path);
     let (w, h) = image::image_dimensions(path).map_err(|e| format!("cannot read {}: {e}", path.display()))?;
     if w.max(h) > MAX_TEXTURE_SIDE || w == 0 || h == 0 {
         return Err(format!(

@@ -765,6 +765,7 @@ impl Scene {
 
     /// Reads and parses a scene file, applies the command line's overrides, and checks the result.
     pub fn load_with(path: &Path, overrides: &Overrides) -> Result<Scene> {
+        crate::output::alias::note_input(path);
         let source = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
         let mut scene = Scene::parse(&source, Some(path))?;
         scene.apply(overrides)?;

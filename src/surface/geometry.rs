@@ -62,6 +62,7 @@ impl Texture {
 /// Decodes a regular image file of any format `image` reads, guessing the format from its bytes,
 /// and refuses one with a side over `max_side` pixels before decoding it.
 pub(crate) fn read_image(path: &Path, max_side: u32) -> Result<image::DynamicImage, String> {
+    crate::output::alias::note_input(path);
     // A FIFO or device would block or never end: only regular files are images.
     match std::fs::metadata(path) {
         Ok(m) if !m.is_file() => return Err("not a regular file".into()),

@@ -794,6 +794,7 @@ fn load_images(
             && !uri.starts_with("data:")
         {
             let file = uri_file(path, base, &label, uri)?;
+            crate::output::alias::note_input(&file);
             match std::fs::metadata(&file) {
                 Ok(m) if m.is_file() => {}
                 Ok(_) => {
@@ -853,6 +854,7 @@ fn percent_decode(s: &str) -> String {
 /// At most `limit` bytes of a regular file. A path may name a device or a FIFO (`mtllib
 /// /dev/zero`, a buffer URI): those are refused before opening, as reading them never ends.
 fn read_regular(file: &Path, limit: u64) -> std::io::Result<Vec<u8>> {
+    crate::output::alias::note_input(file);
     if !std::fs::metadata(file)?.is_file() {
         return Err(std::io::Error::new(
             std::io::ErrorKind::InvalidInput,

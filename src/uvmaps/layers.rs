@@ -144,6 +144,7 @@ struct LayerKeys {
 
 /// Reads a TOML file of layers (see the README's "Pattern maps"); paths in it are relative to it.
 pub fn read_layers_file(path: &Path) -> Result<PatternInput> {
+    crate::output::alias::note_input(path);
     let source = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
     let at = |offset: usize| crate::scene::location(Some(path), &source, offset);
     let keys: FileKeys = toml::from_str(&source).map_err(|e| Error::Scene {
