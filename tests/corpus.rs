@@ -46,6 +46,8 @@ struct Case {
     #[serde(default)]
     unwanted: Vec<String>,
     output: Option<Special>,
+    #[serde(default)]
+    setup: Vec<String>,
 }
 
 #[derive(Deserialize, Clone, Copy, PartialEq)]
@@ -146,40 +148,44 @@ fn run_case(case: &Case) -> Result<(), String> {
     for rule in &case.generate {
         generate(rule, &dir).unwrap_or_else(|e| panic!("{}: generate {rule}: {e}", case.name));
     }
-    let args: Vec<String> = case
-        .args
-        .iter()
-        .map(|a| {
-            a.replace("{dir}", dir.to_str().unwrap())
-                .replace("{out}", out.to_str().unwrap())
-        })
-        .collect();
-    let target = args
-        .iter()
-        .position(|a| a == "-o")
-        .map(|i| PathBuf::from(&args[i + 1]))
-        .unwrap_or_else(|| panic!("{}: args have no `-o OUT`", case.name));
+    let fill = |a: &str| {
+        a.replace("{dir}", dir.to_str().unwrap())
+            .replace("{out}", out.to_str().unwrap())
+    };
+    for step in &case.setup {
+        set_up(&fill(step), &root).unwrap_or_else(|e| panic!("{}: setup {step}: {e}", case.name));
+    }
+    let args: Vec<String> = case.args.iter().map(|a| fill(a)).collect();
+    // The `-o` path, which `output` and "ok" need.
+    let target = args.iter().position(|a| a == "-o").map(|i| PathBuf::from(&args[i + 1]));
+    let target = || {
+        target
+            .clone()
+            .unwrap_or_else(|| panic!("{}: args have no `-o OUT`", case.name))
+    };
 
     let fifo_done = Arc::new(AtomicBool::new(false));
     let fifo = match case.output {
         Some(Special::Fifo) => {
-            let made = Command::new("mkfifo").arg(&target).status().unwrap();
+            let made = Command::new("mkfifo").arg(target()).status().unwrap();
             assert!(made.success(), "{}: mkfifo failed", case.name);
-            Some(drain_fifo(target.clone(), fifo_done.clone()))
+            Some(drain_fifo(target(), fifo_done.clone()))
         }
         Some(Special::Symlink) => {
             fs::write(out.join("target.png"), OLD).unwrap();
-            std::os::unix::fs::symlink("target.png", &target).unwrap();
+            std::os::unix::fs::symlink("target.png", target()).unwrap();
             None
         }
         Some(Special::Readonly) => {
-            fs::write(&target, KEEP).unwrap();
-            fs::set_permissions(&target, fs::Permissions::from_mode(0o444)).unwrap();
+            fs::write(target(), KEEP).unwrap();
+            fs::set_permissions(target(), fs::Permissions::from_mode(0o444)).unwrap();
             None
         }
         None => None,
     };
     let before = listing(&out);
+    let inputs_before = snapshot(&dir);
+    let outputs_before = snapshot(&out);
 
     let run = run_limited(&args, &root);
     fifo_done.store(true, Ordering::Release);
@@ -231,7 +237,14 @@ fn run_case(case: &Case) -> Result<(), String> {
             if after != before {
                 return Err(format!("output folder changed: {before:?} -> {after:?}: {said}"));
             }
+            if let Some(changed) = first_change(&outputs_before, &snapshot(&out)) {
+                return Err(format!("output folder changed at {changed}: {said}"));
+            }
+            if let Some(changed) = first_change(&inputs_before, &snapshot(&dir)) {
+                return Err(format!("input changed at {changed}: {said}"));
+            }
             if case.output == Some(Special::Readonly) {
+                let target = target();
                 let meta = fs::metadata(&target).map_err(|e| format!("read-only file gone: {e}"))?;
                 if fs::read(&target).ok().as_deref() != Some(KEEP) || meta.permissions().mode() & 0o222 != 0 {
                     return Err(format!("read-only file was changed: {said}"));
@@ -243,6 +256,7 @@ fn run_case(case: &Case) -> Result<(), String> {
             if code != 0 {
                 return Err(format!("exit {code}: {said}"));
             }
+            let target = target();
             let png = match case.output {
                 Some(Special::Fifo) => {
                     let is_fifo = fs::symlink_metadata(&target).is_ok_and(|m| m.file_type().is_fifo());
@@ -318,6 +332,69 @@ fn drain_fifo(path: PathBuf, done: Arc<AtomicBool>) -> JoinHandle<Vec<u8>> {
         }
         bytes
     })
+}
+
+/// One `setup` step, its `{dir}` and `{out}` filled in: `dir:PATH` makes a folder, `file:PATH` a
+/// file, `readonly:PATH` a read-only file, `link:PATH:TARGET` a symbolic link. Every PATH is
+/// inside the case's folder `root`.
+fn set_up(step: &str, root: &Path) -> Result<(), String> {
+    let (kind, rest) = step.split_once(':').ok_or("expected KIND:PATH")?;
+    let (path, target) = match rest.split_once(':') {
+        Some((p, t)) if kind == "link" => (Path::new(p), Some(t)),
+        _ => (Path::new(rest), None),
+    };
+    if !path.starts_with(root) || path.components().any(|c| c == std::path::Component::ParentDir) {
+        return Err(format!("{} is outside the case's folder", path.display()));
+    }
+    let done = match (kind, target) {
+        ("dir", None) => fs::create_dir_all(path),
+        ("file", None) => fs::write(path, KEEP),
+        ("readonly", None) => {
+            fs::write(path, KEEP).and_then(|()| fs::set_permissions(path, fs::Permissions::from_mode(0o444)))
+        }
+        ("link", Some(target)) => std::os::unix::fs::symlink(target, path),
+        _ => return Err(format!("unknown step `{kind}`")),
+    };
+    done.map_err(|e| e.to_string())
+}
+
+/// Every entry under `dir` (symlinks not followed): its path, kind, permission bits and, for a
+/// regular file, a hash of its bytes; a link's target. FIFOs and devices are never opened.
+fn snapshot(dir: &Path) -> Vec<(PathBuf, String)> {
+    use std::hash::{Hash, Hasher};
+    let mut entries = Vec::new();
+    let mut folders = vec![dir.to_path_buf()];
+    while let Some(folder) = folders.pop() {
+        for entry in fs::read_dir(&folder).unwrap() {
+            let path = entry.unwrap().path();
+            let meta = fs::symlink_metadata(&path).unwrap();
+            let mode = meta.permissions().mode() & 0o7777;
+            let what = if meta.file_type().is_symlink() {
+                format!("link to {}", fs::read_link(&path).unwrap().display())
+            } else if meta.is_dir() {
+                folders.push(path.clone());
+                format!("folder {mode:o}")
+            } else if meta.is_file() {
+                let mut h = std::collections::hash_map::DefaultHasher::new();
+                fs::read(&path).unwrap().hash(&mut h);
+                format!("file {mode:o} {:016x}", h.finish())
+            } else {
+                format!("special {mode:o}")
+            };
+            entries.push((path, what));
+        }
+    }
+    entries.sort();
+    entries
+}
+
+/// The first entry that differs between two snapshots, described.
+fn first_change(before: &[(PathBuf, String)], after: &[(PathBuf, String)]) -> Option<String> {
+    let describe =
+        |e: Option<&(PathBuf, String)>| e.map_or("nothing".to_string(), |(p, w)| format!("{}: {w}", p.display()));
+    (0..before.len().max(after.len()))
+        .find(|&i| before.get(i) != after.get(i))
+        .map(|i| format!("{} became {}", describe(before.get(i)), describe(after.get(i))))
 }
 
 /// Inputs too large to commit, from a `RULE:N:FILE` line.

@@ -402,7 +402,11 @@ fn bad_input_fails_naming_it_and_writes_nothing() {
         &["--levels", "--displacement"],
     );
     fails(&dir, &with(&[("-o", "p.jpg")]), &["p.jpg", ".png"]);
-    fails(&dir, &with(&[("--normal", "p.png")]), &["--normal p.png", "same file as -o p.png"]);
+    fails(
+        &dir,
+        &with(&[("--normal", "p.png")]),
+        &["--normal p.png", "same file as -o p.png"],
+    );
     fails(&dir, &["--flow", "1,0", "-o", "p.png"], &["--color"]);
     // A layers file: an unknown key and a bad value, each at its line.
     std::fs::write(
