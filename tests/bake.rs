@@ -47,6 +47,15 @@ fn cube_obj(path: &Path) {
     std::fs::write(path, obj).unwrap();
 }
 
+/// The files a bake of `cube.obj` writes.
+const CUBE_FILES: [&str; 5] = [
+    "cube.bin",
+    "cube.color.png",
+    "cube.gltf",
+    "cube.height.png",
+    "cube.normal.png",
+];
+
 fn impasto(args: &[&str]) -> Output {
     Command::new(env!("CARGO_BIN_EXE_impasto")).args(args).output().unwrap()
 }
@@ -159,21 +168,7 @@ fn a_cube_bakes_to_a_gltf_that_loads_back_with_its_textures_and_renders() {
     cube_obj(&cube);
     let out = dir.join("baked");
     ok(&bake(&cube, &out, &["--size", "256"]));
-    let mut names: Vec<String> = std::fs::read_dir(&out)
-        .unwrap()
-        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
-        .collect();
-    names.sort();
-    assert_eq!(
-        names,
-        [
-            "cube.bin",
-            "cube.color.png",
-            "cube.gltf",
-            "cube.height.png",
-            "cube.normal.png"
-        ]
-    );
+    assert_eq!(common::names(&out), CUBE_FILES);
     let (surface, texture) = load_back(&out.join("cube.gltf"));
     assert_eq!(texture, (256, 256));
     assert_eq!(surface.triangles.len(), 12);
@@ -449,6 +444,73 @@ fn a_failed_check_leaves_the_folder_as_it_was() {
     impasto::output::gltf::write_folder(&out, &files, |_| Ok(())).unwrap();
     assert_eq!(std::fs::read_to_string(out.join("head.gltf")).unwrap(), "new");
     assert_eq!(std::fs::read_dir(&out).unwrap().count(), 2);
+}
+
+#[test]
+fn a_failure_while_moving_in_puts_every_replaced_file_back() {
+    let dir = common::scratch("bake-rollback");
+    let out = dir.join("out");
+    std::fs::create_dir(&out).unwrap();
+    std::fs::write(out.join("head.gltf"), "old").unwrap();
+    let files: Vec<(String, Vec<u8>)> = ["head.gltf", "head.bin", "head.color.png"]
+        .map(|n| (n.to_string(), b"new".to_vec()))
+        .to_vec();
+    // A folder takes the third name after the check, as another process might: the first two
+    // are moved in before the third fails, and the folder is left alone.
+    let taken = out.join("head.color.png");
+    let failed = impasto::output::gltf::write_folder(&out, &files, |_| {
+        std::fs::create_dir_all(taken.join("inside")).map_err(|e| impasto::Error::io(&taken, e))
+    });
+    let e = failed.unwrap_err().to_string();
+    assert!(e.contains("head.color.png") && e.contains("is a directory"), "{e}");
+    assert_eq!(std::fs::read_to_string(out.join("head.gltf")).unwrap(), "old");
+    assert!(!out.join("head.bin").exists());
+    assert!(taken.join("inside").is_dir());
+    std::fs::remove_dir_all(&taken).unwrap();
+    // A staged file lost before its move: the same, with nothing in its place.
+    let failed = impasto::output::gltf::write_folder(&out, &files, |staged| {
+        std::fs::remove_file(staged.join("head.color.png")).map_err(|e| impasto::Error::io(staged, e))
+    });
+    assert!(failed.is_err());
+    assert_eq!(common::names(&out), ["head.gltf"]);
+    assert_eq!(std::fs::read_to_string(out.join("head.gltf")).unwrap(), "old");
+    // Nothing left beside the folder either.
+    assert_eq!(common::names(&dir), ["out"]);
+}
+
+#[test]
+fn a_bake_into_a_missing_nested_folder_makes_it_and_a_failed_one_leaves_none() {
+    let dir = common::scratch("bake-nested");
+    let cube = dir.join("cube.obj");
+    cube_obj(&cube);
+    let nested = dir.join("a/b/baked");
+    ok(&bake(&cube, &nested, &["--size", "32"]));
+    assert_eq!(common::names(&nested), CUBE_FILES);
+    assert_eq!(
+        std::fs::read_dir(dir.join("a/b")).unwrap().count(),
+        1,
+        "a temporary was left"
+    );
+    // Baked again into the same folder: every file replaced, none added.
+    ok(&bake(&cube, &nested, &["--size", "16"]));
+    assert_eq!(load_back(&nested.join("cube.gltf")).1, (16, 16));
+    assert_eq!(std::fs::read_dir(&nested).unwrap().count(), 5);
+    // A bake refused after the work (its colour map would be the mesh's own texture) leaves
+    // no folder it made.
+    let textured = dir.join("textured");
+    std::fs::create_dir(&textured).unwrap();
+    let obj = std::fs::read_to_string(&cube).unwrap();
+    std::fs::write(textured.join("t.obj"), format!("mtllib t.mtl\nusemtl paint\n{obj}")).unwrap();
+    std::fs::write(textured.join("t.mtl"), "newmtl paint\nmap_Kd ../c/d/t.color.png\n").unwrap();
+    std::fs::create_dir_all(dir.join("c/d")).unwrap();
+    std::fs::copy(nested.join("cube.color.png"), dir.join("c/d/t.color.png")).unwrap();
+    let before = std::fs::read(dir.join("c/d/t.color.png")).unwrap();
+    let run = bake(&textured.join("t.obj"), &dir.join("c/d/e/../../d"), &["--size", "16"]);
+    let stderr = String::from_utf8_lossy(&run.stderr);
+    assert_eq!(run.status.code(), Some(1), "{stderr}");
+    assert!(stderr.contains("t.color.png: is the input"), "{stderr}");
+    assert_eq!(std::fs::read(dir.join("c/d/t.color.png")).unwrap(), before);
+    assert_eq!(std::fs::read_dir(dir.join("c/d")).unwrap().count(), 1);
 }
 
 #[test]

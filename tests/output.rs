@@ -49,15 +49,6 @@ fn assert_refused(run: &Output, expected: &[&str]) {
     }
 }
 
-fn names(dir: &Path) -> Vec<String> {
-    let mut names: Vec<String> = std::fs::read_dir(dir)
-        .unwrap()
-        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
-        .collect();
-    names.sort();
-    names
-}
-
 fn mkfifo(path: &Path) {
     let status = Command::new("mkfifo").arg(path).status().unwrap();
     assert!(status.success(), "mkfifo {}", path.display());
@@ -97,7 +88,7 @@ fn unsupported_formats_are_refused_by_name_before_any_work() {
         &impasto(&["render", "--depth", "16"], &input, &dir.join("x.exr")),
         &["--depth 16", "x.exr is OpenEXR"],
     );
-    assert_eq!(names(&dir), ["sphere.obj"]);
+    assert_eq!(common::names(&dir), ["sphere.obj"]);
 }
 
 #[test]
@@ -161,7 +152,7 @@ fn every_output_file_is_the_same_bytes_with_one_thread_and_two() {
             &["--aov", "all", "--threads", threads],
         );
     }
-    let files = names(&runs[0]);
+    let files = common::names(&runs[0]);
     assert_eq!(
         files,
         [
@@ -175,7 +166,7 @@ fn every_output_file_is_the_same_bytes_with_one_thread_and_two() {
             "s.stroke-id.exr"
         ]
     );
-    assert_eq!(names(&runs[1]), files);
+    assert_eq!(common::names(&runs[1]), files);
     for name in &files {
         let [a, b] = runs.clone().map(|r| std::fs::read(r.join(name)).unwrap());
         if name.ends_with(".json") {
@@ -220,7 +211,11 @@ fn a_fifo_is_written_in_place_without_sidecars_and_stays_a_fifo() {
     let png = image::load_from_memory_with_format(&bytes, image::ImageFormat::Png).unwrap();
     assert_eq!((png.width(), png.height()), (96, 120));
     assert!(std::fs::symlink_metadata(&fifo).unwrap().file_type().is_fifo());
-    assert_eq!(names(&dir), ["pipe", "sphere.obj"], "no pipe.json beside the FIFO");
+    assert_eq!(
+        common::names(&dir),
+        ["pipe", "sphere.obj"],
+        "no pipe.json beside the FIFO"
+    );
 }
 
 #[test]
@@ -242,7 +237,7 @@ fn a_symlink_is_followed_and_its_target_replaced() {
     }
     let png = image::open(dir.join("real/target.png")).unwrap();
     assert_eq!((png.width(), png.height()), (96, 120));
-    assert_eq!(names(&dir.join("real")), ["target.png"]);
+    assert_eq!(common::names(&dir.join("real")), ["target.png"]);
     // The brush catalogue goes through the same writer.
     std::fs::create_dir(dir.join("brushes")).unwrap();
     std::os::unix::fs::symlink("../real/general-1.png", dir.join("brushes/general-1.png")).unwrap();
@@ -304,7 +299,7 @@ fn read_only_files_directories_and_missing_folders_are_refused_before_rendering(
         assert_eq!(std::fs::read(dir.join(name)).unwrap(), b"keep", "{name}");
     }
     assert_eq!(
-        names(&dir),
+        common::names(&dir),
         ["d.png", "p.json", "q.depth.exr", "ro.ply", "ro.png", "sphere.obj"]
     );
 }

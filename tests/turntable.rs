@@ -129,9 +129,59 @@ fn the_gif_preview_holds_every_frame_rendered() {
 }
 
 #[test]
+fn outputs_onto_inputs_or_one_another_are_refused_before_any_frame() {
+    let dir = common::scratch("turntable-aliases");
+    let frames = dir.join("frames");
+    std::fs::create_dir(&frames).unwrap();
+    // The GIF through a link onto frame 2; frame 3's sidecar a folder; frame 1 onto the brush.
+    std::os::unix::fs::symlink("t.2.png", frames.join("g.gif")).unwrap();
+    std::fs::create_dir(frames.join("t.3.json")).unwrap();
+    let brush = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/corpus/brush-hb.png");
+    std::fs::copy(&brush, dir.join("brush.png")).unwrap();
+    std::os::unix::fs::symlink("../brush.png", frames.join("b.1.png")).unwrap();
+    let brush_set = format!("layer.skin-base.brush={}", dir.join("brush.png").display());
+    let cases: [(&str, Vec<&str>, &str); 3] = [
+        (
+            "t.#.png",
+            vec!["--range", "1..2", "--gif", "frames/g.gif"],
+            "is the same file as -o",
+        ),
+        ("t.#.png", vec![], "t.3.json: is a directory"),
+        ("b.#.png", vec!["--set", &brush_set], "is the input"),
+    ];
+    for (pattern, extra, expected) in cases {
+        let out = impasto()
+            .arg("turntable")
+            .arg(portrait())
+            .args(["--frames", "3", "--width", "96", "--height", "120", "-q", "-o"])
+            .arg(frames.join(pattern))
+            .args(&extra)
+            .current_dir(&dir)
+            .output()
+            .unwrap();
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(1), "{pattern} {extra:?}: {stderr}");
+        assert!(
+            stderr.contains(expected) && stderr.lines().count() == 1,
+            "{pattern} {extra:?}: {stderr}"
+        );
+    }
+    let mut left: Vec<_> = std::fs::read_dir(&frames)
+        .unwrap()
+        .map(|e| e.unwrap().file_name())
+        .collect();
+    left.sort();
+    assert_eq!(left, ["b.1.png", "g.gif", "t.3.json"], "a frame was written");
+    assert_eq!(
+        std::fs::read(dir.join("brush.png")).unwrap(),
+        std::fs::read(&brush).unwrap()
+    );
+}
+
+#[test]
 fn bad_patterns_ranges_and_counts_are_clear_errors() {
     let dir = common::scratch("turntable-errors");
-    let cases: [(&str, &[&str], &str); 7] = [
+    let cases: [(&str, &[&str], &str); 9] = [
         ("t.png", &[], "no `#` to stand for the frame number"),
         (
             "none/t.##.png",
@@ -155,6 +205,17 @@ fn bad_patterns_ranges_and_counts_are_clear_errors() {
             "--frames 0: frames must be 1..10000, not 0",
         ),
         ("t.##.jpg", &[], "unsupported output format `.jpg`"),
+        (
+            "new/t.##.exr",
+            &["--frames", "6", "--gif", "t.gif"],
+            "--gif t.gif: the frames",
+        ),
+        // Checked before the model is loaded: the folder made for the frames goes again.
+        (
+            "new/t.##.png",
+            &["--frames", "6", "--gif", "new/t.png"],
+            "unsupported output format `.png`: expected .gif",
+        ),
     ];
     for (name, extra, expected) in cases {
         let out = impasto()
@@ -163,6 +224,7 @@ fn bad_patterns_ranges_and_counts_are_clear_errors() {
             .args(["-q", "-o"])
             .arg(dir.join(name))
             .args(extra)
+            .current_dir(&dir)
             .output()
             .unwrap();
         let stderr = String::from_utf8_lossy(&out.stderr);

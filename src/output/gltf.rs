@@ -209,6 +209,10 @@ fn move_in<'a>(staging: &Path, dir: &Path, names: &'a [String]) -> Result<()> {
     let mut done: Vec<(&'a String, bool)> = Vec::new();
     let mut step = |name: &'a String| -> std::io::Result<()> {
         let to = dir.join(name);
+        // Only a file (or link) is set aside: a folder that took the name since the check stays.
+        if std::fs::symlink_metadata(&to).is_ok_and(|m| m.is_dir()) {
+            return Err(std::io::Error::new(std::io::ErrorKind::IsADirectory, "is a directory"));
+        }
         let kept = match std::fs::rename(&to, old.join(name)) {
             Ok(()) => true,
             Err(e) if e.kind() == std::io::ErrorKind::NotFound => false,

@@ -456,11 +456,13 @@ pub fn create_folders(dir: &Path) -> Result<Vec<PathBuf>> {
 }
 
 /// Removes the folders of `made` (outermost first, as [`create_folders`] gives them), innermost
-/// first, each only while it is empty: what a run wrote into them stays.
+/// first, each only while it is empty (one already gone is passed over): what a run wrote into
+/// them stays.
 pub fn remove_empty_folders(made: &[PathBuf]) {
     for folder in made.iter().rev() {
-        if std::fs::remove_dir(folder).is_err() {
-            return;
+        match std::fs::remove_dir(folder) {
+            Err(e) if e.kind() != ErrorKind::NotFound => return,
+            _ => {}
         }
     }
 }
@@ -689,6 +691,21 @@ mod tests {
         );
         assert!(err.ends_with("missing does not exist"), "{err}");
         assert_eq!(names(&dir), ["link.png", "ro.png", "sub.png"]);
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[test]
+    fn folders_made_for_a_run_are_removed_again_only_while_empty() {
+        let dir = scratch("folders");
+        let made = create_folders(&dir.join("a/b/c")).unwrap();
+        assert_eq!(made, [dir.join("a"), dir.join("a/b"), dir.join("a/b/c")]);
+        assert!(create_folders(&dir.join("a/b")).unwrap().is_empty());
+        std::fs::write(dir.join("a/b/kept.png"), b"x").unwrap();
+        remove_empty_folders(&made);
+        assert_eq!(names(&dir.join("a/b")), ["kept.png"]);
+        std::fs::remove_file(dir.join("a/b/kept.png")).unwrap();
+        remove_empty_folders(&made);
+        assert!(names(&dir).is_empty());
         std::fs::remove_dir_all(&dir).unwrap();
     }
 
