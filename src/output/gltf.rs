@@ -8,7 +8,8 @@
 //! triangle's UV derivatives (Lengyel's method), so the map reads as baked in every viewer.
 
 use std::io::Write;
-use std::path::Path;
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicU32, Ordering};
 
 use glam::{Vec3, Vec4};
 use serde_json::json;
@@ -174,21 +175,35 @@ pub fn write_folder(dir: &Path, files: &[(String, Vec<u8>)], check: impl FnOnce(
         _ => Path::new("."),
     };
     let made = super::create_folders(beside)?;
-    let staging = beside.join(format!(".impasto.{}.bake.tmp", std::process::id()));
-    let result = stage(&staging, dir, files)
-        .and_then(|()| check(&staging))
-        .and_then(|()| move_in(&staging, dir, &names));
-    let _ = std::fs::remove_dir_all(&staging);
+    let result = staging_folder(beside).and_then(|staging| {
+        let done = stage(&staging, dir, files)
+            .and_then(|()| check(&staging))
+            .and_then(|()| move_in(&staging, dir, &names));
+        let _ = std::fs::remove_dir_all(&staging);
+        done
+    });
     if result.is_err() {
         super::remove_empty_folders(&made);
     }
     result
 }
 
-/// Writes and syncs `files` into a fresh `staging` folder; errors name the file in `dir`.
+/// A new folder `.impasto.<pid>.<n>.bake.tmp` in `beside`, never one that exists already, so
+/// bakes beside one another (in one process or several) never share one.
+fn staging_folder(beside: &Path) -> Result<PathBuf> {
+    static COUNTER: AtomicU32 = AtomicU32::new(0);
+    loop {
+        let n = COUNTER.fetch_add(1, Ordering::Relaxed);
+        let staging = beside.join(format!(".impasto.{}.{n}.bake.tmp", std::process::id()));
+        match std::fs::create_dir(&staging) {
+            Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists => continue,
+            other => return other.map(|()| staging).map_err(|e| Error::io(beside, e)),
+        }
+    }
+}
+
+/// Writes and syncs `files` into the fresh folder `staging`; errors name the file in `dir`.
 fn stage(staging: &Path, dir: &Path, files: &[(String, Vec<u8>)]) -> Result<()> {
-    let _ = std::fs::remove_dir_all(staging);
-    std::fs::create_dir(staging).map_err(|e| Error::io(staging, e))?;
     for (name, bytes) in files {
         std::fs::File::create(staging.join(name))
             .and_then(|mut f| f.write_all(bytes).and_then(|()| f.sync_all()))
