@@ -908,6 +908,7 @@ fn particles(
         inspect::seed_scene(&scene, layer, count, budget)?
     };
     let all: Vec<Particle> = layers.iter().flat_map(|l| l.particles.iter().copied()).collect();
+    output::alias::refuse_aliases(&[output::alias::Output::new("-o", out)])?;
     output::write_atomic(out, &output::encode_ply(&all))?;
     if stats {
         for SeededLayer { name, stats: s, .. } in &layers {
@@ -936,6 +937,7 @@ fn no_sets_on_mesh(input: &Path, sets: &[String]) -> Result<(), Error> {
 fn flow(input: &Path, out: &Path, mode: Option<&str>, sets: &[String]) -> Result<(), Error> {
     output::destination(out, &[output::Format::Ply])?;
     let (surface, field) = flow_field(input, mode, sets)?;
+    output::alias::refuse_aliases(&[output::alias::Output::new("-o", out)])?;
     output::write_atomic(out, &output::encode_flow_ply(&surface, &field))
 }
 
