@@ -6,7 +6,8 @@
 
 use std::fs::{File, FileType};
 use std::io::{self, Cursor, Read};
-use std::path::Path;
+use std::path::{Path, PathBuf};
+use std::sync::{Mutex, PoisonError};
 
 use image::{DynamicImage, ImageDecoder, ImageReader};
 
@@ -20,6 +21,7 @@ pub const MAX_IMAGE_BYTES: u64 = 2 << 30;
 /// `path` opened for reading when it is a regular file (through any symlinks). A FIFO, device,
 /// socket or folder is refused unopened, with what it is: "is a FIFO, not a file".
 pub fn open(path: &Path) -> io::Result<File> {
+    note_read(path);
     let kind = std::fs::metadata(path)?.file_type();
     if !kind.is_file() {
         return Err(io::Error::new(
@@ -28,6 +30,23 @@ pub fn open(path: &Path) -> io::Result<File> {
         ));
     }
     File::open(path)
+}
+
+/// The files opened so far by this process, as given to the reader.
+static FILES_READ: Mutex<Vec<PathBuf>> = Mutex::new(Vec::new());
+
+/// Notes that the run reads `path`, so that no output of it may replace that file: every read
+/// here notes its file; a command notes an input it has not read yet but will.
+pub fn note_read(path: &Path) {
+    FILES_READ
+        .lock()
+        .unwrap_or_else(PoisonError::into_inner)
+        .push(path.to_path_buf());
+}
+
+/// The files noted by [`note_read`] so far, in the order read.
+pub fn files_read() -> Vec<PathBuf> {
+    FILES_READ.lock().unwrap_or_else(PoisonError::into_inner).clone()
 }
 
 /// What a file that is not a regular file is, for errors.

@@ -2,6 +2,7 @@
 //! JSON, each through one writer that never leaves a partial file and never replaces what it must not
 //! (a device, a FIFO, a read-only file, a symlink); and the numbered file names of a sequence.
 
+pub mod alias;
 pub mod gltf;
 mod pattern;
 
@@ -627,6 +628,38 @@ fn remove_stale_temporaries(folder: &Path) {
     }
 }
 
+/// Makes folder `dir` and any missing folders above it, returning those it made, outermost
+/// first, so that a run failing before it writes can take them away again
+/// ([`remove_empty_folders`]).
+pub fn create_folders(dir: &Path) -> Result<Vec<PathBuf>> {
+    let mut missing = Vec::new();
+    let mut at = Some(dir);
+    while let Some(folder) = at.filter(|f| !f.as_os_str().is_empty() && std::fs::symlink_metadata(f).is_err()) {
+        missing.push(folder.to_path_buf());
+        at = folder.parent();
+    }
+    missing.reverse();
+    for (i, folder) in missing.iter().enumerate() {
+        if let Err(e) = std::fs::create_dir(folder) {
+            remove_empty_folders(&missing[..i]);
+            return Err(Error::io(folder, e));
+        }
+    }
+    Ok(missing)
+}
+
+/// Removes the folders of `made` (outermost first, as [`create_folders`] gives them), innermost
+/// first, each only while it is empty (one already gone is passed over): what a run wrote into
+/// them stays.
+pub fn remove_empty_folders(made: &[PathBuf]) {
+    for folder in made.iter().rev() {
+        match std::fs::remove_dir(folder) {
+            Err(e) if e.kind() != ErrorKind::NotFound => return,
+            _ => {}
+        }
+    }
+}
+
 /// The process id in a temporary file's name, `.impasto.<pid>.<n>.tmp`; `None` for any other name.
 fn temporary_pid(name: &str) -> Option<u32> {
     let (pid, rest) = name.strip_prefix(".impasto.")?.split_once('.')?;
@@ -863,6 +896,21 @@ mod tests {
         );
         assert!(err.ends_with("missing does not exist"), "{err}");
         assert_eq!(names(&dir), ["link.png", "ro.png", "sub.png"]);
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[test]
+    fn folders_made_for_a_run_are_removed_again_only_while_empty() {
+        let dir = scratch("folders");
+        let made = create_folders(&dir.join("a/b/c")).unwrap();
+        assert_eq!(made, [dir.join("a"), dir.join("a/b"), dir.join("a/b/c")]);
+        assert!(create_folders(&dir.join("a/b")).unwrap().is_empty());
+        std::fs::write(dir.join("a/b/kept.png"), b"x").unwrap();
+        remove_empty_folders(&made);
+        assert_eq!(names(&dir.join("a/b")), ["kept.png"]);
+        std::fs::remove_file(dir.join("a/b/kept.png")).unwrap();
+        remove_empty_folders(&made);
+        assert!(names(&dir).is_empty());
         std::fs::remove_dir_all(&dir).unwrap();
     }
 
