@@ -204,13 +204,3 @@ pub fn tagged_srgb(path: &Path) -> bool {
         None => false,
     }
 }
-
-/// The names of the entries of `dir`, sorted.
-pub fn names(dir: &Path) -> Vec<String> {
-    let mut names: Vec<String> = std::fs::read_dir(dir)
-        .unwrap()
-        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
-        .collect();
-    names.sort();
-    names
-}
