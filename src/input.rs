@@ -93,6 +93,15 @@ pub fn read(path: &Path, limit: u64) -> io::Result<Vec<u8>> {
     Ok(bytes)
 }
 
+/// The first `length` bytes of the regular file at `path` (fewer if it is shorter): a glTF
+/// buffer's file may run on past the buffer.
+pub fn read_prefix(path: &Path, length: u64) -> io::Result<Vec<u8>> {
+    let mut bytes = Vec::new();
+    open(path)?.take(length).read_to_end(&mut bytes)?;
+    crate::inputs::note_bytes(path, &bytes);
+    Ok(bytes)
+}
+
 /// The UTF-8 text of the regular file at `path`, at most `limit` bytes.
 pub fn read_text(path: &Path, limit: u64) -> io::Result<String> {
     String::from_utf8(read(path, limit)?)

@@ -364,6 +364,9 @@ fn set_up(step: &str, root: &Path) -> Result<(), String> {
     done.map_err(|e| e.to_string())
 }
 
+/// Files up to this size are snapshotted by their bytes, larger ones by length and time.
+const SNAPSHOT_READ_BYTES: u64 = 64 << 20;
+
 /// Every entry under `dir` (symlinks not followed): its path, kind, permission bits and, for a
 /// regular file, a hash of its bytes; a link's target. FIFOs and devices are never opened.
 fn snapshot(dir: &Path) -> Vec<(PathBuf, String)> {
@@ -380,6 +383,13 @@ fn snapshot(dir: &Path) -> Vec<(PathBuf, String)> {
             } else if meta.is_dir() {
                 folders.push(path.clone());
                 format!("folder {mode:o}")
+            } else if meta.is_file() && meta.len() > SNAPSHOT_READ_BYTES {
+                // The sparse 100 GiB inputs: their length and modification time tell a change.
+                format!(
+                    "file {mode:o} {} bytes, modified {:?}",
+                    meta.len(),
+                    meta.modified().unwrap()
+                )
             } else if meta.is_file() {
                 let mut h = std::collections::hash_map::DefaultHasher::new();
                 fs::read(&path).unwrap().hash(&mut h);

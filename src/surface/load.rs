@@ -2,7 +2,6 @@
 
 use std::cell::RefCell;
 use std::collections::HashMap;
-use std::io::Read;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
@@ -762,11 +761,8 @@ fn load_buffers(
             gltf::buffer::Source::Uri(uri) => {
                 let file = uri_file(path, base, &label, uri)?;
                 // The first byteLength bytes: a file may run on past its buffer.
-                let mut data = Vec::new();
-                crate::input::open(&file)
-                    .and_then(|f| f.take(buffer.length() as u64).read_to_end(&mut data))
-                    .map_err(|e| Error::mesh(path, format!("{label} refers to {}: {e}", file.display())))?;
-                data
+                crate::input::read_prefix(&file, buffer.length() as u64)
+                    .map_err(|e| Error::mesh(path, format!("{label} refers to {}: {e}", file.display())))?
             }
         };
         if data.len() < buffer.length() {
