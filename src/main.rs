@@ -848,8 +848,9 @@ fn render_destination(out: &Path, outputs: &FrameOutputs) -> Result<output::Dest
         }
         return Ok(target);
     }
-    for file in frame_outputs(&target, aovs) {
-        output::check_writable(&file.path)?;
+    output::check_writable(out)?;
+    for file in &frame_outputs(&target, aovs)[1..] {
+        output::check_replaceable(&file.path)?;
     }
     Ok(target)
 }

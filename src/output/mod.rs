@@ -390,6 +390,22 @@ pub fn check_writable(path: &Path) -> Result<()> {
     existing(path).map(drop)
 }
 
+/// As [`check_writable`], for a file written beside an output (an AOV, the sidecar): those are
+/// replaced together with it, so a FIFO or device there is refused, not written in place, where
+/// it would block for as long as nothing reads it.
+pub fn check_replaceable(path: &Path) -> Result<()> {
+    match existing(path)? {
+        Existing::Special => Err(Error::io(
+            path,
+            std::io::Error::new(
+                ErrorKind::InvalidInput,
+                "is a FIFO or device, not a file: what is written beside an output replaces a file there",
+            ),
+        )),
+        _ => Ok(()),
+    }
+}
+
 /// What an output path holds once its symbolic links are followed.
 enum Existing {
     /// Nothing yet (in an existing folder): the target path to create.
