@@ -4,6 +4,7 @@
 //! budgeted before its pixels are decoded. Each read is noted in the input record
 //! (`crate::inputs`) that a sequence's digest and a watcher of the inputs use.
 
+use std::collections::HashSet;
 use std::fs::{File, FileType};
 use std::io::{self, Cursor, Read};
 use std::path::{Path, PathBuf};
@@ -32,21 +33,24 @@ pub fn open(path: &Path) -> io::Result<File> {
     File::open(path)
 }
 
-/// The files opened so far by this process, as given to the reader.
-static FILES_READ: Mutex<Vec<PathBuf>> = Mutex::new(Vec::new());
+/// The files opened so far by this process, as given to the reader, each once (in the order
+/// first read, and as a set): a process that reads the same files again and again (a resumed
+/// sequence's frames, a fuzzer) would otherwise grow the list, and every alias check with it.
+static FILES_READ: Mutex<(Vec<PathBuf>, Option<HashSet<PathBuf>>)> = Mutex::new((Vec::new(), None));
 
 /// Notes that the run reads `path`, so that no output of it may replace that file: every read
 /// here notes its file; a command notes an input it has not read yet but will.
 pub fn note_read(path: &Path) {
-    FILES_READ
-        .lock()
-        .unwrap_or_else(PoisonError::into_inner)
-        .push(path.to_path_buf());
+    let mut files = FILES_READ.lock().unwrap_or_else(PoisonError::into_inner);
+    let (order, seen) = &mut *files;
+    if seen.get_or_insert_default().insert(path.to_path_buf()) {
+        order.push(path.to_path_buf());
+    }
 }
 
-/// The files noted by [`note_read`] so far, in the order read.
+/// The files noted by [`note_read`] so far, in the order first read.
 pub fn files_read() -> Vec<PathBuf> {
-    FILES_READ.lock().unwrap_or_else(PoisonError::into_inner).clone()
+    FILES_READ.lock().unwrap_or_else(PoisonError::into_inner).0.clone()
 }
 
 /// What a file that is not a regular file is, for errors.
@@ -160,6 +164,18 @@ mod tests {
         assert_eq!(read(&dir.join("none"), 10).unwrap_err().kind(), io::ErrorKind::NotFound);
         std::fs::write(&file, [0xff, 0xfe]).unwrap();
         assert!(read_text(&file, 10).unwrap_err().to_string().contains("not UTF-8"));
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[test]
+    fn a_file_read_again_is_listed_once() {
+        let dir = scratch("again");
+        let (a, b) = (dir.join("a.txt"), dir.join("b.txt"));
+        for path in [&a, &b, &a, &a, &b] {
+            note_read(path);
+        }
+        let listed: Vec<PathBuf> = files_read().into_iter().filter(|p| p.starts_with(&dir)).collect();
+        assert_eq!(listed, [a, b]);
         std::fs::remove_dir_all(&dir).unwrap();
     }
 
