@@ -1,7 +1,9 @@
 #!/usr/bin/env bash
 # Builds the fuzz seeds in fuzz/seeds/<target>/: small meshes cut from ../shared/meshes (when that
 # folder is beside the checkout), hand-made OBJ/glTF/GLB, scenes from scenes/ with `--set`
-# pieces, and small PNGs. Every seed stays well under 20 KB so libFuzzer mutates it quickly.
+# pieces, small PNGs, turntable command lines, frames on disk (sidecar, PNG or EXR image, depth
+# EXR) and pattern layers files from scenes/ cut to small sizes. Every seed stays well under
+# 20 KB so libFuzzer mutates it quickly.
 set -euo pipefail
 cd "$(dirname "$0")"
 exec python3 - "$@" <<'PY'
@@ -9,7 +11,7 @@ import base64, json, os, struct, zlib
 
 SHARED = "../../shared/meshes"
 OUT = "seeds"
-for t in ("obj", "gltf", "scene", "image"):
+for t in ("obj", "gltf", "scene", "image", "sequence", "resume", "layers"):
     os.makedirs(f"{OUT}/{t}", exist_ok=True)
 
 def write(target, name, data):
@@ -124,6 +126,24 @@ def png(width, height, color_type, pixels, depth=8):
     ihdr = struct.pack(">IIBBBBB", width, height, depth, color_type, 0, 0, 0)
     return b"\x89PNG\r\n\x1a\n" + chunk(b"IHDR", ihdr) + chunk(b"IDAT", zlib.compress(rows)) + chunk(b"IEND", b"")
 
+def exr(width, height, channels):
+    """An uncompressed scanline OpenEXR of 32-bit float `channels`, every sample 0.5."""
+    def attr(name, kind, value):
+        return name.encode() + b"\0" + kind.encode() + b"\0" + struct.pack("<i", len(value)) + value
+    chlist = b"".join(c.encode() + b"\0" + struct.pack("<iB3xii", 2, 0, 1, 1) for c in sorted(channels)) + b"\0"
+    window = struct.pack("<4i", 0, 0, width - 1, height - 1)
+    header = (b"\x76\x2f\x31\x01" + struct.pack("<i", 2)
+              + attr("channels", "chlist", chlist) + attr("compression", "compression", b"\0")
+              + attr("dataWindow", "box2i", window) + attr("displayWindow", "box2i", window)
+              + attr("lineOrder", "lineOrder", b"\0") + attr("pixelAspectRatio", "float", struct.pack("<f", 1))
+              + attr("screenWindowCenter", "v2f", struct.pack("<2f", 0, 0))
+              + attr("screenWindowWidth", "float", struct.pack("<f", 1)) + b"\0")
+    row = struct.pack("<%df" % (width * len(channels)), *([0.5] * width * len(channels)))
+    start = len(header) + 8 * height
+    offsets = b"".join(struct.pack("<Q", start + y * (8 + len(row))) for y in range(height))
+    lines = b"".join(struct.pack("<ii", y, len(row)) + row for y in range(height))
+    return header + offsets + lines
+
 # --- write ----------------------------------------------------------------------------------
 meshes = {"tetra": TETRA}
 cut = suzanne_cut()
@@ -193,4 +213,69 @@ write("image", "grey-4x4.png", png(4, 4, 0, bytes(range(0, 256, 16))))
 write("image", "rgba-3x2.png", png(3, 2, 6, bytes([0, 0, 0, 0, 255, 255, 255, 128, 10, 20, 30, 255] * 2)))
 write("image", "grey16-2x2.png", png(2, 2, 0, struct.pack(">4H", 0, 1000, 40000, 65535), depth=16))
 write("image", "grey-alpha-with-height.png", png(2, 3, 4, bytes([200, 255, 0, 0] * 3)) + png(2, 3, 0, bytes([0, 64, 128, 192, 255, 30])))
+
+# --- turntable command lines ------------------------------------------------------------------
+def flags(*pieces):
+    return b"\0".join(p.encode() if isinstance(p, str) else p for p in pieces)
+write("sequence", "pngs-aovs.txt", flags("-o=head.####.png", "--frames=72", "--range=1..12", "--aov=depth,stroke-id,base"))
+write("sequence", "exr-single.txt", flags("-o=head.###.exr", "--frames=36", "--range=1..12", "--aov=all", "--aov-file=single", "--linear"))
+write("sequence", "camera-gif.txt", flags("-o=t#.png", "--frames=9", "--camera", "--axis=z", "--fps=12", "--gif=head.gif", "--resume"))
+write("sequence", "last-frames.txt", flags("-o=a..####.png", "--frames=10000", "--range=9990..10000", "--depth=16", "--width=64",
+                                          "--height=80", "--seed=3", "--palette=1889", "--up=z", "--show=flow"))
+write("sequence", "portrait-turntable.txt", flags(portrait + b"\n[turntable]\nframes = 24\naxis = \"y\"\nfps = 12\n",
+                                                 "-o=p.##.png", "--set=turntable.camera=true", "--range=5"))
+
+# --- frames on disk, for --resume -----------------------------------------------------------
+def frame_on_disk(frame, size, present, sidecar, image, depth):
+    sidecar = json.dumps(sidecar, separators=(",", ":")).encode()
+    return (bytes([frame, size[0], size[1], present]) + struct.pack("<H", len(sidecar)) + sidecar
+            + struct.pack("<H", len(image)) + image + depth)
+def sidecar(frame, size, image_name, digest="$DIGEST", files=None):
+    return {"width": size[0], "height": size[1], "view": [1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, -2, 0, 0, 0, 1],
+            "near": 1.5, "far": 2.5, "seed": 0, "strokes_drawn": 10, "strokes_visible": 8,
+            "files": files or {image_name: "$IMAGE", "frame.depth.exr": "$DEPTH"},
+            "sequence": {"frame": frame, "frames": 72, "angle": 5.0 * (frame - 1), "scene_hash": digest}}
+size = (16, 12)
+rgb = png(size[0], size[1], 2, bytes(range(256)) * 2 + bytes(size[0] * size[1] * 3 - 512))
+depth = exr(size[0], size[1], ["Z"])
+write("resume", "current-png.bin", frame_on_disk(7, size, 0b0111, sidecar(7, size, "frame.png"), rgb, depth))
+write("resume", "current-exr.bin", frame_on_disk(1, size, 0b1111, sidecar(1, size, "frame.exr"), exr(*size, ["B", "G", "R"]), depth))
+write("resume", "stale-digest.bin", frame_on_disk(7, size, 0b0111, sidecar(7, size, "frame.png", digest="fedcba9876543210"), rgb, depth))
+write("resume", "truncated-png-own-sum.bin", frame_on_disk(3, size, 0b0111, sidecar(3, size, "frame.png"), rgb[:len(rgb) // 2], depth))
+write("resume", "no-image.bin", frame_on_disk(2, size, 0b0101, sidecar(2, size, "frame.png"), b"", depth))
+write("resume", "literal-sums.bin", frame_on_disk(5, (4, 4), 0b0111, sidecar(5, (4, 4), "frame.png",
+      files={"frame.png": "0000000000000000", "frame.depth.exr": "0000000000000000"}), png(4, 4, 0, bytes(16)), exr(4, 4, ["Z"])))
+
+# --- pattern layers files -------------------------------------------------------------------
+def small_layers(path, size=(48, 40), amount_scale=0.01, maps="map.png"):
+    """A layers file of scenes/ at `size`, its strokes scaled by `amount_scale`, its maps `maps`."""
+    out = []
+    for line in open(path):
+        key = line.split("=")[0].strip()
+        if key == "size":
+            line = f"size = [{size[0]}, {size[1]}]\n"
+        elif key == "amount":
+            line = f"amount = {max(1, int(int(line.split('=')[1]) * amount_scale))}\n"
+        elif key in ("color", "flow", "mask") and '"' in line and "#" not in line:
+            line = f'{key} = "{maps}"\n'
+        out.append(line)
+    return "".join(out).encode()
+ramp = png(8, 8, 2, bytes(v for y in range(8) for x in range(8) for v in (x * 32, y * 32, 128)))
+write("layers", "plane-3-layers-small.toml", small_layers("../scenes/plane-3-layers.toml", (48, 48)) + b"\0" + ramp)
+write("layers", "plane-1-layer.toml", open("../scenes/plane-1-layer.toml", "rb").read())
+write("layers", "lee-small-uniform.toml", small_layers("../scenes/lee-pattern.toml", (32, 32), 0.002).replace(b'"map.png"', b"[1.0, 0.3]"))
+write("layers", "png-brush.toml", b"""size = [24, 24]
+seed = 2
+[displacement]
+levels = [0.2, 0.8, 2.0]
+output = [1.0, 0.0]
+normal_strength = 8.0
+[[layer]]
+color = "#aa5533"
+flow = [0.0, 1.0]
+brush = "map.png"
+use_mask = false
+amount = 30
+stroke_size = 0.3
+\0""" + png(8, 4, 0, bytes(range(0, 256, 8))))
 PY
