@@ -1701,9 +1701,11 @@ fn key_before(source: &str, offset: usize) -> Option<&str> {
             '[' | '{' => depth -= 1,
             '=' if depth <= 0 => {
                 let key = before[..i].trim_end();
+                // Past the last character that is not of a key, however many bytes it takes.
                 let start = key
-                    .rfind(|c: char| !(c.is_alphanumeric() || "_-.\"".contains(c)))
-                    .map_or(0, |n| n + 1);
+                    .char_indices()
+                    .rfind(|&(_, c)| !(c.is_alphanumeric() || "_-.\"".contains(c)))
+                    .map_or(0, |(n, c)| n + c.len_utf8());
                 return Some(&key[start..]).filter(|k| !k.is_empty());
             }
             _ => {}
