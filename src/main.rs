@@ -139,7 +139,7 @@ enum Command {
         #[arg(long)]
         json: bool,
     },
-    /// Measure a face's brushwork as issue 24 does: orientation coherence, the along-stroke length scale and the bare surface.
+    /// Measure a face's brushwork as the paintings are measured: orientation coherence, the along-stroke length scale and the bare surface.
     #[command(
         after_help = "On an image (PNG or JPEG), give the face as --box and --face-width, or as a --mask the image's size (white: the\nface). A scene or mesh is rendered first (--width, --height, --set ... as for render) and measured on its face: the\npixels of its skin layers' strokes, closed by 3 px, or for a bare mesh the silhouette rows between its 15th and 60th\npercentile. Every figure is read with the face scaled to 400 px wide and the mask eroded by 8 px. The README's\n\"Measuring brushwork\" says what the figures are.\n\nExamples:\n  impasto measure painting.jpg --box 300,450,800,950 --face-width 330\n  impasto measure render.png --mask face.png\n  impasto measure scenes/portrait.toml --width 800 --height 1000 --json"
     )]

@@ -248,12 +248,9 @@ impl FleshPreset {
 
 /// How far a bare model's strokes go toward their flesh mix's members' hue and chroma
 /// ([`Mix::amount`]): less than the default portrait's 0.72, as a bare head in broad light lays
-/// more of its face in the lights and halftones, whose members differ most in hue. On
-/// LeePerrySmith.glb and snowden.obj at 1024 × 1280 (value gain 3) the face's hue step was 5.4°
-/// and 5.9° at 0.45, 4.9° and 5.4° at 0.4; with the flesh's zones ([`Zones`]) and the green and
-/// blue halftones it is 5.55° and 6.10° at 0.4; with the crossed hatches (issue 24) a cell holds
-/// strokes of more members, and LeePerrySmith.glb's read 6.6° at 0.4, so it is 0.34 (the value
-/// gain raised to 3.5 to keep their product, 1.2).
+/// more of its face in the lights and halftones, whose members differ most in hue. With crossed
+/// hatches a cell holds strokes of more members: at 0.34 (value gain 3.5, their product 1.2)
+/// LeePerrySmith.glb's face reads a hue step near the paintings', where 0.4 read 6.6°.
 pub const FLESH_MIX_AMOUNT: f32 = 0.34;
 
 /// How many times its member's value step from its band's mean a bare model's stroke takes, over
