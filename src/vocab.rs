@@ -1,6 +1,6 @@
 //! The words a scene file and the command line use for their choices, each vocabulary written
-//! once as an enum: `scene` reads them (serde), the stages act on the variants, the CLI lists
-//! their words. A leaf module, so the first stage and the last can share it without importing
+//! once as an enum: `scene` reads them (serde), the stages act on the variants, the CLI parses
+//! and lists their words (`clap::ValueEnum`, with the `cli` feature). A leaf module, so the first stage and the last can share it without importing
 //! each other.
 
 use std::fmt;
@@ -47,6 +47,17 @@ macro_rules! vocabulary {
         impl fmt::Display for $name {
             fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
                 f.write_str(self.word())
+            }
+        }
+
+        #[cfg(feature = "cli")]
+        impl clap::ValueEnum for $name {
+            fn value_variants<'a>() -> &'a [Self] {
+                $name::ALL
+            }
+
+            fn to_possible_value(&self) -> Option<clap::builder::PossibleValue> {
+                Some(clap::builder::PossibleValue::new(self.word()))
             }
         }
 

@@ -15,10 +15,10 @@ fn committed_catalogue_matches_the_generator() {
         assert_eq!(height, dir.join(format!("{name}.height.png")));
         for (path, generated) in [(&path, &images.opacity), (&height, &images.height)] {
             let committed = image::open(path)
-                .unwrap_or_else(|e| panic!("{}: {e}; run `impasto brushes --out brushes`", path.display()));
+                .unwrap_or_else(|e| panic!("{}: {e}; run `impasto brushes -o brushes`", path.display()));
             assert!(
                 committed.color() == image::ColorType::L8 && committed.to_luma8() == *generated,
-                "{} differs from the generator: run `impasto brushes --out brushes`",
+                "{} differs from the generator: run `impasto brushes -o brushes`",
                 path.display()
             );
         }
@@ -29,7 +29,7 @@ fn committed_catalogue_matches_the_generator() {
 fn brushes_command_writes_the_catalogue() {
     let dir = common::scratch("brushes-cmd");
     let out = std::process::Command::new(env!("CARGO_BIN_EXE_impasto"))
-        .args(["brushes", "--out"])
+        .args(["brushes", "-o"])
         .arg(&dir)
         .output()
         .unwrap();

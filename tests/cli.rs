@@ -469,8 +469,8 @@ fn overrides_and_flags_are_blamed_by_name() {
             &["--set", "lighting.preset=rembrandt"],
             &["--set lighting.preset=rembrandt", "unknown lighting preset"],
         ),
-        (&["--width", "0"], &["--width", "16..16384"]),
-        (&["--height", "99999"], &["--height", "16..16384"]),
+        (&["--width", "0"], &["--width 0", "16 to 16384"]),
+        (&["--height", "99999"], &["--height 99999", "16 to 16384"]),
         (
             &["--set", "camera.fvo=24"],
             &[
@@ -608,7 +608,7 @@ fn argument_errors_are_one_line_naming_the_flag_with_exit_1() {
         );
     }
     let (code, err) = exit_and_stderr(&["particles", "m.obj", "-o", "p.ply", "--amount", "-2"]);
-    assert!(code == Some(1) && err.contains("'--amount <AMOUNT>'"), "{err}");
+    assert!(code == Some(1) && err.contains("--amount -2"), "{err}");
     let (code, err) = exit_and_stderr(&["render", "scene.toml"]);
     assert!(
         code == Some(1) && err.trim_end().lines().count() == 1 && err.contains("--output"),

@@ -271,7 +271,7 @@ fn bad_faces_are_refused_by_name() {
     let e = error(&["--box", "10,10,80,40", "--face-width", "50"]);
     assert!(e.contains("--box 10,10,80,40") && e.contains("64×48"), "{e}");
     let e = error(&["--box", "10,10,40", "--face-width", "50"]);
-    assert!(e.contains("expected four numbers"), "{e}");
+    assert!(e.contains("--box 10,10,40: expected four whole numbers"), "{e}");
     let e = error(&["--mask", small.to_str().unwrap()]);
     assert!(
         e.contains("small.png") && e.contains("32×48") && e.contains("64×48"),

@@ -350,7 +350,7 @@ fn a_symlink_is_followed_and_its_target_replaced() {
     std::fs::create_dir(dir.join("brushes")).unwrap();
     std::os::unix::fs::symlink("../real/general-1.png", dir.join("brushes/general-1.png")).unwrap();
     let run = Command::new(env!("CARGO_BIN_EXE_impasto"))
-        .args(["brushes", "--out"])
+        .args(["brushes", "-o"])
         .arg(dir.join("brushes"))
         .output()
         .unwrap();
@@ -400,8 +400,8 @@ fn read_only_files_directories_and_missing_folders_are_refused_before_rendering(
         &["d.png: is a directory"],
     );
     assert_refused(
-        &impasto(&["flow"], &input, &dir.join("nowhere/f.ply")),
-        &["nowhere/f.ply: cannot be created: folder", "nowhere does not exist"],
+        &impasto(&["flow"], &input, &dir.join("ro.ply/f.ply")),
+        &["ro.ply/f.ply: cannot be created:", "ro.ply is not a folder"],
     );
     for name in ["ro.png", "ro.ply", "p.json", "q.depth.exr"] {
         assert_eq!(std::fs::read(dir.join(name)).unwrap(), b"keep", "{name}");
@@ -426,4 +426,27 @@ fn the_palette_flag_grades_a_bare_mesh_as_the_scene_key_does() {
     let bad = impasto(&["render", "--palette", "1900"], &input, &dir.join("bad.png"));
     assert_refused(&bad, &["--palette", "1900", "1889, 1887"]);
     assert!(!dir.join("bad.png").exists());
+}
+
+#[test]
+fn every_command_makes_the_missing_folders_of_its_output_and_a_failed_run_makes_none() {
+    let dir = common::scratch("missing-folders");
+    let input = sphere(&dir);
+    for (command, out) in [
+        (&["render", "--width", "96", "--height", "120", "-q"][..], "a/b/x.png"),
+        (&["flow", "-q"], "c/d/f.ply"),
+        (&["particles", "--amount", "1000", "-q"], "e/p.ply"),
+    ] {
+        let run = impasto(command, &input, &dir.join(out));
+        assert!(
+            run.status.success(),
+            "{command:?}: {}",
+            String::from_utf8_lossy(&run.stderr)
+        );
+        assert!(dir.join(out).is_file(), "{command:?} {out}");
+    }
+    let absent = dir.join("absent.obj");
+    let run = impasto(&["render"], &absent, &dir.join("g/h/x.png"));
+    assert_eq!(run.status.code(), Some(1));
+    assert!(!dir.join("g").exists(), "a failed render made its output's folder");
 }

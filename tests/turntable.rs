@@ -199,11 +199,7 @@ fn bad_patterns_ranges_and_counts_are_clear_errors() {
             "--range 5..3: expected A..B with 1 ≤ A ≤ B ≤ 72",
         ),
         ("t.##.png", &["--range", "x"], "--range x: `x` is not a frame number"),
-        (
-            "t.##.png",
-            &["--frames", "0"],
-            "--frames 0: frames must be 1..10000, not 0",
-        ),
+        ("t.##.png", &["--frames", "0"], "--frames 0: expected 1 to 10000 frames"),
         ("t.##.jpg", &[], "unsupported output format `.jpg`"),
         (
             "new/t.##.exr",

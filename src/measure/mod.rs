@@ -15,6 +15,7 @@
 
 pub mod brushwork;
 pub mod cover;
+pub mod request;
 
 use std::collections::HashMap;
 

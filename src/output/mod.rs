@@ -349,7 +349,8 @@ pub struct Destination {
 
 /// Checks `path` as an output of one of `formats` before any rendering: the extension (any case)
 /// names the format; a device or FIFO, which has none, takes the first. Refuses a directory, a
-/// missing folder and a read-only file, naming the path.
+/// read-only file and a path through a file, naming the path; missing folders are made when the
+/// file is written.
 pub fn destination(path: &Path, formats: &[Format]) -> Result<Destination> {
     let is_file = !matches!(existing(path)?, Existing::Special);
     let extension = path.extension().map(|e| e.to_string_lossy().to_lowercase());
@@ -384,8 +385,8 @@ pub fn destination(path: &Path, formats: &[Format]) -> Result<Destination> {
     })
 }
 
-/// Refuses an output path the writer would not write (a directory, a missing folder, a read-only
-/// file), before any work is done.
+/// Refuses an output path the writer would not write (a directory, a read-only file, a path
+/// through a file), before any work is done.
 pub fn check_writable(path: &Path) -> Result<()> {
     existing(path).map(drop)
 }
@@ -443,18 +444,22 @@ fn existing(path: &Path) -> Result<Existing> {
             format!("{named}is a socket: expected a file, a device or a FIFO"),
         ),
         Ok(_) => Ok(Existing::Special),
-        Err(e) if e.kind() == ErrorKind::NotFound => {
+        Err(e) if matches!(e.kind(), ErrorKind::NotFound | ErrorKind::NotADirectory) => {
             let folder = match target.parent() {
                 Some(p) if !p.as_os_str().is_empty() => p,
                 _ => Path::new("."),
             };
-            if folder.is_dir() {
-                Ok(Existing::Nothing(target))
-            } else {
-                fail(
-                    ErrorKind::NotFound,
-                    format!("{named}cannot be created: folder {} does not exist", folder.display()),
-                )
+            // Missing folders are made when the file is written: the nearest folder that is
+            // there must be one, not a file.
+            let there = folder
+                .ancestors()
+                .find(|a| a.as_os_str().is_empty() || std::fs::metadata(a).is_ok());
+            match there {
+                Some(a) if !a.as_os_str().is_empty() && !a.is_dir() => fail(
+                    ErrorKind::NotADirectory,
+                    format!("{named}cannot be created: {} is not a folder", a.display()),
+                ),
+                _ => Ok(Existing::Nothing(target)),
             }
         }
         Err(e) => Err(Error::io(path, e)),
@@ -484,13 +489,21 @@ fn follow_links(path: &Path) -> Result<PathBuf> {
 /// a new or regular file is written to a temporary file beside it, synced and renamed over it
 /// (keeping its permissions); a symbolic link is followed and its target replaced that way, so the
 /// link stays a link; a device or FIFO is opened without creating or truncating and written in
-/// place (`/dev/null` is a sink, `/dev/full` reports no space). A directory, a missing folder and
-/// a read-only file are refused, naming the path.
+/// place (`/dev/null` is a sink, `/dev/full` reports no space). Missing folders are made (and
+/// removed again if the write fails); a directory, a read-only file and a path through a file
+/// are refused, naming the path.
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
     match existing(path)? {
         Existing::Special => write_in_place(path, bytes),
         Existing::File(target, permissions) => replace(path, &target, bytes, Some(permissions)),
-        Existing::Nothing(target) => replace(path, &target, bytes, None),
+        Existing::Nothing(target) => {
+            let made = create_folders(folder_of(&target))?;
+            let written = replace(path, &target, bytes, None);
+            if written.is_err() {
+                remove_empty_folders(&made);
+            }
+            written
+        }
     }
 }
 
@@ -501,12 +514,14 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
 /// device or FIFO in the set is written in place first. On failure no temporary is left.
 pub fn write_atomic_set(files: &[(&Path, &[u8])]) -> Result<()> {
     let mut staged: Vec<Staged> = Vec::new();
-    let result = stage_and_rename(files, &mut staged);
+    let mut made = Vec::new();
+    let result = stage_and_rename(files, &mut staged, &mut made);
     if result.is_err() {
         for s in &staged {
             // Those already renamed are gone from their temporary name.
             let _ = std::fs::remove_file(&s.tmp);
         }
+        remove_empty_folders(&made);
     }
     result
 }
@@ -519,7 +534,8 @@ struct Staged {
     path: PathBuf,
 }
 
-fn stage_and_rename(files: &[(&Path, &[u8])], staged: &mut Vec<Staged>) -> Result<()> {
+/// Stages each file of a set and renames them all; the folders it makes go into `made`.
+fn stage_and_rename(files: &[(&Path, &[u8])], staged: &mut Vec<Staged>, made: &mut Vec<PathBuf>) -> Result<()> {
     for &(path, bytes) in files {
         let (target, permissions) = match existing(path)? {
             Existing::Special => {
@@ -527,7 +543,10 @@ fn stage_and_rename(files: &[(&Path, &[u8])], staged: &mut Vec<Staged>) -> Resul
                 continue;
             }
             Existing::File(target, permissions) => (target, Some(permissions)),
-            Existing::Nothing(target) => (target, None),
+            Existing::Nothing(target) => {
+                made.extend(create_folders(folder_of(&target))?);
+                (target, None)
+            }
         };
         let tmp = stage(path, &target, bytes, permissions)?;
         staged.push(Staged {
@@ -904,14 +923,17 @@ mod tests {
         std::fs::create_dir(&sub).unwrap();
         let err = write_atomic(&sub, b"x").unwrap_err().to_string();
         assert_eq!(err, format!("{}: is a directory: expected a file path", sub.display()));
-        let missing = dir.join("missing").join("y.png");
-        let err = write_atomic(&missing, b"x").unwrap_err().to_string();
+        let through = dir.join("ro.png").join("y.png");
+        let err = write_atomic(&through, b"x").unwrap_err().to_string();
         assert!(
-            err.starts_with(&format!("{}: cannot be created: folder ", missing.display())),
+            err.starts_with(&format!("{}: cannot be created: ", through.display()))
+                && err.ends_with("ro.png is not a folder"),
             "{err}"
         );
-        assert!(err.ends_with("missing does not exist"), "{err}");
         assert_eq!(names(&dir), ["link.png", "ro.png", "sub.png"]);
+        let nested = dir.join("made").join("deeper").join("y.png");
+        write_atomic(&nested, b"y").unwrap();
+        assert_eq!(std::fs::read(&nested).unwrap(), b"y");
         std::fs::remove_dir_all(&dir).unwrap();
     }
 

@@ -13,14 +13,17 @@
 //! members), the colour jitter and the palette's grade. `reference` bakes the render's lit colours
 //! instead, for a viewer used unlit (an emissive or "shadeless" preview).
 
-use std::path::Path;
+use std::path::{Path, PathBuf};
+use std::time::{Duration, Instant};
 
 use rayon::prelude::*;
 
-use super::Model;
 use super::frame::paint_color;
+use super::{Model, Progress};
+use crate::budget::Budget;
 use crate::error::{Error, Result};
 use crate::output::{self, BitDepth, alias, gltf};
+use crate::scene::Scene;
 use crate::shade::light::Lighting;
 use crate::surface::geometry::Surface;
 use crate::surface::load;
@@ -48,6 +51,9 @@ pub const SIZES: std::ops::RangeInclusive<u32> = 16..=8192;
 /// Texels of padding by default: enough for the trilinear filtering of a 2048² map three mip
 /// levels down (8 texels there are 1 at the fourth level).
 pub const DEFAULT_PADDING: u32 = 8;
+
+/// Most texels of padding a bake or a flow map takes round each UV chart.
+pub const MAX_PADDING: u32 = 256;
 
 /// The underpainting's share of the surface colour, where no stroke covers a texel: a little
 /// darker than the strokes, as the render's underpainting (direct light × 0.6 plus 0.15 of the
@@ -313,4 +319,122 @@ pub fn bake_name(input: &Path) -> String {
         })
         .collect();
     if name.is_empty() { "bake".into() } else { name }
+}
+
+/// What a bake wrote, for its summary line.
+#[derive(Debug, Clone)]
+pub struct BakeReport {
+    /// The glTF or GLB written.
+    pub file: PathBuf,
+    /// Side of the square maps, texels.
+    pub size: u32,
+    /// Texels under a stroke.
+    pub painted: usize,
+    /// Texels inside a UV chart.
+    pub inside: usize,
+    /// Triangles of the model.
+    pub triangles: usize,
+    /// Wall time of preparing the model, then of baking its maps.
+    pub times: (Duration, Duration),
+}
+
+/// What a bake reports as it goes.
+#[derive(Clone, Copy)]
+pub struct BakeHooks<'a> {
+    /// The one-time stages, as they start.
+    pub stage: Progress<'a>,
+    /// The texel rows baked so far, of the map's side.
+    pub rows: &'a (dyn Fn(usize) + Sync),
+    /// What the bake does that its user may not expect (parts whose UVs overlap).
+    pub warn: &'a (dyn Fn(&str) + Sync),
+}
+
+/// `impasto bake`: the model of `scene` (made from `input`) prepared, its paint layers
+/// composited in its texture space and written into the folder `out` as `NAME.gltf` with its
+/// files, or as `out` itself when it ends in `.glb`. Every file is checked before the work: none
+/// may be a folder, read-only or one of the bake's inputs.
+pub fn bake_scene(
+    scene: &Scene,
+    budget: &Budget,
+    (input, out): (&Path, &Path),
+    spec: &BakeSpec,
+    hooks: BakeHooks,
+) -> Result<BakeReport> {
+    let BakeHooks { stage, rows, warn } = hooks;
+    if !SIZES.contains(&spec.size) {
+        return Err(Error::Usage(format!(
+            "--size {}: expected {} to {} texels a side",
+            spec.size,
+            SIZES.start(),
+            SIZES.end()
+        )));
+    }
+    if spec.padding > MAX_PADDING {
+        return Err(Error::Usage(format!(
+            "--padding {}: expected 0 to {MAX_PADDING} texels",
+            spec.padding
+        )));
+    }
+    let glb = out.extension().is_some_and(|e| e.eq_ignore_ascii_case("glb"));
+    // A `.glb` goes into its own folder, named as -o says; a folder takes the input's name.
+    let (dir, name, container) = match glb {
+        true => {
+            let dir = out
+                .parent()
+                .filter(|p| !p.as_os_str().is_empty())
+                .unwrap_or(Path::new("."));
+            (dir, bake_name(out), Container::Glb)
+        }
+        false => (out, bake_name(input), Container::Gltf),
+    };
+    if glb && out.is_dir() {
+        return Err(Error::Usage(format!(
+            "-o {}: is a folder; a .glb output is a file (give a folder without .glb for NAME.gltf and its files)",
+            out.display()
+        )));
+    }
+    if dir.exists() && !dir.is_dir() {
+        return Err(Error::Usage(format!(
+            "-o {}: is not a folder; bake writes NAME.gltf, NAME.bin and three PNGs into a folder, or NAME.glb and its height map with -o NAME.glb",
+            dir.display()
+        )));
+    }
+    let names = bake_file_names(&name, container);
+    gltf::check_folder(dir, &names)?;
+    crate::input::note_read(input);
+    alias::refuse_aliases(&bake_outputs(dir, &names))?;
+    let texels = spec.size as u64 * spec.size as u64;
+    budget.check(&[], texels, &format!("--size {}", spec.size))?;
+    let start = Instant::now();
+    let resolved = super::resolve_within(scene, budget, stage)?;
+    // The textures are read now too, before the one-time work.
+    alias::refuse_aliases(&bake_outputs(dir, &names))?;
+    let model = resolved.build(stage);
+    check_uvs(&model.surface, input, "its painting")?;
+    let overlaps = uv_overlaps(&model.surface, spec.size);
+    if !overlaps.is_empty() {
+        let pairs: Vec<String> = overlaps
+            .iter()
+            .map(|(a, b, texels)| format!("`{a}` and `{b}` ({texels} texels)"))
+            .collect();
+        warn(&format!(
+            "{}: the UVs of parts {} overlap at --size {}, so the baked maps there hold one part's paint over the other's",
+            input.display(),
+            pairs.join(", "),
+            spec.size
+        ));
+    }
+    let prepared = start.elapsed();
+    let maps = bake(&model, spec, rows);
+    let baked = start.elapsed() - prepared;
+    let files = bake_files(&model, &maps, &name, container);
+    write_bake(&model, &files, dir, spec.size)?;
+    Ok(BakeReport {
+        file: dir.join(&files[0].0),
+        size: spec.size,
+        painted: maps.stroke_id.iter().filter(|&&i| i != 0).count(),
+        inside: maps.inside.iter().filter(|&&i| i).count(),
+        triangles: model.surface.triangles.len(),
+        times: (prepared, baked),
+    })
 }

@@ -13,8 +13,9 @@ pub mod bake;
 mod check;
 mod frame;
 pub mod inspect;
-mod sequence;
+pub mod sequence;
 mod sidecar;
+mod still;
 mod write;
 
 use std::sync::OnceLock;
@@ -29,7 +30,8 @@ pub use sequence::{
     FrameOnDisk, SequenceFrame, SequenceOutput, Turntable, frame_on_disk, frame_range, sequence_digest,
 };
 pub use sidecar::sidecar_json;
-pub use write::{FrameOutputs, aov_suffix, write_frame};
+pub use still::{StillReport, render_still};
+pub use write::{FrameOutputs, aov_suffix, frame_files, frame_target, sequence_files, write_frame};
 
 use crate::budget::Budget;
 use crate::error::Result;

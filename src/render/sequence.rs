@@ -4,6 +4,10 @@
 //! depends on nothing but the model and its number, so any range rendered alone gives the same
 //! bytes as the same frames of a whole run.
 
+mod run;
+
+pub use run::{FrameFiles, FrameSink, Sequence, TurntableReport, TurntableRun, render_turntable, run};
+
 use std::ops::RangeInclusive;
 use std::path::Path;
 

@@ -2,14 +2,16 @@
 //! replaced together (`output::write_atomic_set`), so the sidecar always describes the image
 //! beside it.
 
+use std::ops::RangeInclusive;
 use std::path::Path;
 
 use glam::Vec3;
 
 use super::{Frame, Model, SequenceFrame, sidecar_json};
-use crate::error::Result;
+use crate::error::{Error, Result};
 use crate::inputs::checksum_hex;
-use crate::output::{self, BitDepth, Channel, Destination, ExrPart, Format, encode_exr, vec3_channels};
+use crate::output::alias::Output;
+use crate::output::{self, BitDepth, Channel, Destination, ExrPart, Format, FramePattern, encode_exr, vec3_channels};
 use crate::shade::impasto;
 use crate::vocab::{Aov, AovFile};
 
@@ -94,6 +96,91 @@ fn encode_aov(aov: Aov, frame: &Frame, depth: BitDepth) -> Vec<u8> {
         Aov::Base => output::encode_png(&base(frame, false), w, h, depth),
         _ => encode_exr(w, h, aov_channels(aov, frame, false)),
     }
+}
+
+/// Checks a frame's output `out` and the files beside it before any work: the format from the
+/// extension, `--depth 16` only for a PNG, `--linear` and `--aov-file single` only for an
+/// OpenEXR, and separate AOVs only beside a regular file (beside `/dev/null` they would go into
+/// `/dev`). A device or FIFO gets no `OUT.json` either.
+pub fn frame_target(out: &Path, outputs: &FrameOutputs) -> Result<Destination> {
+    let target = output::destination(out, &[Format::Png, Format::Exr])?;
+    if target.format == Format::Exr && outputs.depth == BitDepth::Sixteen {
+        return Err(Error::Usage(format!(
+            "--depth 16: {} is OpenEXR, which holds the linear image as 32-bit floats; --depth sets the bits of a PNG",
+            out.display()
+        )));
+    }
+    if target.format == Format::Png {
+        let exr_only = [
+            ("--linear", outputs.linear, "the scene-linear image is float"),
+            (
+                "--aov-file single",
+                outputs.aov_file == AovFile::Single,
+                "the AOVs go into the image's own file as its parts",
+            ),
+        ];
+        if let Some((flag, _, why)) = exr_only.iter().find(|(_, given, _)| *given) {
+            return Err(Error::Usage(format!(
+                "{flag}: {} is a PNG, which holds the graded 8- or 16-bit display image; {why}: write -o NAME.exr",
+                out.display()
+            )));
+        }
+    }
+    let aovs = outputs.separate_aovs();
+    if !target.is_file {
+        if let Some(first) = aovs.first() {
+            return Err(Error::Usage(format!(
+                "--aov {}: {} is not a regular file (a device or FIFO), so there is no folder to put OUT.<name>.exr beside it; write the render to a file",
+                first.word(),
+                out.display()
+            )));
+        }
+        return Ok(target);
+    }
+    output::check_writable(out)?;
+    for file in &frame_files(&target, aovs)[1..] {
+        output::check_replaceable(&file.path)?;
+    }
+    Ok(target)
+}
+
+/// Every file a frame written to `target` makes: the image and, beside a regular file, its AOVs
+/// and sidecar, each named as an error names it.
+pub fn frame_files(target: &Destination, aovs: &[Aov]) -> Vec<Output> {
+    let out = &target.path;
+    let mut files = vec![Output::new("-o", out)];
+    if target.is_file {
+        files.extend(aovs.iter().map(|a| {
+            Output::new(
+                format!("the {} AOV of -o", a.word()),
+                output::beside(out, aov_suffix(*a)),
+            )
+        }));
+        files.push(Output::new("the sidecar of -o", output::beside(out, "json")));
+    }
+    files
+}
+
+/// Checks every file a sequence of `frames` may write (each frame, its AOVs and sidecar, and the
+/// GIF) before the first is written: each as [`frame_target`] checks one frame, and none the same
+/// file as another or as an input read so far.
+pub fn sequence_files(
+    pattern: &FramePattern,
+    frames: RangeInclusive<u32>,
+    outputs: &FrameOutputs,
+    gif: Option<&Path>,
+) -> Result<Vec<Output>> {
+    let mut files = Vec::new();
+    for number in frames {
+        let target = frame_target(&pattern.path(number.into()), outputs)?;
+        files.extend(frame_files(&target, outputs.separate_aovs()));
+    }
+    if let Some(g) = gif {
+        output::destination(g, &[Format::Gif])?;
+        files.push(Output::new("--gif", g));
+    }
+    output::alias::refuse_aliases(&files)?;
+    Ok(files)
 }
 
 /// Writes `frame` to `target` (PNG, or OpenEXR holding its AOVs as parts when `outputs` says so);

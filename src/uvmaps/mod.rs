@@ -12,6 +12,7 @@ pub mod bake;
 pub mod displace;
 pub mod layers;
 pub mod maps;
+pub mod request;
 pub mod stamp;
 pub mod texels;
 
