@@ -14,7 +14,6 @@ pub mod coherence;
 pub mod error;
 pub mod field;
 pub mod input;
-pub mod inputs;
 pub mod measure;
 pub mod noise;
 pub mod output;

@@ -179,7 +179,7 @@ fn resolve_lists_every_file_it_reads_an_absent_height_map_included() {
         .find(|f| f.path.ends_with("plane-ground.obj"))
         .unwrap();
     let bytes = std::fs::read(dir.join("plane-ground.obj")).unwrap();
-    assert_eq!(obj.checksum, Some(impasto::inputs::checksum_hex(&bytes)));
+    assert_eq!(obj.checksum, Some(impasto::input::checksum_hex(&bytes)));
     // Without its height map the brush's height map is still listed, as absent: adding one
     // changes the render.
     std::fs::remove_file(dir.join("dab.height.png")).unwrap();
@@ -351,11 +351,11 @@ fn a_damaged_frame_is_rendered_again_and_the_others_are_kept() {
     let small_bytes = std::fs::read(&small).unwrap();
     std::fs::write(png(6), &small_bytes).unwrap();
     let sidecar = std::fs::read_to_string(file(6, "json")).unwrap();
-    let old_sum = impasto::inputs::checksum_hex(&originals[5]);
+    let old_sum = impasto::input::checksum_hex(&originals[5]);
     assert!(sidecar.contains(&old_sum), "{sidecar}");
     std::fs::write(
         file(6, "json"),
-        sidecar.replace(&old_sum, &impasto::inputs::checksum_hex(&small_bytes)),
+        sidecar.replace(&old_sum, &impasto::input::checksum_hex(&small_bytes)),
     )
     .unwrap();
     let kept = modified(&png(7));
@@ -421,7 +421,7 @@ fn racing_renders_to_one_output_leave_an_image_and_its_own_sidecar() {
         let image = std::fs::read(&out).unwrap();
         assert_eq!(
             sidecar["files"]["x.png"].as_str(),
-            Some(impasto::inputs::checksum_hex(&image).as_str()),
+            Some(impasto::input::checksum_hex(&image).as_str()),
             "round {round}: the image and the sidecar are from different renders"
         );
     }

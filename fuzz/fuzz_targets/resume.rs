@@ -12,7 +12,7 @@
 
 mod common;
 
-use impasto::inputs::checksum_hex;
+use impasto::input::checksum_hex;
 use impasto::render::{FrameOnDisk, frame_on_disk};
 use impasto::vocab::Aov;
 

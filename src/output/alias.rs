@@ -129,13 +129,7 @@ fn canonical_folder(dir: &Path) -> PathBuf {
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    fn scratch(name: &str) -> PathBuf {
-        let dir = std::env::temp_dir().join(format!("impasto-alias-{}-{name}", std::process::id()));
-        let _ = std::fs::remove_dir_all(&dir);
-        std::fs::create_dir_all(&dir).unwrap();
-        dir
-    }
+    use crate::input::tests::scratch;
 
     #[test]
     fn dots_links_and_missing_folders_resolve_to_one_path() {

@@ -664,7 +664,7 @@ impl Brush {
             }
             brush.relief = img.to_luma32f().into_raw().iter().map(|h| h.clamp(0.0, 1.0)).collect();
         } else {
-            crate::inputs::note_absent(&height_file);
+            crate::input::note_absent(&height_file);
         }
         Ok(brush)
     }

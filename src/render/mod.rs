@@ -34,7 +34,7 @@ pub use write::{FrameOutputs, aov_suffix, write_frame};
 use crate::budget::Budget;
 use crate::error::Result;
 use crate::field::flow::{self, FlowField};
-use crate::inputs::Inputs;
+use crate::input::Inputs;
 use crate::paint::brush::Brush;
 use crate::paint::camera::Camera;
 use crate::paint::compositor::Painter;

@@ -25,7 +25,7 @@ struct Sidecar<'a> {
     seed: u64,
     strokes_drawn: usize,
     strokes_visible: usize,
-    /// The checksum (`inputs::checksum_hex`) of each file written with it, by file name: the
+    /// The checksum (`input::checksum_hex`) of each file written with it, by file name: the
     /// image and its AOVs.
     files: BTreeMap<&'a str, &'a str>,
     /// The frame's place in a turntable, for `--resume` and coherence tools.

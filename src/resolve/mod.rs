@@ -11,7 +11,7 @@ use glam::{EulerRot, Mat4, Quat, Vec3};
 use crate::budget::{Budget, LayerDemand};
 use crate::error::{Error, Result};
 use crate::field::flow::{self, FeaturePoints, Guide, GuideShape, Guides, Topology};
-use crate::inputs::Inputs;
+use crate::input::Inputs;
 use crate::paint::brush::Brush;
 use crate::paint::direction::Direction;
 use crate::paint::pattern::PatternTexture;
@@ -316,9 +316,9 @@ fn paint_plain_parts_as_flesh(surface: &mut Surface, flesh: Option<FleshPreset>)
 /// loads brushes and mask textures, and types every value. Every file it reads goes into the
 /// spec's `inputs`.
 pub fn resolve(scene: &Scene) -> Result<Spec> {
-    let (spec, inputs) = crate::inputs::record(|| {
+    let (spec, inputs) = crate::input::record(|| {
         if let Some(path) = &scene.path {
-            crate::inputs::note_bytes(path, scene.source().as_bytes());
+            crate::input::note_bytes(path, scene.source().as_bytes());
         }
         resolve_unrecorded(scene)
     });

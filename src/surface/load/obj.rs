@@ -161,7 +161,7 @@ fn load_mtl(file: &Path) -> std::result::Result<tobj::MTLLoadResult, String> {
     let bytes = match crate::input::read(file, crate::input::MAX_TEXT_BYTES) {
         Ok(bytes) => bytes,
         Err(e) if e.kind() == std::io::ErrorKind::NotFound => {
-            crate::inputs::note_absent(file);
+            crate::input::note_absent(file);
             return Ok(Err(tobj::LoadError::OpenFileFailed));
         }
         Err(e) => return Err(e.to_string()),

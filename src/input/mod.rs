@@ -1,8 +1,10 @@
 //! Every input file is read here. Only a regular file is opened: a FIFO or a device blocks or
 //! never ends, and a folder cannot be read, so each is refused by name before `open`. A file is
 //! read only up to the size its reader allows, and an image's size is read from its header and
-//! budgeted before its pixels are decoded. Each read is noted in the input record
-//! (`crate::inputs`) that a sequence's digest and a watcher of the inputs use.
+//! budgeted before its pixels are decoded. Each read is noted in the input record (`record`)
+//! that a sequence's digest and a watcher of the inputs use.
+
+mod record;
 
 use std::collections::HashSet;
 use std::fs::{File, FileType};
@@ -11,6 +13,9 @@ use std::path::{Path, PathBuf};
 use std::sync::{Mutex, PoisonError};
 
 use image::{DynamicImage, ImageDecoder, ImageReader};
+
+pub use record::{Checksum, InputFile, Inputs, checksum_hex, record};
+pub(crate) use record::{note_absent, note_bytes};
 
 /// The most bytes of a text input (a scene, a pattern layers file, a sidecar): the largest scene
 /// we ship is 6 kB, and a sidecar with 100,000 objects under 30 MB.
@@ -93,7 +98,7 @@ pub fn read(path: &Path, limit: u64) -> io::Result<Vec<u8>> {
     if bytes.len() as u64 > limit {
         return Err(too_large());
     }
-    crate::inputs::note_bytes(path, &bytes);
+    note_bytes(path, &bytes);
     Ok(bytes)
 }
 
@@ -102,7 +107,7 @@ pub fn read(path: &Path, limit: u64) -> io::Result<Vec<u8>> {
 pub fn read_prefix(path: &Path, length: u64) -> io::Result<Vec<u8>> {
     let mut bytes = Vec::new();
     open(path)?.take(length).read_to_end(&mut bytes)?;
-    crate::inputs::note_bytes(path, &bytes);
+    note_bytes(path, &bytes);
     Ok(bytes)
 }
 
@@ -141,10 +146,11 @@ pub fn decode_image(bytes: &[u8], max_side: u32, extra: u64) -> Result<DynamicIm
 }
 
 #[cfg(test)]
-mod tests {
+pub(crate) mod tests {
     use super::*;
 
-    fn scratch(name: &str) -> std::path::PathBuf {
+    /// A fresh, empty folder for the test files of `name`, in the temp dir and of this process.
+    pub(crate) fn scratch(name: &str) -> PathBuf {
         let dir = std::env::temp_dir().join(format!("impasto-input-{}-{name}", std::process::id()));
         let _ = std::fs::remove_dir_all(&dir);
         std::fs::create_dir_all(&dir).unwrap();

@@ -1,8 +1,8 @@
 //! The input files a render reads, recorded as they are read: each file's path and the checksum
 //! of its bytes. `resolve` records everything it reads into one list, so a sequence's digest (and
-//! a watcher of the inputs) cannot forget a kind of file: every input is read through
-//! `crate::input`, which notes each file it reads (`note_bytes`), and the loaders note the
-//! optional files they looked for and did not find (`note_absent`).
+//! a watcher of the inputs) cannot forget a kind of file: every input is read through the
+//! checked reader (`crate::input`), which notes each file it reads (`note_bytes`), and the
+//! loaders note the optional files they looked for and did not find (`note_absent`).
 //!
 //! The record is per thread: `record` collects what its closure reads on the calling thread. The
 //! resolve stage reads every file on its own thread, so nothing read for it is missed.
