@@ -8,6 +8,10 @@ use crate::error::{Error, Result};
 /// portrait's 100k, and about 15 s of seeding on two cores.
 pub const DEFAULT_MAX_PARTICLES: u64 = 4_000_000;
 
+/// Particles one layer may seed: 2^24 − 1, as many ranks as a particle id holds beside its layer
+/// (the id packing of `particles::seed` asserts that it holds them).
+pub const MAX_LAYER_PARTICLES: u64 = (1 << 24) - 1;
+
 /// Bytes per seeding candidate at its peak: 1M particles from 2.5M candidates on a 1.13M-triangle
 /// head peak at 529 MB against 161 MB for the loaded mesh alone.
 const BYTES_PER_CANDIDATE: f64 = 150.0;
@@ -60,7 +64,7 @@ impl Budget {
     /// render (`pixels` of image, whose size `image_source` sets) that needs more memory than the
     /// process can have.
     pub fn check(&self, layers: &[LayerDemand], pixels: u64, image_source: &str) -> Result<()> {
-        let per_layer = ((1u64 << crate::particles::seed::ID_RANK_BITS) - 1) as f64;
+        let per_layer = MAX_LAYER_PARTICLES as f64;
         for l in layers {
             if l.particles.is_nan() || l.particles > per_layer {
                 return Err(Error::Budget(format!(

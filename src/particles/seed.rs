@@ -64,6 +64,10 @@ impl Particle {
 
 /// The bits of `Particle::id` that hold the rank within a layer.
 pub const ID_RANK_BITS: u32 = 24;
+const _: () = assert!(
+    crate::budget::MAX_LAYER_PARTICLES < 1 << ID_RANK_BITS,
+    "a layer's ranks overflow the id"
+);
 
 /// Candidates per kept particle. Elimination alone needs 4-5 for its best (relative radius 0.67-0.70)
 /// and its cost grows with the square of this ratio; the relaxation after it does the rest. On a
