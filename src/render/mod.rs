@@ -36,7 +36,7 @@ pub use write::{FrameOutputs, aov_suffix, frame_files, frame_target, sequence_fi
 use crate::budget::Budget;
 use crate::error::Result;
 use crate::field::flow::{self, FlowField};
-use crate::inputs::Inputs;
+use crate::input::Inputs;
 use crate::paint::brush::Brush;
 use crate::paint::camera::Camera;
 use crate::paint::compositor::Painter;

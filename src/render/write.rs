@@ -9,7 +9,7 @@ use glam::Vec3;
 
 use super::{Frame, Model, SequenceFrame, sidecar_json};
 use crate::error::{Error, Result};
-use crate::inputs::checksum_hex;
+use crate::input::checksum_hex;
 use crate::output::alias::Output;
 use crate::output::{self, BitDepth, Channel, Destination, ExrPart, Format, FramePattern, encode_exr, vec3_channels};
 use crate::shade::impasto;
