@@ -509,7 +509,7 @@ fn run(cli: Cli) -> Result<(), Error> {
             Ok(())
         }
         Command::Brushes { out } => {
-            let written = impasto::paint::brush::write_catalogue(&out)?;
+            let written = impasto::output::brushes::write_catalogue(&out, &impasto::paint::brush::catalogue())?;
             for p in written {
                 println!("{}", p.display());
             }

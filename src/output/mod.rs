@@ -3,6 +3,7 @@
 //! (a device, a FIFO, a read-only file, a symlink); and the numbered file names of a sequence.
 
 pub mod alias;
+pub mod brushes;
 pub mod gltf;
 mod pattern;
 
