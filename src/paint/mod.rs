@@ -5,6 +5,7 @@
 
 pub mod brush;
 pub mod camera;
+pub mod canvas;
 pub mod compositor;
 pub mod contour;
 pub mod direction;

@@ -14,7 +14,7 @@ use rayon::prelude::*;
 
 use crate::paint::brush::HEIGHT_RANGE;
 use crate::paint::camera::Camera;
-use crate::paint::compositor::Canvas;
+use crate::paint::canvas::Canvas;
 use crate::paint::view::SurfaceView;
 use crate::surface::geometry::Surface;
 

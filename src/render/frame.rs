@@ -9,7 +9,8 @@ use rayon::prelude::*;
 
 use super::{Model, STREAK_WIDTH, Stages};
 use crate::paint::camera::Camera;
-use crate::paint::compositor::{self, Canvas, PaintScratch};
+use crate::paint::canvas::{self, Canvas};
+use crate::paint::compositor::PaintScratch;
 use crate::paint::contour;
 use crate::paint::pattern::{self, SeenPoint, UvPaint};
 use crate::paint::view::{self, ScreenStroke, ScreenStyle, SurfaceView};
@@ -177,7 +178,7 @@ pub fn render_frame<'a>(model: &Model, spec: &FrameSpec, buffers: &'a mut FrameB
     if spec.show == Show::Paint {
         // At least 2 px: at 16384 × 16 a 10-unit backdrop would otherwise be 9 million dots.
         let size_px = (look.background_size * camera.height as f32 / 1024.0).max(2.0);
-        compositor::background_strokes(
+        canvas::background_strokes(
             view,
             &look.background,
             &model.background_brushes,

@@ -22,7 +22,7 @@ use glam::Vec3;
 use rayon::prelude::*;
 
 use crate::paint::camera::Camera;
-use crate::paint::compositor::Canvas;
+use crate::paint::canvas::Canvas;
 use crate::paint::view::SurfaceView;
 use crate::shade::light::{Emitter, Lighting};
 
@@ -387,7 +387,7 @@ pub fn filmic(x: f32, toe: f32, shoulder: f32) -> f32 {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::paint::compositor::OFF_FIGURE;
+    use crate::paint::canvas::OFF_FIGURE;
     use crate::shade::light::{Environment, Rig, RigLight, Shape};
 
     fn canvas(w: u32, h: u32) -> Canvas {

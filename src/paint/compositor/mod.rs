@@ -19,246 +19,22 @@
 //! fixed for a whole turntable: with it the default portrait's turntable at 480 × 600 keeps 73%
 //! of its pixels on the same stroke from frame to frame, against 67% painted far to near.
 
+mod sweep;
+
 use glam::{Vec2, Vec3};
 use rayon::prelude::*;
 
-use crate::paint::brush::{Brush, BrushLevels, HEIGHT_RANGE, PackedBrush, dry_response};
+use crate::paint::brush::{Brush, BrushLevels, PackedBrush};
+use crate::paint::canvas::{Canvas, OFF_FIGURE};
 use crate::paint::lanes::{LANES, Lanes, Order, Portable};
-use crate::paint::marks::Marks;
-use crate::paint::stroke::MAX_POINTS;
-use crate::paint::view::{Fringe, ScreenStroke, SurfaceView};
-use crate::rng::{Purpose, Stream, hash};
+use crate::paint::view::ScreenStroke;
+use sweep::Sweep;
 
 /// Tile edge in pixels; also the row stride of a tile's planes.
 const TILE: usize = 64;
 
 /// Offsets of the lanes from the first, as f32.
 const LANE_OFFSETS: [f32; LANES] = [0.0, 1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0];
-
-/// The painting as it builds up. Pixel space, row-major, top row first.
-///
-/// Height is in paint units: an opaque stroke of thickness 1 raises a flat spot by about 1;
-/// the impasto pass turns units into relief with its `relief` factor.
-#[derive(Clone, Debug, Default)]
-pub struct Canvas {
-    /// Width in pixels.
-    pub width: u32,
-    /// Height in pixels.
-    pub height: u32,
-    /// Linear RGB, opaque.
-    pub color: Vec<Vec3>,
-    /// Paint height per pixel, paint units.
-    pub height_map: Vec<f32>,
-    /// 1 + id of the topmost stroke covering the pixel (α > 0.5), 0 where none.
-    pub stroke_id: Vec<u32>,
-    /// Camera depth of the surface seen, [`OFF_FIGURE`] where none: a stroke farther back than
-    /// its margin does not paint there.
-    pub surface_depth: Vec<f32>,
-    /// The part seen, numbered as the view's (0: none), as an f32 for the lanes.
-    pub surface_part: Vec<f32>,
-    /// Camera depth of the paint on top: the surface's until a stroke covers the pixel
-    /// (α > 0.5), then that stroke's. A stroke of the same part farther back than its margin does
-    /// not paint over it, so a nearer form's strokes stay over a farther one's, brush edges
-    /// and all, in any order; another part's paint is layered by the painting order.
-    pub paint_depth: Vec<f32>,
-    /// The part of the paint on top, as `surface_part`.
-    pub paint_part: Vec<f32>,
-    /// The opacity of the paint on top (0 for the bare surface): a farther stroke of its part is
-    /// held back by it, from none at opacity 0.5 to all at 0.75, so the border where it passes
-    /// under that paint follows the paint's soft edge instead of the pixels it covers more than half.
-    pub paint_alpha: Vec<f32>,
-    /// The view's sub-pixel samples at occlusion and part borders, sorted by pixel: there the
-    /// depth test is the mean of the four samples' (elsewhere all four see what the centre sees).
-    pub fringe: Vec<Fringe>,
-}
-
-/// The depth of the bare ground and of the backdrop's strokes: finite, so depth differences stay
-/// numbers, and behind every surface.
-pub const OFF_FIGURE: f32 = f32::MAX;
-
-impl Canvas {
-    /// Primes the canvas for a frame of `view`'s size: the bare ground with its weave where
-    /// nothing will be painted, and under the figure a thin underpainting of `under` colours (so
-    /// gaps between strokes read as paint, not holes). Keeps its buffers' allocation when the
-    /// size does not change.
-    pub fn prime(&mut self, ground: Vec3, weave: f32, view: &SurfaceView, under: &[Vec3]) {
-        let (width, height) = (view.width, view.height);
-        let n = (width * height) as usize;
-        self.width = width;
-        self.height = height;
-        self.color.resize(n, Vec3::ZERO);
-        self.height_map.resize(n, 0.0);
-        self.stroke_id.resize(n, 0);
-        self.surface_depth.clear();
-        self.surface_depth.par_extend(
-            view.depth
-                .par_iter()
-                .map(|&d| if d.is_finite() { d } else { OFF_FIGURE }),
-        );
-        self.surface_part.clear();
-        self.surface_part.par_extend(view.part.par_iter().map(|&p| p as f32));
-        self.paint_depth.clone_from(&self.surface_depth);
-        self.paint_part.clone_from(&self.surface_part);
-        self.paint_alpha.clear();
-        self.paint_alpha.resize(n, 0.0);
-        self.fringe.clone_from(&view.fringe);
-        let w = width as usize;
-        self.color
-            .par_chunks_mut(w)
-            .zip(self.height_map.par_chunks_mut(w))
-            .zip(self.stroke_id.par_chunks_mut(w))
-            .enumerate()
-            .for_each(|(y, ((color, height), id))| {
-                let row = y * w;
-                for x in 0..w {
-                    let (wx, wy) = weave_at(x, y);
-                    height[x] = weave * 0.15 * (wx * wy + 0.5 * (wx + wy));
-                    color[x] = if view.part[row + x] != 0 {
-                        under[row + x]
-                    } else {
-                        ground * (1.0 + 0.05 * (wx + wy))
-                    };
-                    id[x] = 0;
-                }
-            });
-        // At a border the underpainting is the mean of what each sub-pixel sample sees: the
-        // colour of the nearest pixel seeing the sample's part, or the ground.
-        let fringe_colors: Vec<Vec3> = view
-            .fringe
-            .par_iter()
-            .map(|f| {
-                let (x, y) = (f.pixel as usize % w, f.pixel as usize / w);
-                let sample = |k: usize| {
-                    if f.part[k] == 0 {
-                        let (wx, wy) = weave_at(x, y);
-                        return ground * (1.0 + 0.05 * (wx + wy));
-                    }
-                    let neighbours = (y.saturating_sub(1)..(y + 2).min(height as usize))
-                        .flat_map(|ny| (x.saturating_sub(1)..(x + 2).min(w)).map(move |nx| ny * w + nx));
-                    neighbours
-                        .filter(|&j| view.part[j] == f.part[k])
-                        .min_by(|&a, &b| {
-                            (view.depth[a] - f.depth[k])
-                                .abs()
-                                .total_cmp(&(view.depth[b] - f.depth[k]).abs())
-                        })
-                        .map_or(under[f.pixel as usize], |j| under[j])
-                };
-                ((sample(0) + sample(1)) + (sample(2) + sample(3))) * 0.25
-            })
-            .collect();
-        for (f, c) in view.fringe.iter().zip(fringe_colors) {
-            self.color[f.pixel as usize] = c;
-        }
-    }
-}
-
-/// The canvas weave at pixel (`x`, `y`): two crossing sinusoids, a little irregular per thread.
-fn weave_at(x: usize, y: usize) -> (f32, f32) {
-    let (xf, yf) = (x as f32, y as f32);
-    let wx = (xf * 1.9).sin() * (0.8 + 0.2 * ((yf * 0.37).sin()));
-    let wy = (yf * 1.9).sin() * (0.8 + 0.2 * ((xf * 0.41).sin()));
-    (wx, wy)
-}
-
-/// The backdrop's runout and pickup: a layer's defaults, so its dashes break and drag each
-/// other's colour as the face's strokes do.
-const BACKDROP_RUNOUT: f32 = 0.3;
-const BACKDROP_PICKUP: f32 = 0.25;
-
-/// Background strokes over the whole frame where the figure is not: a jittered grid of strokes
-/// swirling around a few centres, coloured from `palette`, painted with `brushes`, added to `out`.
-/// Their ids follow all particle ids.
-pub fn background_strokes(
-    view: &SurfaceView,
-    palette: &[Vec3],
-    brushes: &[u16],
-    size_px: f32,
-    seed: u64,
-    layer: u16,
-    out: &mut Vec<ScreenStroke>,
-) {
-    if palette.is_empty() || brushes.is_empty() {
-        return;
-    }
-    let (w, h) = (view.width as f32, view.height as f32);
-    let spacing = size_px * 1.1;
-    let (nx, ny) = ((w / spacing).ceil() as u32 + 1, (h / spacing).ceil() as u32 + 1);
-    let mut centres_stream = Stream::new(hash(&[seed, Purpose::Background.key()]));
-    let centres: Vec<(Vec2, f32)> = (0..4)
-        .map(|_| {
-            (
-                Vec2::new(centres_stream.f32() * w, centres_stream.f32() * h),
-                if centres_stream.f32() < 0.5 { 1.0 } else { -1.0 },
-            )
-        })
-        .collect();
-    for j in 0..ny {
-        for i in 0..nx {
-            let k = j * nx + i;
-            let mut s = Stream::new(hash(&[seed, Purpose::Background.key(), k as u64]));
-            let p = Vec2::new((i as f32 + s.f32()) * spacing, (j as f32 + s.f32()) * spacing);
-            let px = p.min(Vec2::new(w - 1.0, h - 1.0));
-            if view.part[px.y as usize * view.width as usize + px.x as usize] != 0 {
-                continue;
-            }
-            // Swirl: the sum of tangential pulls around the centres, weaker with distance.
-            let swirl = |q: Vec2| {
-                let mut d = Vec2::new(0.3, 1.0);
-                for (c, spin) in &centres {
-                    let r = q - *c;
-                    let fall = 1.0 / (1.0 + r.length_squared() / (0.1 * w * h));
-                    d += Vec2::new(-r.y, r.x).normalize_or_zero() * (*spin * fall * 2.0);
-                }
-                d.try_normalize().unwrap_or(Vec2::Y)
-            };
-            let color = palette[s.below(palette.len() as u32) as usize] * (0.9 + 0.2 * s.f32());
-            let half_length = size_px * (1.6 + 0.9 * s.f32());
-            // Trace the swirl both ways from the centre: background strokes curve with it.
-            let steps = 2;
-            let step = half_length / steps as f32;
-            let mut path = [Vec2::ZERO; MAX_POINTS];
-            let mut q = p;
-            let mut back = [p; 3];
-            for b in back.iter_mut().skip(1) {
-                q -= swirl(q) * step;
-                *b = q;
-            }
-            let mut len = 0;
-            for b in back.iter().rev() {
-                path[len] = *b;
-                len += 1;
-            }
-            q = p;
-            for _ in 0..steps {
-                q += swirl(q) * step;
-                path[len] = q;
-                len += 1;
-            }
-            out.push(ScreenStroke {
-                path,
-                len: len as u8,
-                half_width: size_px * (0.4 + 0.15 * s.f32()),
-                color,
-                opacity: 0.95,
-                thickness: 0.8,
-                dry: 0.0,
-                runout: BACKDROP_RUNOUT,
-                pickup: BACKDROP_PICKUP,
-                marks: Marks::draw(&mut Stream::new(hash(&[seed, Purpose::Marks.key(), k as u64]))),
-                brush: brushes[s.below(brushes.len() as u32) as usize],
-                id: (layer as u32) << crate::particles::seed::ID_RANK_BITS | k,
-                layer,
-                rank: k,
-                depths: [OFF_FIGURE; MAX_POINTS],
-                part: 0,
-                // The backdrop lies under everything: figure strokes cover where it runs over.
-                margin: f32::INFINITY,
-                part_margin: f32::INFINITY,
-            });
-        }
-    }
-}
 
 /// The compositor for one set of brushes: the brushes packed for sampling, and the build of the
 /// tile painter this CPU runs.
@@ -385,49 +161,6 @@ struct TileBuf {
     fringe_groups: [u8; TILE],
 }
 
-/// A stroke ready to sweep across a tile: its centre line as segments, and its constants per pixel.
-struct Sweep {
-    segments: [Segment; MAX_POINTS - 1],
-    n: usize,
-    inv_len: f32,
-    inv_wid: f32,
-    half_width: f32,
-    half_width2: f32,
-    /// A dry brush deposits only where the profile is strong: on the bristles, in broken streaks.
-    /// Paint is (profile − floor) · gain, at least 0; floor 0 and gain 1 when loaded.
-    dry_floor: f32,
-    dry_gain: f32,
-    /// Paint units of a white pixel of the brush's height profile: the stroke's thickness times
-    /// [`HEIGHT_RANGE`].
-    height_scale: f32,
-    inv_margin: f32,
-    inv_part_margin: f32,
-    /// Length of the centre line, pixels.
-    total: f32,
-    /// The stroke's furrows across and clumps along ([`Marks`]).
-    furrows: f32,
-    slant: f32,
-    phase: f32,
-    clumps: f32,
-    /// How far the furrows show: 0 where a furrow is 1.25 px across or finer (it would alias into
-    /// noise that crawls as the stroke moves), 1 from 2.5 px.
-    furrow_show: f32,
-    /// How far the chatter along the stroke shows, as `furrow_show` for its pulses' spacing.
-    chatter_show: f32,
-    /// The ends' cut-backs from square, pixels ([`Marks::lift`]); the ragged ones fade with
-    /// the furrows, which they follow.
-    lift_round: f32,
-    lift_point: f32,
-    lift_ragged: f32,
-    land_round: f32,
-    land_ragged: f32,
-    /// Over the last two thirds the dry floor rises by this and the paint laid falls by
-    /// `runout_thin` ([`RUNOUT_FLOOR`], [`RUNOUT_THIN`] times the stroke's runout).
-    runout_floor: f32,
-    runout_thin: f32,
-    pickup: f32,
-}
-
 /// How far a groove at full depth thins the paint (its opacity) and lowers it (its height): the
 /// brush scans' furrows show the ground through the paint and cast a shadow under the impasto light.
 const FURROW_THIN: f32 = 0.1;
@@ -441,188 +174,11 @@ const FURROW_TONE: f32 = 0.1;
 const CHATTER_HEIGHT: f32 = 0.2;
 const CHATTER_TONE: f32 = 0.16;
 
-/// At full runout, how far the dry floor rises over a stroke's last third, and how far its paint
-/// stands lower there: with the breaks the floor opens, the last third's height falls by about
-/// the runout. Thinning its opacity too blurred neighbouring strokes together (the default
-/// portrait's value step fell below the paintings' 0.046).
-const RUNOUT_FLOOR: f32 = 0.4;
-const RUNOUT_THIN: f32 = 0.8;
-
 /// Spreads whole numbers (a furrow's index) evenly over 0..1: the golden ratio's fraction.
 const GOLDEN: f32 = 0.618_034;
 
-/// One segment of a centre line: ends, unit direction and its reciprocals, length and arc length
-/// at its start, pixels; camera depth at `a` and its change per pixel along.
-#[derive(Clone, Copy, Default)]
-struct Segment {
-    a: Vec2,
-    b: Vec2,
-    dir: Vec2,
-    inv_dir: Vec2,
-    len: f32,
-    start: f32,
-    depth: f32,
-    depth_slope: f32,
-}
-
-impl Sweep {
-    /// `None` for a stroke of no length.
-    fn new(s: &ScreenStroke) -> Option<Sweep> {
-        let pts = s.points();
-        let n = pts.len() - 1;
-        let mut segments = [Segment::default(); MAX_POINTS - 1];
-        let mut total = 0.0;
-        for (k, seg) in segments[..n].iter_mut().enumerate() {
-            let d = pts[k + 1] - pts[k];
-            let len = d.length();
-            let dir = if len > 0.0 { d / len } else { Vec2::X };
-            let (da, db) = (s.depths[k], s.depths[k + 1]);
-            *seg = Segment {
-                a: pts[k],
-                b: pts[k + 1],
-                dir,
-                inv_dir: dir.recip(),
-                len,
-                start: total,
-                depth: da,
-                depth_slope: if len > 0.0 { (db - da) / len } else { 0.0 },
-            };
-            total += len;
-        }
-        let (dry_floor, dry_gain) = dry_response(s.dry);
-        let m = &s.marks;
-        let hw = s.half_width;
-        let furrow_show = if m.furrows > 0.0 {
-            ((2.0 * hw / m.furrows - 1.25) / 1.25).clamp(0.0, 1.0)
-        } else {
-            0.0
-        };
-        (total > 0.0).then_some(Sweep {
-            segments,
-            n,
-            inv_len: 1.0 / total,
-            inv_wid: 0.5 / s.half_width,
-            half_width: s.half_width,
-            half_width2: s.half_width * s.half_width,
-            dry_floor,
-            dry_gain,
-            height_scale: s.thickness * HEIGHT_RANGE,
-            inv_margin: 1.0 / s.margin,
-            inv_part_margin: 1.0 / s.part_margin,
-            total,
-            furrows: m.furrows,
-            slant: m.slant,
-            phase: m.phase,
-            clumps: m.clumps,
-            furrow_show,
-            chatter_show: if m.clumps > 0.0 {
-                ((total / m.clumps - 1.25) / 1.25).clamp(0.0, 1.0)
-            } else {
-                0.0
-            },
-            lift_round: m.lift.round * hw,
-            lift_point: m.lift.point * hw,
-            lift_ragged: m.lift.ragged * hw * furrow_show,
-            land_round: m.land.round * hw,
-            land_ragged: m.land.ragged * hw * furrow_show,
-            runout_floor: s.runout * RUNOUT_FLOOR,
-            runout_thin: s.runout * RUNOUT_THIN,
-            pickup: s.pickup,
-        })
-    }
-
-    /// The x range on the row at height `y` that the stroke can paint: the union of each segment's
-    /// band and a disc at each inner joint, each convex, so a hull of their intervals. The ends take
-    /// no disc: past them v leaves [0, 1] and nothing is painted (for a straight stroke discs would
-    /// add a sixth of the span). Multiplies by the segment's reciprocals instead of dividing four
-    /// times a row: the bench's one-core time against the plain loop is 1.30× with them and 1.45×
-    /// with divisions (benches/paint.rs, a busy host). `None` when the row misses.
-    #[inline(always)]
-    fn row_span(&self, y: f32) -> Option<(f32, f32)> {
-        let r = self.half_width;
-        let (mut lo, mut hi) = (f32::INFINITY, f32::NEG_INFINITY);
-        let mut cover = |a: f32, b: f32| {
-            if a <= b {
-                lo = lo.min(a);
-                hi = hi.max(b);
-            }
-        };
-        for joint in &self.segments[1..self.n] {
-            let dy = y - joint.a.y;
-            if dy.abs() <= r {
-                let h = (r * r - dy * dy).sqrt();
-                cover(joint.a.x - h, joint.a.x + h);
-            }
-        }
-        for seg in &self.segments[..self.n] {
-            let (a, u) = (seg.a, seg.dir);
-            let dy = y - a.y;
-            if seg.len <= 0.0 || u.y.abs() < 1e-6 {
-                // Horizontal: the band is the segment's own x range, if the row is within reach.
-                if dy.abs() <= r {
-                    cover(a.x.min(seg.b.x), a.x.max(seg.b.x));
-                }
-                continue;
-            }
-            // along(x) = u.x (x − a.x) + u.y dy ; across(x) = u.x dy − u.y (x − a.x): the band
-            // |across| ≤ r and the extent 0 ≤ along ≤ len each bound x − a.x to an interval.
-            let mut range = (f32::NEG_INFINITY, f32::INFINITY);
-            let mut clamp = |k: f32, inv_k: f32, c: f32, lo_v: f32, hi_v: f32| {
-                // k (x − a.x) + c within [lo_v, hi_v]
-                if k.abs() < 1e-12 {
-                    if c < lo_v || c > hi_v {
-                        range = (1.0, 0.0);
-                    }
-                    return;
-                }
-                let (x1, x2) = ((lo_v - c) * inv_k, (hi_v - c) * inv_k);
-                range = (range.0.max(x1.min(x2)), range.1.min(x1.max(x2)));
-            };
-            clamp(u.x, seg.inv_dir.x, u.y * dy, 0.0, seg.len);
-            clamp(-u.y, -seg.inv_dir.y, u.x * dy, -r, r);
-            cover(a.x + range.0, a.x + range.1);
-        }
-        (lo <= hi).then_some((lo, hi))
-    }
-
-    /// For the pixel centres `(x + lane, y)`: squared distance to the nearest point of the centre
-    /// line, arc length there, signed distance across, and the stroke's depth there. The end
-    /// segments extend past their ends so the brush's own ends shape the stroke's; the depth
-    /// stays at theirs.
-    #[inline(always)]
-    fn nearest<V: Lanes>(&self, x: f32, y: f32) -> (V, V, V, V) {
-        let px = V::splat(x) + V::load(&LANE_OFFSETS);
-        let (mut best, mut along, mut across) = (V::splat(f32::MAX), V::splat(0.0), V::splat(0.0));
-        let mut depth = V::splat(0.0);
-        for (k, seg) in self.segments[..self.n].iter().enumerate() {
-            let (dx, dy) = (V::splat(seg.dir.x), V::splat(seg.dir.y));
-            let (qx, qy) = (px - V::splat(seg.a.x), V::splat(y - seg.a.y));
-            let mut t = qx * dx + qy * dy;
-            if k > 0 {
-                t = t.max(V::splat(0.0));
-            }
-            if k + 1 < self.n {
-                t = t.min(V::splat(seg.len));
-            }
-            let (ex, ey) = (qx - dx * t, qy - dy * t);
-            let d2 = ex * ex + ey * ey;
-            let nearer = d2.compare(Order::Lt, best);
-            best = V::select(nearer, d2, best);
-            along = V::select(nearer, V::splat(seg.start) + t, along);
-            across = V::select(nearer, dx * qy - dy * qx, across);
-            let on_segment = t.max(V::splat(0.0)).min(V::splat(seg.len));
-            depth = V::select(
-                nearer,
-                V::splat(seg.depth) + on_segment * V::splat(seg.depth_slope),
-                depth,
-            );
-        }
-        (best, along, across, depth)
-    }
-}
-
 /// Lanes whose part (an f32 of a whole number) is `part`. A function, not a closure, as
-/// `brush::bilinear` says why.
+/// `brush::pack::bilinear` says why.
 #[inline(always)]
 fn same_part<V: Lanes>(other: V, part: V) -> V::Mask {
     ((other - part) * (other - part)).compare(Order::Lt, V::splat(0.25))
@@ -938,12 +494,16 @@ impl TileBuf {
 }
 
 #[cfg(test)]
-mod tests {
+pub(crate) mod tests {
     use super::*;
+    use crate::paint::brush::HEIGHT_RANGE;
+    use crate::paint::marks::Marks;
+    use crate::paint::stroke::MAX_POINTS;
+    use crate::paint::view::{Fringe, SurfaceView};
     use crate::rng::Stream;
 
     /// A stroke along `pts` of half width `r` with the given paint, brush 0.
-    fn stroke(pts: &[Vec2], r: f32, color: Vec3, dry: f32, id: u32) -> ScreenStroke {
+    pub(crate) fn stroke(pts: &[Vec2], r: f32, color: Vec3, dry: f32, id: u32) -> ScreenStroke {
         let mut path = [Vec2::ZERO; MAX_POINTS];
         path[..pts.len()].copy_from_slice(pts);
         ScreenStroke {
@@ -969,7 +529,7 @@ mod tests {
     }
 
     /// A random polyline of 2 to 8 points around (50, 50) with steps up to 8 px.
-    fn polyline(s: &mut Stream) -> Vec<Vec2> {
+    pub(crate) fn polyline(s: &mut Stream) -> Vec<Vec2> {
         let n = 2 + s.below(7) as usize;
         let mut pts = vec![Vec2::new(50.0 + 20.0 * s.signed(), 50.0 + 20.0 * s.signed())];
         for _ in 1..n {
@@ -977,41 +537,6 @@ mod tests {
             pts.push(last + Vec2::new(8.0 * s.signed(), 8.0 * s.signed()));
         }
         pts
-    }
-
-    #[test]
-    fn row_spans_hold_every_pixel_the_sweep_can_paint() {
-        let mut s = Stream::new(11);
-        let mut checked = 0;
-        for _ in 0..200 {
-            let pts = polyline(&mut s);
-            let r = 0.5 + 6.0 * s.f32();
-            let Some(sweep) = Sweep::new(&stroke(&pts, r, Vec3::ONE, 0.0, 1)) else {
-                continue;
-            };
-            for y in 0..100 {
-                let yc = y as f32 + 0.5;
-                let span = sweep.row_span(yc);
-                for x0 in (0..100).step_by(LANES) {
-                    let (d2, along, _, _) = sweep.nearest::<Portable>(x0 as f32 + 0.5, yc);
-                    let (d2, along) = (d2.to_array(), along.to_array());
-                    for l in 0..LANES {
-                        let v = along[l] * sweep.inv_len;
-                        if d2[l] > r * r || !(0.0..=1.0).contains(&v) {
-                            continue;
-                        }
-                        let (x, px) = (x0 + l, x0 as f32 + 0.5 + l as f32);
-                        let (lo, hi) = span.unwrap_or_else(|| panic!("row {y} missed pixel {x}"));
-                        assert!(
-                            px >= lo - 1e-3 && px <= hi + 1e-3,
-                            "pixel {x},{y} outside span {lo}..{hi}"
-                        );
-                        checked += 1;
-                    }
-                }
-            }
-        }
-        assert!(checked > 10_000, "{checked} pixels checked");
     }
 
     /// A flat grey canvas of `w × h` with no paint on it.
@@ -1382,7 +907,7 @@ mod tests {
     /// A far quad (part 1 as the view numbers it) filling a 64 × 48 view at depth 10 and a near
     /// one (part 2) at depth 9.5 over its left half, its right edge slanted 1 in 8 from the
     /// vertical; the view traced through them.
-    fn occluded_view() -> SurfaceView {
+    pub(crate) fn occluded_view() -> SurfaceView {
         use crate::paint::camera::Camera;
         use crate::surface::geometry::{MeshData, Part, Surface, Vertices};
         use crate::surface::trace::Tracer;
@@ -1477,20 +1002,6 @@ mod tests {
         assert!(
             c.color == everywhere.color && c.height_map == everywhere.height_map && c.stroke_id == everywhere.stroke_id
         );
-    }
-
-    #[test]
-    fn the_underpainting_at_a_border_mixes_both_sides() {
-        let view = occluded_view();
-        let under: Vec<Vec3> = view
-            .part
-            .iter()
-            .map(|&p| if p == 2 { Vec3::ONE } else { Vec3::ZERO })
-            .collect();
-        let mut c = Canvas::default();
-        c.prime(Vec3::ZERO, 0.0, &view, &under);
-        let between = c.color.iter().filter(|v| v.x > 0.1 && v.x < 0.9).count();
-        assert!(between >= 24, "{between} pixels between the two sides' colours");
     }
 
     #[cfg(target_arch = "x86_64")]
