@@ -208,7 +208,7 @@ mod tests {
     fn the_loaders_read_files_only_through_the_checked_reader_which_notes_them() {
         let src = Path::new(env!("CARGO_MANIFEST_DIR")).join("src");
         let mut sources = Vec::new();
-        for folder in ["resolve", "surface", "paint", "uvmaps", "scene", "shade"] {
+        for folder in ["resolve", "surface", "paint", "uvmaps", "scene", "impasto"] {
             loader_sources(&src.join(folder), &mut sources);
         }
         let mut raw = Vec::new();

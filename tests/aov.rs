@@ -186,7 +186,7 @@ fn neighbouring_strokes_differ_in_hue() {
         (0..r.len()).map(|i| [r[i], g[i], b[i]]).collect()
     };
     let hue = |c: [f32; 3]| {
-        let lab = impasto::shade::color::to_oklab(glam::Vec3::from(c));
+        let lab = impasto::color::to_oklab(glam::Vec3::from(c));
         (lab.z.atan2(lab.y), lab.y.hypot(lab.z))
     };
     // Across every border between two figure strokes (not the background's layer), the hue jumps.

@@ -9,9 +9,9 @@ use std::process::Command;
 use std::sync::OnceLock;
 
 use glam::{Mat4, Quat};
+use impasto::camera::Camera;
 use impasto::coherence::{Frames, PairMeasures, Report, measure};
 use impasto::output::{self, BitDepth, Format};
-use impasto::paint::camera::Camera;
 use impasto::vocab::{Aov, AovFile};
 use impasto::{FrameBuffers, FrameSpec, Scene, prepare, render_frame};
 

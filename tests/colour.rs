@@ -9,9 +9,9 @@ mod common;
 use std::path::Path;
 
 use glam::Vec3;
+use impasto::color::to_oklab;
 use impasto::measure::{face_crop, median};
 use impasto::scene::Overrides;
-use impasto::shade::color::to_oklab;
 use impasto::{Frame, FrameBuffers, Model, Scene, prepare, render_frame};
 
 /// Renders `scene`'s own frame and hands the model and the frame to `take`.

@@ -4,7 +4,7 @@
 use std::path::Path;
 
 use glam::{Mat4, Quat, Vec3};
-use impasto::paint::camera::Camera;
+use impasto::camera::Camera;
 use impasto::render::Lights;
 use impasto::vocab::Show;
 use impasto::{FrameBuffers, FrameSpec, Model, Scene, check_frame, prepare, render_frame};

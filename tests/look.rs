@@ -230,7 +230,7 @@ fn a_bare_real_head_without_colour_is_painted_in_flesh() {
                 .surface
                 .parts
                 .iter()
-                .all(|p| p.base_color == impasto::shade::color::flesh_base())
+                .all(|p| p.base_color == impasto::color::flesh_base())
         );
         let name = mesh.file_name().unwrap().to_string_lossy();
         let bare = measure_scene(&scene, &name).face_chroma;
@@ -282,7 +282,7 @@ fn grey_cube(dir: &Path) -> std::path::PathBuf {
 /// `flesh` picks the preset, following `palette` when unset; `flesh = "off"` paints the grey.
 #[test]
 fn an_uncoloured_mesh_gets_the_flesh_palette() {
-    use impasto::shade::color::{self, FLESH_MIX_AMOUNT};
+    use impasto::color::{self, FLESH_MIX_AMOUNT};
     use impasto::vocab::Flesh;
     let dir = common::scratch("grey-cube");
     let cube = grey_cube(&dir);

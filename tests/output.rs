@@ -190,7 +190,7 @@ fn linear_exr_is_the_image_before_the_grade() {
     };
     let (linear, graded) = (pixels(&dir.join("linear.exr")), pixels(&dir.join("graded.exr")));
     let mut regraded = linear.clone();
-    impasto::shade::impasto::grade(&mut regraded, &shader);
+    impasto::impasto::grade(&mut regraded, &shader);
     assert!(regraded == graded, "grading the linear EXR gives the graded one");
     // The grade is no identity here (a tenth of the sphere's pixels move by more than 0.01), so
     // the equality above tells the two images apart.

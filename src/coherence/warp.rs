@@ -109,7 +109,7 @@ pub fn object_motion(from: DMat4, to: DMat4) -> DMat4 {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::paint::camera::Camera;
+    use crate::camera::Camera;
     use glam::{Mat4, Vec2, Vec3};
 
     /// A 320 × 240 camera at (0.3, 0.2, 2) looking at the origin, with the renderer's matrices.

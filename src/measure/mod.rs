@@ -20,10 +20,10 @@ use std::collections::HashMap;
 
 use glam::Vec3;
 
+use crate::color::to_oklab;
 use crate::output;
 use crate::particles::seed::Particle;
 use crate::render::{Frame, Model};
-use crate::shade::color::to_oklab;
 use crate::srgb;
 use crate::vocab::LayerKind;
 
@@ -343,7 +343,7 @@ pub fn look(model: &Model, frame: &Frame) -> Look {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::shade::color::from_oklab;
+    use crate::color::from_oklab;
 
     /// A buffer `w` × `h` with a rectangle of id `id` drawn at (x0, y0) of size (rw, rh).
     fn rect(ids: &mut [u32], w: usize, id: u32, (x0, y0, rw, rh): (usize, usize, usize, usize)) {

@@ -32,7 +32,7 @@ pub enum BitDepth {
 }
 
 /// A display-linear value as the display takes it, 0..1: the frame's grade
-/// (`shade::impasto::grade`) has already rolled its highlights off, so this only clamps.
+/// (`impasto::grade`) has already rolled its highlights off, so this only clamps.
 pub fn display(x: f32) -> f32 {
     x.clamp(0.0, 1.0)
 }

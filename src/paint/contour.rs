@@ -16,8 +16,8 @@
 use glam::{Vec2, Vec3};
 use rayon::prelude::*;
 
+use crate::camera::Camera;
 use crate::field::flow::{FlowField, any_tangent};
-use crate::paint::camera::Camera;
 use crate::paint::direction::Turn;
 use crate::paint::marks::Marks;
 use crate::paint::stroke::{self, MAX_POINTS, Walk};

@@ -12,8 +12,8 @@
 use glam::{Vec2, Vec3};
 use rayon::prelude::*;
 
+use crate::camera::Camera;
 use crate::paint::brush::HEIGHT_RANGE;
-use crate::paint::camera::Camera;
 use crate::paint::canvas::Canvas;
 use crate::paint::view::SurfaceView;
 use crate::surface::geometry::Surface;

@@ -8,7 +8,7 @@
 use glam::{DVec2, Vec2};
 use rayon::prelude::*;
 
-use crate::paint::camera::Lens;
+use crate::camera::Lens;
 use crate::surface::geometry::Surface;
 use crate::surface::trace::TriangleTest;
 
@@ -187,7 +187,7 @@ impl Inside {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::paint::camera::Camera;
+    use crate::camera::Camera;
     use crate::surface::geometry::{MeshData, Part, Vertices};
     use crate::surface::trace::Tracer;
     use glam::{Mat4, Vec3};

@@ -8,8 +8,8 @@
 use glam::{Vec2, Vec3};
 use rayon::prelude::*;
 
+use crate::camera::Camera;
 use crate::field::flow::FlowField;
-use crate::paint::camera::Camera;
 use crate::paint::direction::{Direction, Turn};
 use crate::paint::marks::Marks;
 use crate::paint::raster::{NO_HIT, Raster};

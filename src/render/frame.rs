@@ -8,7 +8,10 @@ use glam::{Mat4, Vec2, Vec3};
 use rayon::prelude::*;
 
 use super::{Model, STREAK_WIDTH, Stages};
-use crate::paint::camera::Camera;
+use crate::camera::Camera;
+use crate::color;
+use crate::impasto::{self, Shader};
+use crate::light::{self, Lighting};
 use crate::paint::canvas::{self, Canvas};
 use crate::paint::compositor::PaintScratch;
 use crate::paint::contour;
@@ -17,9 +20,6 @@ use crate::paint::view::{self, ScreenStroke, ScreenStyle, SurfaceView};
 use crate::particles::seed::{ID_RANK_BITS, Particle};
 use crate::resolve::ColorSource;
 use crate::rng::Purpose;
-use crate::shade::color;
-use crate::shade::impasto::{self, Shader};
-use crate::shade::light::{self, Lighting};
 use crate::vocab::{LayerKind, Show};
 
 /// Colour of the flow streaks of `Show::Flow`.

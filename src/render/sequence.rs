@@ -11,10 +11,10 @@ use glam::{Mat4, Quat, Vec3};
 
 use super::FrameOutputs;
 use super::{FrameSpec, Lights, Model, aov_suffix};
+use crate::camera::Camera;
 use crate::error::{Error, Result};
 use crate::inputs::{Checksum, Inputs, checksum_hex};
 use crate::output::BitDepth;
-use crate::paint::camera::Camera;
 use crate::scene::Scene;
 use crate::vocab::{Aov, Show};
 

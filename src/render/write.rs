@@ -8,9 +8,9 @@ use glam::Vec3;
 
 use super::{Frame, Model, SequenceFrame, sidecar_json};
 use crate::error::Result;
+use crate::impasto;
 use crate::inputs::checksum_hex;
 use crate::output::{self, BitDepth, Channel, Destination, ExrPart, Format, encode_exr, vec3_channels};
-use crate::shade::impasto;
 use crate::vocab::{Aov, AovFile};
 
 /// How a frame's files are written.

@@ -1,11 +1,11 @@
 //! The `[shader]` table: the impasto pass's settings, each key defaulting to the thesis's value
-//! (`shade::impasto::Shader::default`), and their checks.
+//! (`impasto::Shader::default`), and their checks.
 
 use serde::{Deserialize, Serialize};
 
 use super::{Range, Scene, Seg, vec3};
 use crate::error::Result;
-use crate::shade::impasto::Shader;
+use crate::impasto::Shader;
 
 /// `[shader]` as a scene writes it; every key optional. The README's "The impasto shader" says
 /// what each does.

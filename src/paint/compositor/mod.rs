@@ -908,7 +908,7 @@ pub(crate) mod tests {
     /// one (part 2) at depth 9.5 over its left half, its right edge slanted 1 in 8 from the
     /// vertical; the view traced through them.
     pub(crate) fn occluded_view() -> SurfaceView {
-        use crate::paint::camera::Camera;
+        use crate::camera::Camera;
         use crate::surface::geometry::{MeshData, Part, Surface, Vertices};
         use crate::surface::trace::Tracer;
         let part = |name: &str| Part {

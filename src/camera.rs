@@ -94,7 +94,8 @@ impl Camera {
         width: u32,
         height: u32,
     ) -> Camera {
-        let (lo, hi) = crate::surface::geometry::bounds(points);
+        let lo = points.iter().copied().fold(Vec3::splat(f32::MAX), Vec3::min);
+        let hi = points.iter().copied().fold(Vec3::splat(f32::MIN), Vec3::max);
         let mut target = 0.5 * (lo + hi);
         let side = up.cross(front).normalize();
         let (az, el) = (azimuth_deg.to_radians(), elevation_deg.to_radians());

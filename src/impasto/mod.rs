@@ -21,10 +21,10 @@
 use glam::Vec3;
 use rayon::prelude::*;
 
-use crate::paint::camera::Camera;
+use crate::camera::Camera;
+use crate::light::{Emitter, Lighting};
 use crate::paint::canvas::Canvas;
 use crate::paint::view::SurfaceView;
-use crate::shade::light::{Emitter, Lighting};
 
 /// The shader's settings (`[shader]`), every one with the thesis's default where it gives one.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -387,8 +387,8 @@ pub fn filmic(x: f32, toe: f32, shoulder: f32) -> f32 {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::light::{Environment, Rig, RigLight, Shape};
     use crate::paint::canvas::OFF_FIGURE;
-    use crate::shade::light::{Environment, Rig, RigLight, Shape};
 
     fn canvas(w: u32, h: u32) -> Canvas {
         let n = (w * h) as usize;

@@ -20,8 +20,8 @@
 
 use glam::{Mat3, Vec3};
 
+use crate::camera::Camera;
 use crate::field::flow::any_tangent;
-use crate::paint::camera::Camera;
 use crate::particles::seed::Particle;
 use crate::rng::{Purpose, Stream, hash};
 use crate::surface::trace::Tracer;
