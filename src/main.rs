@@ -366,7 +366,7 @@ fn run(cli: Cli) -> Result<(), Error> {
             say(format!("lights {preset}: printed as the TOML of a [lighting] table"));
         }
         Command::Brushes { output } => {
-            let written = impasto::paint::brush::write_catalogue(&output)?;
+            let written = impasto::output::brushes::write_catalogue(&output, &impasto::paint::brush::catalogue())?;
             say(format!(
                 "{}: {} brush profiles written",
                 output.display(),

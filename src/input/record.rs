@@ -190,10 +190,16 @@ mod tests {
         "image_dimensions(",
     ];
 
-    /// Every file reached by `resolve` that reads files, outside its tests.
+    /// Every library source below `dir` that may read a user's file, outside its tests: all but
+    /// the checked reader itself, the command line, `output` (it opens folders only, to lock
+    /// them) and `budget` (it reads the machine's `/proc`).
     fn loader_sources(dir: &Path, out: &mut Vec<(PathBuf, String)>) {
         for entry in std::fs::read_dir(dir).unwrap() {
             let path = entry.unwrap().path();
+            let name = path.file_name().unwrap_or_default();
+            if ["input", "main.rs", "cli", "output", "budget.rs"].iter().any(|n| name == *n) {
+                continue;
+            }
             if path.is_dir() {
                 loader_sources(&path, out);
             } else if path.extension().is_some_and(|e| e == "rs") {
@@ -208,9 +214,7 @@ mod tests {
     fn the_loaders_read_files_only_through_the_checked_reader_which_notes_them() {
         let src = Path::new(env!("CARGO_MANIFEST_DIR")).join("src");
         let mut sources = Vec::new();
-        for folder in ["resolve", "surface", "paint", "uvmaps", "scene", "shade"] {
-            loader_sources(&src.join(folder), &mut sources);
-        }
+        loader_sources(&src, &mut sources);
         let mut raw = Vec::new();
         for (path, code) in &sources {
             for (i, line) in code.lines().enumerate() {
