@@ -15,7 +15,9 @@
 
 use serde::{Deserialize, Serialize};
 
-use super::{LIGHT_LIMIT, Range, Scene, Seg, one, vec3, white};
+use super::checks::{LIGHT_LIMIT, Range};
+use super::schema::{one, vec3, white};
+use super::{Scene, Seg};
 use crate::error::Result;
 use crate::vocab::{EnvironmentKind, LightKind, Preset};
 

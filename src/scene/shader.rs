@@ -3,7 +3,9 @@
 
 use serde::{Deserialize, Serialize};
 
-use super::{Range, Scene, Seg, vec3};
+use super::checks::Range;
+use super::schema::vec3;
+use super::{Scene, Seg};
 use crate::error::Result;
 use crate::shade::impasto::Shader;
 
@@ -73,31 +75,6 @@ impl Default for ShaderSpec {
             white_balance: s.white_balance.to_array(),
             toe: s.toe,
             shoulder: s.shoulder,
-        }
-    }
-}
-
-impl ShaderSpec {
-    /// The typed settings.
-    pub fn shader(&self) -> Shader {
-        Shader {
-            relief: self.relief,
-            levels: self.levels,
-            levels_gamma: self.levels_gamma,
-            diffuse: self.diffuse,
-            specular: self.specular,
-            roughness: self.roughness,
-            ior: self.ior,
-            reflection: self.reflection,
-            subsurface: self.subsurface,
-            subsurface_wrap: self.subsurface_wrap,
-            subsurface_tint: self.subsurface_tint.into(),
-            exposure: self.exposure,
-            contrast: self.contrast,
-            saturation: self.saturation,
-            white_balance: self.white_balance.into(),
-            toe: self.toe,
-            shoulder: self.shoulder,
         }
     }
 }

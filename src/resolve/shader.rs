@@ -1,0 +1,27 @@
+//! The `[shader]` table as the impasto pass's typed settings.
+
+use crate::scene::ShaderSpec;
+use crate::shade::impasto::Shader;
+
+/// The typed settings of `[shader]`.
+pub(super) fn shader(s: &ShaderSpec) -> Shader {
+    Shader {
+        relief: s.relief,
+        levels: s.levels,
+        levels_gamma: s.levels_gamma,
+        diffuse: s.diffuse,
+        specular: s.specular,
+        roughness: s.roughness,
+        ior: s.ior,
+        reflection: s.reflection,
+        subsurface: s.subsurface,
+        subsurface_wrap: s.subsurface_wrap,
+        subsurface_tint: s.subsurface_tint.into(),
+        exposure: s.exposure,
+        contrast: s.contrast,
+        saturation: s.saturation,
+        white_balance: s.white_balance.into(),
+        toe: s.toe,
+        shoulder: s.shoulder,
+    }
+}
