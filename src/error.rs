@@ -121,6 +121,15 @@ pub fn one_line(text: &str) -> std::borrow::Cow<'_, str> {
 
 impl std::error::Error for Error {}
 
+/// `file:line:column` of byte `offset` in `source` (`scene` when there is no file).
+pub fn location(path: Option<&Path>, source: &str, offset: usize) -> String {
+    let before = &source[..offset.min(source.len())];
+    let line = before.matches('\n').count() + 1;
+    let col = before.rsplit('\n').next().map(|l| l.chars().count()).unwrap_or(0) + 1;
+    let file = path.map(|p| p.display().to_string()).unwrap_or_else(|| "scene".into());
+    format!("{file}:{line}:{col}")
+}
+
 /// The result of everything that can fail in impasto.
 pub type Result<T> = std::result::Result<T, Error>;
 

@@ -9,6 +9,7 @@
 //! sequence, then a frame per camera. `uvmaps` is the UV workflow as a mode of its own: pattern,
 //! displacement and normal maps stamped in texture space.
 
+pub mod aim;
 pub mod budget;
 pub mod coherence;
 pub mod error;

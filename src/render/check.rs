@@ -24,7 +24,7 @@ pub fn check_frame(model: &Model, spec: &FrameSpec) -> Result<()> {
         message,
     };
     let world = &spec.camera;
-    if let Some(problem) = crate::scene::view_problem(world.eye, world.target, world.up) {
+    if let Some(problem) = crate::aim::view_problem(world.eye, world.target, world.up) {
         return Err(error(
             &model.camera_source,
             format!("{problem} (the camera at {} looking at {})", world.eye, world.target),

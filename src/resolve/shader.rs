@@ -25,3 +25,14 @@ pub(super) fn shader(s: &ShaderSpec) -> Shader {
         shoulder: s.shoulder,
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The scene's defaults are the pass's own: a scene without `[shader]` shades as the thesis.
+    #[test]
+    fn the_default_table_gives_the_default_shader() {
+        assert_eq!(shader(&ShaderSpec::default()), Shader::default());
+    }
+}

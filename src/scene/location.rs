@@ -5,7 +5,7 @@ use std::path::Path;
 
 use super::schema::vec3;
 use super::{Scene, Seg, key_path};
-use crate::error::Error;
+use crate::error::{Error, location};
 
 impl Scene {
     /// Where a key came from, e.g. `&[Key("layer"), Index(2), Key("parts")]`: the `--set` or flag
@@ -92,15 +92,6 @@ fn key_before(source: &str, offset: usize) -> Option<&str> {
         }
     }
     None
-}
-
-/// `file:line:column` of byte `offset` in `source` (`scene` when there is no file).
-pub(crate) fn location(path: Option<&Path>, source: &str, offset: usize) -> String {
-    let before = &source[..offset.min(source.len())];
-    let line = before.matches('\n').count() + 1;
-    let col = before.rsplit('\n').next().map(|l| l.chars().count()).unwrap_or(0) + 1;
-    let file = path.map(|p| p.display().to_string()).unwrap_or_else(|| "scene".into());
-    format!("{file}:{line}:{col}")
 }
 
 /// The `[table]` or `[[array]]` header that governs `offset`, if any: the header on its line

@@ -13,10 +13,9 @@ mod schema;
 mod shader;
 
 pub use bare::{MESH_FIT_HEIGHT, default_layers};
-pub use checks::{MAX_FRAMES, view_problem};
+pub use checks::MAX_FRAMES;
 pub use layer::{BoxSpec, LayerSpec, MixSpec, PlaneSpec, SelectSpec, SphereSpec};
 pub use lights::{EnvironmentSpec, LightSpec, preset, preset_toml};
-pub(crate) use location::location;
 pub use overrides::Overrides;
 pub use schema::{CameraSpec, CanvasSpec, GuideSpec, LightingSpec, MeshSpec, SceneFile, TurntableSpec};
 pub use shader::ShaderSpec;

@@ -1,5 +1,5 @@
-//! The `[shader]` table: the impasto pass's settings, each key defaulting to the thesis's value
-//! (`shade::impasto::Shader::default`), and their checks.
+//! The `[shader]` table: the impasto pass's settings, each key defaulting to the thesis's value,
+//! and their checks.
 
 use serde::{Deserialize, Serialize};
 
@@ -7,7 +7,6 @@ use super::checks::Range;
 use super::schema::vec3;
 use super::{Scene, Seg};
 use crate::error::Result;
-use crate::shade::impasto::Shader;
 
 /// `[shader]` as a scene writes it; every key optional. The README's "The impasto shader" says
 /// what each does.
@@ -54,27 +53,27 @@ pub struct ShaderSpec {
     pub shoulder: f32,
 }
 
+/// The thesis's values, as the original shader sets them where it gives one.
 impl Default for ShaderSpec {
     fn default() -> Self {
-        let s = Shader::default();
         ShaderSpec {
-            relief: s.relief,
-            levels: s.levels,
-            levels_gamma: s.levels_gamma,
-            diffuse: s.diffuse,
-            specular: s.specular,
-            roughness: s.roughness,
-            ior: s.ior,
-            reflection: s.reflection,
-            subsurface: s.subsurface,
-            subsurface_wrap: s.subsurface_wrap,
-            subsurface_tint: s.subsurface_tint.to_array(),
-            exposure: s.exposure,
-            contrast: s.contrast,
-            saturation: s.saturation,
-            white_balance: s.white_balance.to_array(),
-            toe: s.toe,
-            shoulder: s.shoulder,
+            relief: 6.4,
+            levels: [0.0, 4.0],
+            levels_gamma: 1.0,
+            diffuse: 0.55,
+            specular: 0.5,
+            roughness: 0.01,
+            ior: 1.5,
+            reflection: 0.3,
+            subsurface: 0.3,
+            subsurface_wrap: 0.5,
+            subsurface_tint: [1.0, 0.55, 0.35],
+            exposure: 0.0,
+            contrast: 1.0,
+            saturation: 1.0,
+            white_balance: [1.0, 1.0, 1.0],
+            toe: 0.01,
+            shoulder: 0.8,
         }
     }
 }

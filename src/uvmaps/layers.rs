@@ -145,7 +145,7 @@ struct LayerKeys {
 /// Reads a TOML file of layers (see the README's "Pattern maps"); paths in it are relative to it.
 pub fn read_layers_file(path: &Path) -> Result<PatternInput> {
     let source = crate::input::read_text(path, crate::input::MAX_TEXT_BYTES).map_err(|e| Error::io(path, e))?;
-    let at = |offset: usize| crate::scene::location(Some(path), &source, offset);
+    let at = |offset: usize| crate::error::location(Some(path), &source, offset);
     let keys: FileKeys = toml::from_str(&source).map_err(|e| Error::Scene {
         location: at(e.span().map_or(0, |s| s.start)),
         message: e.message().trim().to_string(),
@@ -201,7 +201,7 @@ struct Spanning<'a> {
 
 impl Spanning<'_> {
     fn of<T>(&self, s: Spanned<T>) -> Given<T> {
-        let at = crate::scene::location(Some(self.path), self.source, s.span().start);
+        let at = crate::error::location(Some(self.path), self.source, s.span().start);
         Given::new(s.into_inner(), at)
     }
 }
