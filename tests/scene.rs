@@ -3,7 +3,7 @@
 use std::path::Path;
 
 use impasto::Scene;
-use impasto::scene::Overrides;
+use impasto::scene::{MaskSelector, Overrides};
 use impasto::vocab::{FlowMode, Palette, Preset, UpAxis};
 
 const MINIMAL: &str = r#"
@@ -154,7 +154,7 @@ fn density_and_mask_entries_are_checked() {
     std::fs::write(&path, &ok).unwrap();
     let s = Scene::load(&path, &[]).unwrap();
     assert_eq!(s.file.layers[0].density.len(), 1);
-    assert!(s.file.layers[0].masks[0].facing.is_some());
+    assert!(matches!(s.file.layers[0].masks[0].selector, MaskSelector::Facing(_)));
 
     std::fs::write(&path, ok.replace("scale = 0.6\n", "")).unwrap();
     let e = Scene::load(&path, &[]).unwrap_err().to_string();

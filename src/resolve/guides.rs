@@ -6,7 +6,7 @@ use glam::Vec3;
 use super::part_indices;
 use crate::error::Result;
 use crate::field::flow::{FeaturePoints, Guide, GuideShape};
-use crate::scene::{Scene, Seg};
+use crate::scene::{GuideShapeSpec, Scene, Seg};
 use crate::surface::geometry::Surface;
 
 /// The scene's flow guides, their part names resolved.
@@ -15,28 +15,26 @@ pub(super) fn guides(scene: &Scene, surface: &Surface) -> Result<Vec<Guide>> {
     for (i, g) in scene.file.guides.iter().enumerate() {
         let at = [Seg::Key("guide"), Seg::Index(i), Seg::Key("parts")];
         let parts = part_indices(scene, surface, &g.parts, &at)?;
-        let shape = if let Some(d) = g.direction {
-            GuideShape::Direction(Vec3::from(d))
-        } else if let Some(c) = &g.curve {
-            GuideShape::Curve(c.iter().map(|p| Vec3::from(*p)).collect())
-        } else if let Some(c) = g.around {
-            GuideShape::Around(Vec3::from(c))
-        } else if let Some(name) = &g.isolines {
-            let at = [Seg::Key("guide"), Seg::Index(i), Seg::Key("isolines")];
-            let part = part_indices(scene, surface, std::slice::from_ref(name), &at)?[0];
-            let mut points: Vec<Vec3> = (0..surface.triangles.len())
-                .filter(|&t| surface.triangle_part[t] == part)
-                .flat_map(|t| surface.triangles[t].map(|v| surface.positions[v as usize]))
-                .collect();
-            points.sort_by(|a, b| {
-                a.to_array()
-                    .partial_cmp(&b.to_array())
-                    .unwrap_or(std::cmp::Ordering::Equal)
-            });
-            points.dedup();
-            GuideShape::Isolines(FeaturePoints::new(points, g.radius + g.falloff))
-        } else {
-            GuideShape::From(Vec3::from(g.from.unwrap_or_default()))
+        let shape = match &g.shape {
+            GuideShapeSpec::Direction(d) => GuideShape::Direction(Vec3::from(*d)),
+            GuideShapeSpec::Curve(c) => GuideShape::Curve(c.iter().map(|p| Vec3::from(*p)).collect()),
+            GuideShapeSpec::Around(c) => GuideShape::Around(Vec3::from(*c)),
+            GuideShapeSpec::Isolines(name) => {
+                let at = [Seg::Key("guide"), Seg::Index(i), Seg::Key("isolines")];
+                let part = part_indices(scene, surface, std::slice::from_ref(name), &at)?[0];
+                let mut points: Vec<Vec3> = (0..surface.triangles.len())
+                    .filter(|&t| surface.triangle_part[t] == part)
+                    .flat_map(|t| surface.triangles[t].map(|v| surface.positions[v as usize]))
+                    .collect();
+                points.sort_by(|a, b| {
+                    a.to_array()
+                        .partial_cmp(&b.to_array())
+                        .unwrap_or(std::cmp::Ordering::Equal)
+                });
+                points.dedup();
+                GuideShape::Isolines(FeaturePoints::new(points, g.radius + g.falloff))
+            }
+            GuideShapeSpec::From(p) => GuideShape::From(Vec3::from(*p)),
         };
         let radius = if matches!(shape, GuideShape::Direction(_)) {
             f32::INFINITY

@@ -24,7 +24,7 @@ use crate::field::flow::{self, Guides, Topology};
 use crate::inputs::Inputs;
 use crate::paint::brush::Brush;
 use crate::particles::seed::{self, LayerPlan, Placement};
-use crate::scene::{Scene, Seg};
+use crate::scene::{MaskSelector, Scene, Seg};
 use crate::shade::color::{self, FleshPreset, Grade};
 use crate::shade::impasto::Shader;
 use crate::shade::light::Rig;
@@ -169,7 +169,11 @@ fn resolve_unrecorded(scene: &Scene) -> Result<Spec> {
     let camera = camera_rig(scene, &surface)?;
     let topology = Topology::new(&surface);
     let adjacency = Adjacency::from_welded(&surface, &topology.welded);
-    let needs_curvature = f.layers.iter().any(|l| l.masks.iter().any(|m| m.curvature.is_some()));
+    let needs_curvature = f.layers.iter().any(|l| {
+        l.masks
+            .iter()
+            .any(|m| matches!(m.selector, MaskSelector::Curvature { .. }))
+    });
     let curvature = needs_curvature.then(|| flow::mean_curvature(&topology));
     let zone_curvature = flesh.map(|_| flow::broad_mean_curvature(&topology, color::ZONE_RADIUS));
     let mut brushes: Vec<Brush> = Vec::new();

@@ -3,7 +3,7 @@
 
 use glam::Vec3;
 
-use super::{Scene, Seg, key_name, key_path};
+use super::{GuideShapeSpec, Scene, Seg, key_name, key_path};
 use crate::aim::view_problem;
 use crate::error::Result;
 use crate::vocab::UpAxis;
@@ -33,7 +33,11 @@ impl Scene {
         self.at_most(&[Seg::Key("guide")], f.guides.len(), MAX_GUIDES)?;
         for (i, g) in f.guides.iter().enumerate() {
             let curve = [Seg::Key("guide"), Seg::Index(i), Seg::Key("curve")];
-            self.at_most(&curve, g.curve.as_ref().map_or(0, Vec::len), MAX_CURVE_POINTS)?;
+            let points = match &g.shape {
+                GuideShapeSpec::Curve(points) => points.len(),
+                _ => 0,
+            };
+            self.at_most(&curve, points, MAX_CURVE_POINTS)?;
         }
         for (i, l) in f.layers.iter().enumerate() {
             for (kind, n) in [("density", l.density.len()), ("mask", l.masks.len())] {
@@ -134,41 +138,30 @@ impl Scene {
     fn check_guide(&self, i: usize) -> Result<()> {
         let g = &self.file.guides[i];
         let at = |k: &'static str| [Seg::Key("guide"), Seg::Index(i), Seg::Key(k)];
-        let shapes = [
-            g.direction.is_some(),
-            g.curve.is_some(),
-            g.around.is_some(),
-            g.from.is_some(),
-            g.isolines.is_some(),
-        ];
-        if shapes.iter().filter(|s| **s).count() != 1 {
-            return Err(self.error(
-                &[Seg::Key("guide"), Seg::Index(i)],
-                "a [[guide]] needs exactly one of `direction`, `curve`, `around`, `from` or `isolines`",
-            ));
-        }
-        if let Some(d) = g.direction {
-            self.direction(&at("direction"), d)?;
-        }
-        if let Some(curve) = &g.curve {
-            if curve.len() < 2 {
-                return Err(self.error(&at("curve"), "a guide curve needs at least two points"));
-            }
-            for (k, p) in curve.iter().enumerate() {
-                let here = [Seg::Key("guide"), Seg::Index(i), Seg::Key("curve"), Seg::Index(k)];
-                self.point(&here, *p)?;
-                if k > 0 && curve[k - 1] == *p {
-                    return Err(self.error(
-                        &here,
-                        format!("curve points {k} and {} coincide: a curve needs a direction", k + 1),
-                    ));
+        match &g.shape {
+            GuideShapeSpec::Direction(d) => self.direction(&at("direction"), *d)?,
+            GuideShapeSpec::Curve(curve) => {
+                if curve.len() < 2 {
+                    return Err(self.error(&at("curve"), "a guide curve needs at least two points"));
+                }
+                for (k, p) in curve.iter().enumerate() {
+                    let here = [Seg::Key("guide"), Seg::Index(i), Seg::Key("curve"), Seg::Index(k)];
+                    self.point(&here, *p)?;
+                    if k > 0 && curve[k - 1] == *p {
+                        return Err(self.error(
+                            &here,
+                            format!("curve points {k} and {} coincide: a curve needs a direction", k + 1),
+                        ));
+                    }
                 }
             }
-        }
-        for (k, p) in [("around", g.around), ("from", g.from)] {
-            if let Some(p) = p {
-                self.point(&at(k), p)?;
+            GuideShapeSpec::Around(p) => {
+                self.point(&at("around"), *p)?;
             }
+            GuideShapeSpec::From(p) => {
+                self.point(&at("from"), *p)?;
+            }
+            GuideShapeSpec::Isolines(_) => {}
         }
         self.number(&at("radius"), g.radius, Range::Within(0.0, WORLD_LIMIT))?;
         self.number(&at("falloff"), g.falloff, Range::Within(0.0, WORLD_LIMIT))?;

@@ -1,9 +1,10 @@
-//! A `[[layer]]` as serde reads it, with its defaults: its mix, and its density and mask entries.
+//! A `[[layer]]` as serde reads it, with its defaults, and its mix.
 
 use serde::{Deserialize, Serialize};
 
-use super::schema::{one, vec3};
-use crate::vocab::{Bulge, Channel, FlowMode, LayerColor, LayerKind, LayerPlacement, Srgb};
+use super::schema::one;
+use super::select::{DensitySpec, MaskSpec};
+use crate::vocab::{FlowMode, LayerColor, LayerKind, LayerPlacement, Srgb};
 
 /// A painter's mix (`mix = { light = [..], halftone = [..], shadow = [..], amount = 0.5 }`): each
 /// stroke takes one member of each band from its own random stream and blends them by its lit
@@ -128,82 +129,14 @@ pub struct LayerSpec {
     pub angle_jitter: f32,
     /// Spacing multipliers over regions (`[[layer.density]]`): denser round the eyes, sparser on the skull.
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
-    pub density: Vec<SelectSpec>,
+    pub density: Vec<DensitySpec>,
     /// Where the layer lays paint (`[[layer.mask]]`), multiplied together; soft masks thin strokes out.
     #[serde(default, rename = "mask", skip_serializing_if = "Vec::is_empty")]
-    pub masks: Vec<SelectSpec>,
+    pub masks: Vec<MaskSpec>,
     /// The ground the other layers are painted on: broad strokes over the whole of its parts, all
     /// loaded (none dry), unmasked, so what shows between the strokes above is paint.
     #[serde(default)]
     pub underpainting: bool,
-}
-
-/// A `[[layer.density]]` or `[[layer.mask]]` entry. A density entry is one region (`sphere`,
-/// `box` or `plane`) with a `scale`; a mask entry is one of a region, `vertex_color`, `texture`,
-/// `facing` or `curvature`. Regions are in world space and soft over `falloff`.
-#[derive(Debug, Clone, Default, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct SelectSpec {
-    /// A sphere region.
-    pub sphere: Option<SphereSpec>,
-    #[serde(rename = "box")]
-    /// An axis-aligned box region.
-    pub cuboid: Option<BoxSpec>,
-    /// A half-space region.
-    pub plane: Option<PlaneSpec>,
-    /// Width of a region's soft edge (world units); for `facing`, the width in n·d (default 0.5).
-    pub falloff: Option<f32>,
-    /// Swap inside and outside.
-    #[serde(default)]
-    pub invert: bool,
-    /// Density: spacing multiplier inside the region (0.5 = strokes twice as close and half the size).
-    pub scale: Option<f32>,
-    /// Mask: a vertex-colour channel, "r", "g" or "b".
-    pub vertex_color: Option<Channel>,
-    /// Mask: a greyscale image looked up with the mesh's UVs, relative to the scene file.
-    pub texture: Option<String>,
-    /// Mask: surfaces facing this world direction.
-    #[serde(default, deserialize_with = "vec3::option")]
-    pub facing: Option<[f32; 3]>,
-    /// Mask: "convex" or "concave" surfaces, full where the radius of curvature is below `radius`.
-    pub curvature: Option<Bulge>,
-    /// With `curvature`: the radius of curvature (world units) below which the mask is full.
-    pub radius: Option<f32>,
-}
-
-#[derive(Debug, Clone, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-/// A sphere: its centre and radius, world units.
-pub struct SphereSpec {
-    #[serde(deserialize_with = "vec3::exact")]
-    /// World centre.
-    pub centre: [f32; 3],
-    /// Radius, world units.
-    pub radius: f32,
-}
-
-#[derive(Debug, Clone, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-/// An axis-aligned box: its centre and edge lengths, world units.
-pub struct BoxSpec {
-    #[serde(deserialize_with = "vec3::exact")]
-    /// World centre.
-    pub centre: [f32; 3],
-    /// Full edge lengths.
-    #[serde(deserialize_with = "vec3::exact")]
-    pub size: [f32; 3],
-}
-
-#[derive(Debug, Clone, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-/// A half-space: a point on its plane and the normal pointing into it.
-pub struct PlaneSpec {
-    #[serde(deserialize_with = "vec3::exact")]
-    /// A world point on the plane.
-    pub point: [f32; 3],
-    /// Points into the selected half-space.
-    #[serde(deserialize_with = "vec3::exact")]
-    pub normal: [f32; 3],
 }
 
 fn default_brush() -> String {

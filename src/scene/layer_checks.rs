@@ -1,9 +1,9 @@
 //! The checks of a `[[layer]]`: a surface layer's counts, sizes and mix, a uv layer's pattern, and
-//! its density and mask entries.
+//! the numbers of its density and mask entries.
 
 use super::checks::{RELIEF_LIMIT, Range, WORLD_LIMIT};
 use super::layer::MAX_MIX_MEMBERS;
-use super::{Scene, Seg, SelectSpec};
+use super::{DensitySpec, MaskSelector, MaskSpec, RegionShape, Scene, Seg};
 use crate::error::Result;
 use crate::vocab::{LayerColor, LayerKind, LayerPlacement};
 
@@ -111,14 +111,12 @@ impl Scene {
                 }
             }
         }
-        for (kind, entries) in [("density", &l.density), ("mask", &l.masks)] {
-            for (k, entry) in entries.iter().enumerate() {
-                let here = [Seg::Key("layer"), Seg::Index(i), Seg::Key(kind), Seg::Index(k)];
-                if let Some(p) = entry.problem(kind == "density") {
-                    return Err(self.error(&here, p));
-                }
-                self.check_select(&here, entry)?;
-            }
+        let entry = |kind: &'static str, k: usize| [Seg::Key("layer"), Seg::Index(i), Seg::Key(kind), Seg::Index(k)];
+        for (k, d) in l.density.iter().enumerate() {
+            self.check_density(&entry("density", k), d)?;
+        }
+        for (k, m) in l.masks.iter().enumerate() {
+            self.check_mask(&entry("mask", k), m)?;
         }
         if layers[..i].iter().any(|o| o.name == l.name) {
             return Err(self.error(&at("name"), format!("two layers are named `{}`", l.name)));
@@ -180,98 +178,64 @@ impl Scene {
         Ok(())
     }
 
-    /// The numbers of a density or mask entry at `at` (its kind was checked by `problem`).
-    fn check_select(&self, at: &[Seg], s: &SelectSpec) -> Result<()> {
-        let key = |keys: &[&'static str]| -> Vec<Seg> {
-            at.iter().copied().chain(keys.iter().map(|k| Seg::Key(k))).collect()
-        };
-        if let Some(sphere) = &s.sphere {
-            self.point(&key(&["sphere", "centre"]), sphere.centre)?;
-            self.number(
-                &key(&["sphere", "radius"]),
-                sphere.radius,
-                Range::Within(0.0, WORLD_LIMIT),
-            )?;
+    /// The numbers of a `[[layer.density]]` at `at`.
+    fn check_density(&self, at: &[Seg], d: &DensitySpec) -> Result<()> {
+        self.check_region(at, &d.region)?;
+        self.check_falloff(at, d.falloff)?;
+        // A hundredth of the spacing is ten thousand times the strokes there.
+        self.number(&under(at, &["scale"]), d.scale, Range::Within(0.01, 100.0))
+    }
+
+    /// The numbers of a `[[layer.mask]]` at `at`.
+    fn check_mask(&self, at: &[Seg], m: &MaskSpec) -> Result<()> {
+        match &m.selector {
+            MaskSelector::Region(region) => self.check_region(at, region)?,
+            MaskSelector::Facing(d) => self.direction(&under(at, &["facing"]), *d)?,
+            MaskSelector::VertexColor(_) | MaskSelector::Texture(_) | MaskSelector::Curvature { .. } => {}
         }
-        if let Some(cuboid) = &s.cuboid {
-            self.point(&key(&["box", "centre"]), cuboid.centre)?;
-            for edge in cuboid.size {
-                self.number(&key(&["box", "size"]), edge, Range::Within(0.0, WORLD_LIMIT))?;
-            }
-        }
-        if let Some(plane) = &s.plane {
-            self.point(&key(&["plane", "point"]), plane.point)?;
-            self.direction(&key(&["plane", "normal"]), plane.normal)?;
-        }
-        if let Some(d) = s.facing {
-            self.direction(&key(&["facing"]), d)?;
-        }
-        if let Some(f) = s.falloff {
-            self.number(&key(&["falloff"]), f, Range::Within(0.0, WORLD_LIMIT))?;
-        }
-        if let Some(scale) = s.scale {
-            // A hundredth of the spacing is ten thousand times the strokes there.
-            self.number(&key(&["scale"]), scale, Range::Within(0.01, 100.0))?;
-        }
-        if let Some(r) = s.radius {
-            self.number(&key(&["radius"]), r, Range::Positive(WORLD_LIMIT))?;
+        self.check_falloff(at, m.falloff)?;
+        if let MaskSelector::Curvature { radius, .. } = m.selector {
+            self.number(&under(at, &["radius"]), radius, Range::Positive(WORLD_LIMIT))?;
         }
         Ok(())
     }
-}
 
-impl SelectSpec {
-    /// Names of the selectors this entry sets.
-    fn selectors(&self) -> Vec<&'static str> {
-        [
-            ("sphere", self.sphere.is_some()),
-            ("box", self.cuboid.is_some()),
-            ("plane", self.plane.is_some()),
-            ("vertex_color", self.vertex_color.is_some()),
-            ("texture", self.texture.is_some()),
-            ("facing", self.facing.is_some()),
-            ("curvature", self.curvature.is_some()),
-        ]
-        .into_iter()
-        .filter_map(|(k, set)| set.then_some(k))
-        .collect()
-    }
-
-    /// What is wrong with this entry as a density (`as_density`) or a mask, if anything.
-    fn problem(&self, as_density: bool) -> Option<String> {
-        let sel = self.selectors();
-        if as_density {
-            if sel.len() != 1 || !["sphere", "box", "plane"].contains(&sel[0]) {
-                return Some(format!(
-                    "a [[layer.density]] needs exactly one region (sphere, box or plane), found {}",
-                    list(&sel)
-                ));
+    /// A region's centre, sizes and normal, world units.
+    fn check_region(&self, at: &[Seg], region: &RegionShape) -> Result<()> {
+        let key = |keys: &[&'static str]| under(at, keys);
+        match region {
+            RegionShape::Sphere(sphere) => {
+                self.point(&key(&["sphere", "centre"]), sphere.centre)?;
+                self.number(
+                    &key(&["sphere", "radius"]),
+                    sphere.radius,
+                    Range::Within(0.0, WORLD_LIMIT),
+                )
             }
-            return match self.scale {
-                Some(_) => None,
-                None => Some("a [[layer.density]] needs a positive `scale` (the spacing multiplier)".into()),
-            };
+            RegionShape::Box(cuboid) => {
+                self.point(&key(&["box", "centre"]), cuboid.centre)?;
+                for edge in cuboid.size {
+                    self.number(&key(&["box", "size"]), edge, Range::Within(0.0, WORLD_LIMIT))?;
+                }
+                Ok(())
+            }
+            RegionShape::Plane(plane) => {
+                self.point(&key(&["plane", "point"]), plane.point)?;
+                self.direction(&key(&["plane", "normal"]), plane.normal)
+            }
         }
-        if sel.len() != 1 {
-            return Some(format!(
-                "a [[layer.mask]] needs exactly one of sphere, box, plane, vertex_color, texture, facing, curvature; found {}",
-                list(&sel)
-            ));
+    }
+
+    /// A soft edge's width, world units.
+    fn check_falloff(&self, at: &[Seg], falloff: Option<f32>) -> Result<()> {
+        match falloff {
+            Some(f) => self.number(&under(at, &["falloff"]), f, Range::Within(0.0, WORLD_LIMIT)),
+            None => Ok(()),
         }
-        if self.scale.is_some() {
-            return Some("`scale` belongs in [[layer.density]], not [[layer.mask]]".into());
-        }
-        if self.curvature.is_some() && !self.radius.is_some_and(|r| r > 0.0) {
-            return Some("a curvature mask needs a positive `radius` (world units)".into());
-        }
-        None
     }
 }
 
-fn list(names: &[&str]) -> String {
-    if names.is_empty() {
-        "none".into()
-    } else {
-        names.join(", ")
-    }
+/// The key path `keys` below `at`.
+fn under(at: &[Seg], keys: &[&'static str]) -> Vec<Seg> {
+    at.iter().copied().chain(keys.iter().map(|k| Seg::Key(k))).collect()
 }

@@ -131,6 +131,10 @@ pub(super) fn explain(message: &str, table: Option<&str>) -> String {
             None => format!("unknown key `{key}`{place}; expected one of {}", expected.join(", ")),
         };
     }
+    // The typed tables' own refusals name their table already (`a [[guide]] needs ...`).
+    if message.starts_with("a [[") {
+        return message.to_string();
+    }
     if message.starts_with("missing field") {
         return format!("{}{place}", message.replacen("missing field", "missing key", 1));
     }

@@ -4,20 +4,24 @@ use std::path::{Path, PathBuf};
 
 mod bare;
 mod checks;
+mod guide;
 mod layer;
 mod layer_checks;
 mod lights;
 mod location;
 mod overrides;
 mod schema;
+mod select;
 mod shader;
 
 pub use bare::{MESH_FIT_HEIGHT, default_layers};
 pub use checks::MAX_FRAMES;
-pub use layer::{BoxSpec, LayerSpec, MixSpec, PlaneSpec, SelectSpec, SphereSpec};
+pub use guide::{GuideShapeSpec, GuideSpec};
+pub use layer::{LayerSpec, MixSpec};
 pub use lights::{EnvironmentSpec, LightSpec, preset, preset_toml};
 pub use overrides::Overrides;
-pub use schema::{CameraSpec, CanvasSpec, GuideSpec, LightingSpec, MeshSpec, SceneFile, TurntableSpec};
+pub use schema::{CameraSpec, CanvasSpec, LightingSpec, MeshSpec, SceneFile, TurntableSpec};
+pub use select::{BoxSpec, DensitySpec, MaskSelector, MaskSpec, PlaneSpec, RegionShape, SphereSpec};
 pub use shader::ShaderSpec;
 
 use crate::error::{Error, Result};

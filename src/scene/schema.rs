@@ -3,7 +3,7 @@
 
 use serde::{Deserialize, Serialize};
 
-use super::{EnvironmentSpec, LayerSpec, LightSpec, ShaderSpec};
+use super::{EnvironmentSpec, GuideSpec, LayerSpec, LightSpec, ShaderSpec};
 use crate::vocab::{Axis, Builtin, Flesh, Palette, Preset, Srgb, UpAxis};
 
 /// A whole scene as written in TOML. Lengths are in world units (metres for the built-in head).
@@ -93,45 +93,6 @@ impl Default for TurntableSpec {
 impl SceneFile {
     /// The plain tables a `--set SECTION.KEY` can reach.
     pub(super) const SECTIONS: [&'static str; 5] = ["camera", "lighting", "canvas", "shader", "turntable"];
-}
-
-/// A flow guide: exactly one of `direction`, `curve`, `around`, `from` or `isolines`, with where it applies.
-#[derive(Debug, Clone, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct GuideSpec {
-    /// A world direction projected on the surface (applies over the whole of its parts).
-    #[serde(default, deserialize_with = "vec3::option")]
-    pub direction: Option<[f32; 3]>,
-    /// A 3D polyline the strokes follow nearby.
-    #[serde(default, deserialize_with = "vec3::option_list")]
-    pub curve: Option<Vec<[f32; 3]>>,
-    /// Strokes run in circles around this point (round the eyes).
-    #[serde(default, deserialize_with = "vec3::option")]
-    pub around: Option<[f32; 3]>,
-    /// Strokes radiate from this point (a hair whorl, hair swept back).
-    #[serde(default, deserialize_with = "vec3::option")]
-    pub from: Option<[f32; 3]>,
-    /// Strokes run along the isolines of the distance to this part's surface (e.g. "eye_left").
-    pub isolines: Option<String>,
-    /// Parts the guide steers; empty = all.
-    #[serde(default)]
-    pub parts: Vec<String>,
-    /// Full strength within this distance of the curve or point ...
-    #[serde(default = "default_guide_radius")]
-    pub radius: f32,
-    /// ... fading to nothing over this distance beyond it.
-    #[serde(default = "default_guide_falloff")]
-    pub falloff: f32,
-    /// Strength relative to other guides (1 = twice the pull of the most confident curvature).
-    #[serde(default = "one")]
-    pub weight: f32,
-}
-
-fn default_guide_radius() -> f32 {
-    0.02
-}
-fn default_guide_falloff() -> f32 {
-    0.03
 }
 
 pub(super) fn default_width() -> u32 {
@@ -368,4 +329,29 @@ pub(super) mod vec3 {
         };
         points.into_iter().map(three).collect::<Result<_, _>>().map(Some)
     }
+}
+
+/// Reads a table's keys as written (`F`) and makes them its typed form (`T`), refusing them with
+/// `T`'s message. The refusal is raised while the table is read, so its location is the table's
+/// own (`[[guide]]` on the fourth guide's line), not the array's that holds it.
+pub(super) fn table_via<'de, D, F, T>(d: D, expecting: &'static str) -> Result<T, D::Error>
+where
+    D: serde::Deserializer<'de>,
+    F: Deserialize<'de>,
+    T: TryFrom<F, Error = String>,
+{
+    struct Via<F, T>(&'static str, std::marker::PhantomData<(F, T)>);
+    impl<'de, F: Deserialize<'de>, T: TryFrom<F, Error = String>> serde::de::Visitor<'de> for Via<F, T> {
+        type Value = T;
+
+        fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+            f.write_str(self.0)
+        }
+
+        fn visit_map<A: serde::de::MapAccess<'de>>(self, map: A) -> Result<T, A::Error> {
+            let fields = F::deserialize(serde::de::value::MapAccessDeserializer::new(map))?;
+            T::try_from(fields).map_err(serde::de::Error::custom)
+        }
+    }
+    d.deserialize_map(Via(expecting, std::marker::PhantomData))
 }
