@@ -3,10 +3,10 @@
 use glam::{EulerRot, Mat4, Quat, Vec3};
 
 use crate::error::Result;
-use crate::scene::{Scene, Seg};
+use crate::scene::{MeshSource, Scene, Seg};
 use crate::surface::geometry::{self, MeshData, Surface};
 use crate::surface::{head, load};
-use crate::vocab::UpAxis;
+use crate::vocab::{Builtin, UpAxis};
 
 /// Grid cell of the built-in head in metres (~1.6 mm: 100k+ triangles).
 pub const HEAD_CELL: f32 = head::DEFAULT_CELL;
@@ -28,9 +28,9 @@ pub fn load_surface(scene: &Scene) -> Result<(Surface, Vec3)> {
     // file's worth past it is ever held.
     let mut triangles = 0u64;
     for (i, m) in f.meshes.iter().enumerate() {
-        let items: Vec<(String, Mat4, MeshData)> = match &m.path {
-            Some(p) => load::load_mesh_file(&scene.resolve(p))?,
-            None => vec![("head".into(), Mat4::IDENTITY, load::builtin_head(HEAD_CELL))],
+        let items: Vec<(String, Mat4, MeshData)> = match &m.source {
+            MeshSource::Path(p) => load::load_mesh_file(&scene.resolve(p))?,
+            MeshSource::Builtin(Builtin::Head) => vec![("head".into(), Mat4::IDENTITY, load::builtin_head(HEAD_CELL))],
         };
         triangles += items.iter().map(|(_, _, d)| d.triangles.len() as u64).sum::<u64>();
         if triangles > load::MAX_TRIANGLES {

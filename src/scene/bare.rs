@@ -8,7 +8,8 @@ use super::layer::{
 };
 use super::schema::{default_height, default_width};
 use super::{
-    CameraSpec, CanvasSpec, LayerSpec, LightingSpec, MeshSpec, Overrides, Scene, SceneFile, ShaderSpec, TurntableSpec,
+    CameraSpec, CanvasSpec, LayerSpec, LightingSpec, MeshSource, MeshSpec, Overrides, Scene, SceneFile, ShaderSpec,
+    TurntableSpec,
 };
 use crate::error::Result;
 use crate::vocab::{FlowMode, LayerColor, LayerKind, LayerPlacement, UpAxis};
@@ -25,8 +26,7 @@ impl Scene {
                 ..CameraSpec::default()
             },
             meshes: vec![MeshSpec {
-                path: Some(path.to_string_lossy().into_owned()),
-                builtin: None,
+                source: MeshSource::Path(path.to_string_lossy().into_owned()),
                 name: None,
                 translate: [0.0; 3],
                 rotate: [0.0; 3],

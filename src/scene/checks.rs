@@ -57,18 +57,9 @@ impl Scene {
         }
         for (i, m) in f.meshes.iter().enumerate() {
             let at = |k: &'static str| [Seg::Key("mesh"), Seg::Index(i), Seg::Key(k)];
-            for (key, value) in [("path", &m.path), ("name", &m.name)] {
-                if value.as_deref().is_some_and(|v| v.trim().is_empty()) {
+            for (key, value) in [("path", m.path()), ("name", m.name.as_deref())] {
+                if value.is_some_and(|v| v.trim().is_empty()) {
                     return Err(self.error(&at(key), format!("mesh {key} is empty: expected a {key}")));
-                }
-            }
-            match (&m.path, &m.builtin) {
-                (Some(_), None) | (None, Some(_)) => {}
-                _ => {
-                    return Err(self.error(
-                        &[Seg::Key("mesh"), Seg::Index(i)],
-                        "a [[mesh]] needs exactly one of `path` or `builtin`",
-                    ));
                 }
             }
             self.point(&at("translate"), m.translate)?;

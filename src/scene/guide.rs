@@ -122,3 +122,25 @@ impl<'de> Deserialize<'de> for GuideSpec {
         table_via::<D, GuideFields, _>(d, "a [[guide]] table")
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_guide_is_one_shape_and_writes_back_as_read() {
+        let g: GuideSpec = toml::from_str("around = [0, 0, 1]\nparts = [\"skin\"]").unwrap();
+        assert!(matches!(g.shape, GuideShapeSpec::Around(p) if p == [0.0, 0.0, 1.0]));
+        let written = toml::to_string(&g).unwrap();
+        assert!(
+            written.starts_with("around = [") && !written.contains("curve"),
+            "{written}"
+        );
+        let back: GuideSpec = toml::from_str(&written).unwrap();
+        assert_eq!(toml::to_string(&back).unwrap(), written);
+        for text in ["parts = []", "around = [0, 0, 1]\nfrom = [0, 0, 1]"] {
+            let e = toml::from_str::<GuideSpec>(text).unwrap_err();
+            assert!(e.message().contains("a [[guide]] needs exactly one of"), "{e}");
+        }
+    }
+}

@@ -45,13 +45,7 @@ impl Scene {
             None => match &self.path {
                 Some(p) => p.display().to_string(),
                 // A bare mesh's scene: its mesh file is what the user named.
-                None => self
-                    .file
-                    .meshes
-                    .iter()
-                    .filter_map(|m| m.path.clone())
-                    .next()
-                    .unwrap_or_else(|| "scene".into()),
+                None => self.file.meshes.iter().find_map(|m| m.path()).unwrap_or("scene").into(),
             },
         }
     }

@@ -9,6 +9,7 @@ mod layer;
 mod layer_checks;
 mod lights;
 mod location;
+mod mesh;
 mod overrides;
 mod schema;
 mod select;
@@ -19,8 +20,9 @@ pub use checks::MAX_FRAMES;
 pub use guide::{GuideShapeSpec, GuideSpec};
 pub use layer::{LayerSpec, MixSpec};
 pub use lights::{EnvironmentSpec, LightSpec, preset, preset_toml};
+pub use mesh::{MeshSource, MeshSpec};
 pub use overrides::Overrides;
-pub use schema::{CameraSpec, CanvasSpec, LightingSpec, MeshSpec, SceneFile, TurntableSpec};
+pub use schema::{CameraSpec, CanvasSpec, LightingSpec, SceneFile, TurntableSpec};
 pub use select::{BoxSpec, DensitySpec, MaskSelector, MaskSpec, PlaneSpec, RegionShape, SphereSpec};
 pub use shader::ShaderSpec;
 

@@ -3,8 +3,8 @@
 
 use serde::{Deserialize, Serialize};
 
-use super::{EnvironmentSpec, GuideSpec, LayerSpec, LightSpec, ShaderSpec};
-use crate::vocab::{Axis, Builtin, Flesh, Palette, Preset, Srgb, UpAxis};
+use super::{EnvironmentSpec, GuideSpec, LayerSpec, LightSpec, MeshSpec, ShaderSpec};
+use crate::vocab::{Axis, Flesh, Palette, Preset, Srgb, UpAxis};
 
 /// A whole scene as written in TOML. Lengths are in world units (metres for the built-in head).
 #[derive(Debug, Clone, Serialize, Deserialize)]
@@ -161,33 +161,6 @@ impl Default for CameraSpec {
             up: default_up(),
         }
     }
-}
-
-/// One mesh placed in the scene.
-#[derive(Debug, Clone, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct MeshSpec {
-    /// A mesh file (.obj, .gltf, .glb), relative to the scene file.
-    pub path: Option<String>,
-    /// A built-in model instead of a file: "head".
-    pub builtin: Option<Builtin>,
-    /// Object name (default: the file stem or the built-in's name).
-    pub name: Option<String>,
-    /// Translation, rotation (degrees about x, then y, then z) and uniform scale, applied scale first.
-    #[serde(default, deserialize_with = "vec3::exact")]
-    pub translate: [f32; 3],
-    #[serde(default, deserialize_with = "vec3::exact")]
-    /// Rotation in degrees about x, then y, then z.
-    pub rotate: [f32; 3],
-    #[serde(default = "one")]
-    /// Uniform scale.
-    pub scale: f32,
-    /// Scale the mesh so its height along the up axis is this many world units, centred at the
-    /// origin, before the transform above (bare meshes are fitted to a head's 0.25 m).
-    pub fit: Option<f32>,
-    /// Renames parts: `{ "Hose_low" = "hose" }`. Parts with the same name are painted as one.
-    #[serde(default)]
-    pub parts: std::collections::BTreeMap<String, String>,
 }
 
 pub(super) fn one() -> f32 {

@@ -267,3 +267,41 @@ impl<'de> Deserialize<'de> for MaskSpec {
         table_via::<D, SelectFields, _>(d, "a [[layer.mask]] table")
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn mask(text: &str) -> Result<MaskSpec, String> {
+        toml::from_str(text).map_err(|e| e.message().to_string())
+    }
+
+    #[test]
+    fn a_mask_is_one_selector_and_writes_back_as_read() {
+        let m = mask("curvature = \"convex\"\nradius = 0.01\ninvert = true").unwrap();
+        assert!(matches!(m.selector, MaskSelector::Curvature { bulge: Bulge::Convex, radius } if radius == 0.01));
+        let written = toml::to_string(&m).unwrap();
+        assert!(
+            written.contains("curvature = \"convex\"") && written.contains("invert = true"),
+            "{written}"
+        );
+        assert_eq!(toml::to_string(&mask(&written).unwrap()).unwrap(), written);
+        let e = mask("facing = [0, 1, 0]\nvertex_color = \"r\"").unwrap_err();
+        assert!(e.contains("found vertex_color, facing"), "{e}");
+        let e = mask("sphere = { centre = [0, 0, 0], radius = 1 }\nradius = 2").unwrap_err();
+        assert!(e.contains("`radius` only with `curvature`"), "{e}");
+    }
+
+    #[test]
+    fn a_density_is_one_region_with_a_scale() {
+        let d: DensitySpec = toml::from_str("plane = { point = [0, 0, 0], normal = [0, 1, 0] }\nscale = 0.5").unwrap();
+        assert!(matches!(d.region, RegionShape::Plane(_)));
+        assert_eq!(d.scale, 0.5);
+        let e = toml::from_str::<DensitySpec>("facing = [0, 1, 0]\nscale = 0.5").unwrap_err();
+        assert!(
+            e.message()
+                .contains("exactly one region (sphere, box or plane), found facing"),
+            "{e}"
+        );
+    }
+}
