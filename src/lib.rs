@@ -13,6 +13,7 @@
 //! against its files) → `render` (`prepare` once per sequence, then a frame per camera) →
 //! `coherence` and `measure` (frame-to-frame and painting measures).
 
+pub mod aim;
 pub mod budget;
 pub mod camera;
 pub mod coherence;
