@@ -197,7 +197,10 @@ mod tests {
         for entry in std::fs::read_dir(dir).unwrap() {
             let path = entry.unwrap().path();
             let name = path.file_name().unwrap_or_default();
-            if ["input", "main.rs", "cli", "output", "budget.rs"].iter().any(|n| name == *n) {
+            if ["input", "main.rs", "cli", "output", "budget.rs"]
+                .iter()
+                .any(|n| name == *n)
+            {
                 continue;
             }
             if path.is_dir() {

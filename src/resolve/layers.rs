@@ -4,6 +4,7 @@ use std::sync::Arc;
 
 use glam::Vec3;
 
+use crate::color::{self, FleshPreset, Mix};
 use crate::error::Result;
 use crate::paint::brush::Brush;
 use crate::paint::direction::Direction;
@@ -11,7 +12,6 @@ use crate::paint::pattern::PatternTexture;
 use crate::paint::view::PathStyle;
 use crate::particles::seed::Placement;
 use crate::scene::{LayerSpec, Scene, Seg};
-use crate::color::{self, FleshPreset, Mix};
 use crate::surface::geometry::Surface;
 use crate::vocab::{FlowMode, LayerColor, LayerKind, LayerPlacement};
 

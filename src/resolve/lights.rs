@@ -4,8 +4,8 @@
 use glam::Vec3;
 
 use crate::error::Result;
-use crate::scene::{EnvironmentSpec, LightSpec, Scene, Seg};
 use crate::light::{Environment, Rig, RigLight, Shape as LightShape};
+use crate::scene::{EnvironmentSpec, LightSpec, Scene, Seg};
 use crate::surface::geometry::MAX_TEXTURE_SIDE;
 use crate::vocab::{EnvironmentKind, LightKind};
 

@@ -1,7 +1,7 @@
 //! The `[shader]` table as the impasto pass's typed settings.
 
-use crate::scene::ShaderSpec;
 use crate::impasto::Shader;
+use crate::scene::ShaderSpec;
 
 /// The typed settings of `[shader]`.
 pub(super) fn shader(s: &ShaderSpec) -> Shader {
