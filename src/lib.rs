@@ -22,7 +22,8 @@
 //! 14. `resolve`
 //! 15. `render`
 //! 16. `coherence`, `measure`
-//! end of stages
+//!
+//! <!-- end of stages -->
 //!
 //! The foundation (lines 1–3): errors, colour encoding, the random streams, noise, the words of
 //! the scene and the command line, the camera's view check, the budgets and the checked reader of

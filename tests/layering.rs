@@ -4,19 +4,23 @@
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 
-/// The stage order `src/lib.rs` declares between its `stages:` markers: one line a rank, the
-/// modules of a line separated by commas; a module may use those of earlier lines.
+/// The stage order `src/lib.rs` declares between `stages:` and `<!-- end of stages -->`: one
+/// numbered line a rank, the modules of a line separated by commas; a module may use those of
+/// earlier lines.
 fn declared_ranks(lib: &str) -> HashMap<String, usize> {
     let start = lib
         .find("//! stages:")
         .expect("src/lib.rs declares its stages after `//! stages:`");
     let end = lib[start..]
-        .find("//! end of stages")
-        .expect("and ends them with `//! end of stages`")
+        .find("<!-- end of stages -->")
+        .expect("and ends them with `<!-- end of stages -->`")
         + start;
     let mut ranks = HashMap::new();
-    for (rank, line) in lib[start..end].lines().skip(1).enumerate() {
-        let line = line.trim_start_matches("//!").trim();
+    let lines = lib[start..end]
+        .lines()
+        .skip(1)
+        .map(|l| l.trim_start_matches("//!").trim());
+    for (rank, line) in lines.filter(|l| !l.is_empty()).enumerate() {
         let modules = line.split_once(". ").map_or(line, |(_, m)| m);
         for name in modules.split(',') {
             let name = name.trim().trim_matches('`');
@@ -162,7 +166,7 @@ fn a_wrong_arrow_is_caught_with_its_file_and_line() {
     std::fs::create_dir_all(dir.join("late")).unwrap();
     std::fs::write(
         dir.join("lib.rs"),
-        "//! stages:\n//! 1. early\n//! 2. late\n//! end of stages\n",
+        "//! stages:\n//! 1. early\n//! 2. late\n//!\n//! <!-- end of stages -->\n",
     )
     .unwrap();
     std::fs::write(dir.join("late/mod.rs"), "use crate::early::X;\n").unwrap();
