@@ -19,7 +19,7 @@ use impasto::paint::view;
 use impasto::render::Turntable;
 use impasto::surface::trace::Tracer;
 use impasto::vocab::FlowMode;
-use impasto::{FrameBuffers, Scene, prepare, render_frame};
+use impasto::{FrameBuffers, Scene, check_frame, prepare, render_frame};
 
 fn real_mesh(c: &mut Criterion) {
     let Some(surface) = common::snowden() else {
@@ -84,27 +84,29 @@ fn one_time(c: &mut Criterion) {
 fn per_frame(c: &mut Criterion) {
     let model = prepare(&portrait(&["width=1280", "height=720"]), &|_| {}).expect("default model");
     let spec = model.frame_spec();
+    let checked = check_frame(&model, &spec).expect("the default view");
     let mut g = c.benchmark_group("frame-1280x720");
     g.sample_size(10);
     let mut buffers = FrameBuffers::default();
     g.bench_function("reused-buffers", |b| {
-        b.iter(|| black_box(render_frame(&model, &spec, &mut buffers).strokes_visible))
+        b.iter(|| black_box(render_frame(&model, &checked, &mut buffers).strokes_visible))
     });
     g.bench_function("fresh-buffers", |b| {
-        b.iter(|| black_box(render_frame(&model, &spec, &mut FrameBuffers::default()).strokes_visible))
+        b.iter(|| black_box(render_frame(&model, &checked, &mut FrameBuffers::default()).strokes_visible))
     });
     // A turntable's frames after the one-time work: each iteration the next 5° of a revolution.
     let turntable = Turntable {
         frames: 72,
-        axis: model.up,
+        axis: model.geometry().up,
         orbit_camera: false,
     };
     let mut number = 0;
     g.bench_function("turntable-frame", |b| {
         b.iter(|| {
             number = number % 72 + 1;
-            let frame_spec = turntable.frame_spec(&model, &spec, number);
-            black_box(render_frame(&model, &frame_spec, &mut buffers).strokes_visible)
+            // A sequence checks each frame before it paints it.
+            let frame = check_frame(&model, &turntable.frame_spec(&model, &spec, number)).expect("a turntable view");
+            black_box(render_frame(&model, &frame, &mut buffers).strokes_visible)
         })
     });
     g.finish();

@@ -63,5 +63,7 @@ pub mod uvmaps;
 pub mod vocab;
 
 pub use error::{Error, Result};
-pub use render::{Frame, FrameBuffers, FrameSpec, Model, check_frame, prepare, prepare_within, render_frame};
+pub use render::{
+    CheckedFrame, Frame, FrameBuffers, FrameSpec, Model, check_frame, prepare, prepare_within, render_frame,
+};
 pub use scene::Scene;

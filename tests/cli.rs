@@ -382,18 +382,33 @@ fn flow_of_a_scene_is_the_field_its_layers_paint_with() {
     .unwrap();
     let scene = impasto::Scene::load(&scene_path, &[]).unwrap();
     let model = impasto::prepare(&scene, &|_| {}).unwrap();
-    let field = |mode: impasto::field::flow::FlowMode| &model.flows.iter().find(|(m, _)| *m == mode).unwrap().1.tangent;
+    let field = |mode: impasto::field::flow::FlowMode| {
+        &model
+            .geometry()
+            .flows
+            .iter()
+            .find(|(m, _)| *m == mode)
+            .unwrap()
+            .1
+            .tangent
+    };
     let (min, max) = (
         field(impasto::field::flow::FlowMode::CurvatureMin),
         field(impasto::field::flow::FlowMode::CurvatureMax),
     );
-    let mut part = vec![0u32; model.surface.positions.len()];
-    for (t, &p) in model.surface.triangles.iter().zip(&model.surface.triangle_part) {
+    let mut part = vec![0u32; model.geometry().surface.positions.len()];
+    for (t, &p) in model
+        .geometry()
+        .surface
+        .triangles
+        .iter()
+        .zip(&model.geometry().surface.triangle_part)
+    {
         for &v in t {
             part[v as usize] = p;
         }
     }
-    let hair = model.surface.part_index("hair").unwrap() as u32;
+    let hair = model.geometry().surface.part_index("hair").unwrap() as u32;
     let run = |extra: &[&str], name: &str| {
         let ply = dir.join(name);
         let out = impasto()
@@ -407,8 +422,8 @@ fn flow_of_a_scene_is_the_field_its_layers_paint_with() {
         assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
         read_flow_ply(
             &std::fs::read(&ply).unwrap(),
-            &model.surface.positions,
-            model.surface.triangles.len(),
+            &model.geometry().surface.positions,
+            model.geometry().surface.triangles.len(),
         )
     };
     let painted = run(&[], "scene.ply");

@@ -33,9 +33,9 @@ fn frames() -> &'static Path {
         )
         .unwrap();
         let mut buffers = FrameBuffers::default();
-        let turned = |degrees: f32| Mat4::from_axis_angle(model.up, degrees.to_radians());
+        let turned = |degrees: f32| Mat4::from_axis_angle(model.geometry().up, degrees.to_radians());
         let camera = model.frame_spec().camera;
-        let turn = Quat::from_axis_angle(model.up, 3f32.to_radians());
+        let turn = Quat::from_axis_angle(model.geometry().up, 3f32.to_radians());
         let following = Camera {
             eye: turn * camera.eye,
             target: turn * camera.target,
@@ -54,7 +54,11 @@ fn frames() -> &'static Path {
                 camera,
                 ..model.frame_spec()
             };
-            let frame = render_frame(&model, &spec, &mut buffers);
+            let frame = render_frame(
+                &model,
+                &impasto::check_frame(&model, &spec).expect("a paintable view"),
+                &mut buffers,
+            );
             let target = output::destination(&dir.join(format!("{name}.png")), &[Format::Png]).unwrap();
             let outputs = impasto::render::FrameOutputs {
                 depth: BitDepth::Eight,

@@ -19,7 +19,11 @@ fn render<R>(scene: &Scene, take: impl FnOnce(&Model, &Frame) -> R) -> R {
     let model = prepare(scene, &|_| {}).unwrap();
     let spec = model.frame_spec();
     let mut buffers = FrameBuffers::default();
-    let frame = render_frame(&model, &spec, &mut buffers);
+    let frame = render_frame(
+        &model,
+        &impasto::check_frame(&model, &spec).expect("a paintable view"),
+        &mut buffers,
+    );
     take(&model, &frame)
 }
 
@@ -113,7 +117,14 @@ fn the_portraits_eyes_have_a_dark_iris_and_a_catch_light() {
         let w = view.width as usize;
         let lum = |c: Vec3| c.dot(Vec3::new(0.2126, 0.7152, 0.0722));
         for eye in ["eye_left", "eye_right"] {
-            let part = model.surface.parts.iter().position(|p| p.name == eye).unwrap() as u32 + 1;
+            let part = model
+                .geometry()
+                .surface
+                .parts
+                .iter()
+                .position(|p| p.name == eye)
+                .unwrap() as u32
+                + 1;
             let angle = |i: usize| view.normal[i].dot(Vec3::Z).clamp(-1.0, 1.0).acos().to_degrees();
             let on_eye: Vec<usize> = (0..view.part.len()).filter(|&i| view.part[i] == part).collect();
             let region = |lo: f32, hi: f32| -> Vec<f32> {

@@ -39,9 +39,13 @@ length = 8
     .unwrap();
     let model = prepare(&Scene::load(&scene, &[]).unwrap(), &|_| {}).unwrap();
     let mut buffers = FrameBuffers::default();
-    let frame = render_frame(&model, &model.frame_spec(), &mut buffers);
+    let frame = render_frame(
+        &model,
+        &impasto::check_frame(&model, &model.frame_spec()).expect("a paintable view"),
+        &mut buffers,
+    );
     let camera = frame.camera;
-    let (lo, hi) = model.bounds;
+    let (lo, hi) = model.geometry().bounds;
     let (centre, radius) = ((lo + hi) * 0.5, (hi - lo).max_element() * 0.5);
     let to_centre = (centre - camera.eye).normalize();
     // A ray grazing the sphere makes this angle with the ray to its centre.

@@ -15,13 +15,18 @@ fn cover_of(scene: &Scene, name: &str) -> Vec<PartCover> {
     let model = prepare(scene, &|_| {}).unwrap();
     let spec = model.frame_spec();
     let mut buffers = FrameBuffers::default();
-    let frame = render_frame(&model, &spec, &mut buffers);
+    let frame = render_frame(
+        &model,
+        &impasto::check_frame(&model, &spec).expect("a paintable view"),
+        &mut buffers,
+    );
     let parts = cover::by_part(&model, &frame);
     eprintln!("{name}: {:.2}% bare", 100.0 * cover::bare_share(&parts));
     for c in &parts {
         eprintln!("  {}: {} px, {:.2}% bare", c.part, c.pixels, 100.0 * c.share());
     }
     let counts: Vec<String> = model
+        .paint()
         .layers
         .iter()
         .map(|l| format!("{} {}", l.spec.name, l.particles.len()))

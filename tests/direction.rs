@@ -23,9 +23,9 @@ fn plane(name: &str, sets: &[&str]) -> Scene {
 /// Each inner stroke's centre and its angle to +x in degrees, as a line (-90..90], read from
 /// the ends of its traced path.
 fn angles(model: &Model) -> Vec<(Vec3, f32)> {
-    (0..model.layers[0].particles.len())
+    (0..model.paint().layers[0].particles.len())
         .filter_map(|k| {
-            let p = model.layers[0].particles[k];
+            let p = model.paint().layers[0].particles[k];
             if p.position.x.abs() > 0.4 || p.position.y.abs() > 0.4 {
                 return None;
             }
@@ -130,9 +130,13 @@ fn a_particles_turned_stroke_does_not_depend_on_the_frame() {
         object: Mat4::from_rotation_y(30f32.to_radians()),
         ..first.frame_spec()
     };
-    impasto::render_frame(&first, &spec, &mut impasto::FrameBuffers::default());
+    impasto::render_frame(
+        &first,
+        &impasto::check_frame(&first, &spec).expect("a paintable view"),
+        &mut impasto::FrameBuffers::default(),
+    );
     let bits = |m: &Model| -> Vec<u32> {
-        (0..m.layers[0].particles.len())
+        (0..m.paint().layers[0].particles.len())
             .flat_map(|k| {
                 let path = m.stroke(0, k).path;
                 path.points[..path.len]

@@ -47,9 +47,9 @@ fn frames_of_one_model_reuse_their_buffers_and_match_fresh_ones() {
     let model = model(200, 250);
     let scene_frame = model.frame_spec();
     let turned = FrameSpec {
-        camera: orbit(&scene_frame.camera, model.up, 35.0),
+        camera: orbit(&scene_frame.camera, model.geometry().up, 35.0),
         object: Mat4::from_rotation_translation(
-            Quat::from_axis_angle(model.up, 20f32.to_radians()),
+            Quat::from_axis_angle(model.geometry().up, 20f32.to_radians()),
             Vec3::new(0.01, 0.0, 0.0),
         ),
         show: Show::Paint,
@@ -63,28 +63,65 @@ fn frames_of_one_model_reuse_their_buffers_and_match_fresh_ones() {
         check_frame(&model, spec).unwrap();
     }
     let mut buffers = FrameBuffers::default();
-    let first = bytes(render_frame(&model, &scene_frame, &mut buffers).image);
+    let first = bytes(
+        render_frame(
+            &model,
+            &impasto::check_frame(&model, &scene_frame).expect("a paintable view"),
+            &mut buffers,
+        )
+        .image,
+    );
     let allocated = buffers.image_buffers();
     assert!(
         allocated.iter().all(|&(_, capacity)| capacity >= 200 * 250),
         "{allocated:?}"
     );
-    let second = bytes(render_frame(&model, &turned, &mut buffers).image);
+    let second = bytes(
+        render_frame(
+            &model,
+            &impasto::check_frame(&model, &turned).expect("a paintable view"),
+            &mut buffers,
+        )
+        .image,
+    );
     assert_eq!(
         buffers.image_buffers(),
         allocated,
         "the second frame reallocated an image-sized buffer"
     );
-    let streaks = bytes(render_frame(&model, &flow, &mut buffers).image);
+    let streaks = bytes(
+        render_frame(
+            &model,
+            &impasto::check_frame(&model, &flow).expect("a paintable view"),
+            &mut buffers,
+        )
+        .image,
+    );
     assert_eq!(buffers.image_buffers(), allocated);
     assert_ne!(first, second, "another camera and pose paint another picture");
     assert_ne!(first, streaks);
     // Reused buffers carry nothing from one frame into the next.
     for (spec, reused) in [(&turned, &second), (&flow, &streaks)] {
         let mut fresh = FrameBuffers::default();
-        assert!(bytes(render_frame(&model, spec, &mut fresh).image) == *reused);
+        assert!(
+            bytes(
+                render_frame(
+                    &model,
+                    &impasto::check_frame(&model, spec).expect("a paintable view"),
+                    &mut fresh
+                )
+                .image
+            ) == *reused
+        );
     }
-    let again = bytes(render_frame(&model, &scene_frame, &mut buffers).image);
+    let again = bytes(
+        render_frame(
+            &model,
+            &impasto::check_frame(&model, &scene_frame).expect("a paintable view"),
+            &mut buffers,
+        )
+        .image,
+    );
     assert!(
         again == first,
         "the scene's frame again, after two others, is the same bytes"
@@ -97,10 +134,14 @@ fn the_object_transform_moves_the_painted_model_and_keeps_depth_in_world_units()
     let spec = model.frame_spec();
     let camera = spec.camera;
     let (right, _, back) = camera.basis();
-    let background = model.layers.len() as u32;
+    let background = model.paint().layers.len() as u32;
     let mut buffers = FrameBuffers::default();
     let (still, still_depth) = {
-        let frame = render_frame(&model, &spec, &mut buffers);
+        let frame = render_frame(
+            &model,
+            &impasto::check_frame(&model, &spec).expect("a paintable view"),
+            &mut buffers,
+        );
         let ids = frame.canvas.stroke_id.to_vec();
         (figure_centre(&ids, 200, background), frame.depth())
     };
@@ -110,7 +151,11 @@ fn the_object_transform_moves_the_painted_model_and_keeps_depth_in_world_units()
         object: Mat4::from_translation(right * shift),
         ..spec
     };
-    let frame = render_frame(&model, &moved, &mut buffers);
+    let frame = render_frame(
+        &model,
+        &impasto::check_frame(&model, &moved).expect("a paintable view"),
+        &mut buffers,
+    );
     let after = figure_centre(&frame.canvas.stroke_id, 200, background);
     let distance = (camera.eye - camera.target).dot(back);
     let expected = camera.focal() * shift / distance;
@@ -130,7 +175,11 @@ fn the_object_transform_moves_the_painted_model_and_keeps_depth_in_world_units()
         object: Mat4::from_translation(target) * Mat4::from_scale(Vec3::splat(2.0)) * Mat4::from_translation(-target),
         ..spec
     };
-    let frame = render_frame(&model, &doubled, &mut buffers);
+    let frame = render_frame(
+        &model,
+        &impasto::check_frame(&model, &doubled).expect("a paintable view"),
+        &mut buffers,
+    );
     let depth = frame.depth();
     let (mut compared, mut close) = (0, 0);
     for (a, b) in still_depth.iter().zip(&depth) {

@@ -20,7 +20,11 @@ fn under(model: &mut Model, scene: impl Fn(&str) -> Scene, presets: &[&str], nam
             model.light_with(impasto::resolve::lighting(&scene(p)).unwrap());
             let spec = model.frame_spec();
             let mut buffers = FrameBuffers::default();
-            let frame = render_frame(model, &spec, &mut buffers);
+            let frame = render_frame(
+                model,
+                &impasto::check_frame(model, &spec).expect("a paintable view"),
+                &mut buffers,
+            );
             let light = measure::face_light(model, &frame);
             eprintln!(
                 "{name} {p}: left/right {:.2} (left {:.0}, right {:.0}), centre {:.0}, rim {:.0}, ring {:.0}",
@@ -79,7 +83,11 @@ fn the_back_light_study_lights_the_heads_silhouette_ring() {
     let model = prepare(&scene, &|_| {}).unwrap();
     let spec = model.frame_spec();
     let mut buffers = FrameBuffers::default();
-    let frame = render_frame(&model, &spec, &mut buffers);
+    let frame = render_frame(
+        &model,
+        &impasto::check_frame(&model, &spec).expect("a paintable view"),
+        &mut buffers,
+    );
     let light = measure::face_light(&model, &frame);
     eprintln!("back study: ring {:.1}, centre {:.1}", light.ring, light.centre);
     assert!(

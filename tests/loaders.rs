@@ -731,8 +731,8 @@ fn obj_map_kd_textures_colour_the_strokes() {
     .unwrap();
     let scene = Scene::for_mesh(&dir.join("quad.obj"), &Overrides::default()).unwrap();
     let model = impasto::prepare(&scene, &|_| {}).unwrap();
-    assert!(model.surface.parts[0].texture.is_some());
-    let layer = &model.layers[0];
+    assert!(model.geometry().surface.parts[0].texture.is_some());
+    let layer = &model.paint().layers[0];
     let (mut red, mut blue) = (0, 0);
     for (p, c) in layer.particles.iter().zip(&layer.albedo) {
         if p.position.x < -0.01 {

@@ -18,7 +18,11 @@ fn measure_scene(scene: &Scene, name: &str) -> Look {
     let model = prepare(scene, &|_| {}).unwrap();
     let spec = model.frame_spec();
     let mut buffers = FrameBuffers::default();
-    let frame = render_frame(&model, &spec, &mut buffers);
+    let frame = render_frame(
+        &model,
+        &impasto::check_frame(&model, &spec).expect("a paintable view"),
+        &mut buffers,
+    );
     let look = measure::look(&model, &frame);
     eprintln!(
         "{name}: face {:.0} px wide, median chroma {:.4}, hue step {:.2}°, value step {:.4} ({} cells)",
@@ -151,7 +155,7 @@ fn the_paintings_faces_measure_near_the_range() {
 fn the_default_portraits_strokes_are_shorter_round_the_eyes_and_the_nose() {
     use glam::Vec3;
     let model = prepare(&portrait(), &|_| {}).unwrap();
-    let surface = &model.surface;
+    let surface = &model.geometry().surface;
     let part = |name: &str| surface.parts.iter().position(|p| p.name == name).unwrap() as u32;
     let vertices_of = |k: u32| {
         surface
@@ -171,8 +175,13 @@ fn the_default_portraits_strokes_are_shorter_round_the_eyes_and_the_nose() {
         })
         .collect();
     centres.push(vertices_of(part("skin")).max_by(|a, b| a.z.total_cmp(&b.z)).unwrap());
-    let index = model.layers.iter().position(|l| l.spec.name == "skin-mid").unwrap();
-    let layer = &model.layers[index];
+    let index = model
+        .paint()
+        .layers
+        .iter()
+        .position(|l| l.spec.name == "skin-mid")
+        .unwrap();
+    let layer = &model.paint().layers[index];
     let (mut near, mut far) = ((Vec::new(), Vec::new()), (Vec::new(), Vec::new()));
     for (k, p) in layer.particles.iter().enumerate() {
         let stroke = model.stroke(index, k);
@@ -227,6 +236,7 @@ fn a_bare_real_head_without_colour_is_painted_in_flesh() {
         let model = prepare(&scene, &|_| {}).unwrap();
         assert!(
             model
+                .geometry()
                 .surface
                 .parts
                 .iter()
@@ -293,6 +303,7 @@ fn an_uncoloured_mesh_gets_the_flesh_palette() {
     let median_chroma = |model: &impasto::Model| {
         measure::median(
             model
+                .paint()
                 .layers
                 .iter()
                 .flat_map(|l| l.albedo.iter().map(|c| measure::chroma(*c))),
@@ -303,20 +314,36 @@ fn an_uncoloured_mesh_gets_the_flesh_palette() {
     let flesh = model_with(&[]);
     let chroma = median_chroma(&flesh);
     assert!(chroma > 0.05, "the grey cube's strokes have chroma {chroma:.4}");
-    assert!(flesh.layers.iter().all(|l| l.spec.mix == mix_of(Flesh::Paris1887)));
+    assert!(
+        flesh
+            .paint()
+            .layers
+            .iter()
+            .all(|l| l.spec.mix == mix_of(Flesh::Paris1887))
+    );
 
     for sets in [&["flesh=1889"][..], &["palette=1889"]] {
         let orsay = model_with(sets);
         assert!(
-            orsay.layers.iter().all(|l| l.spec.mix == mix_of(Flesh::Orsay1889)),
+            orsay
+                .paint()
+                .layers
+                .iter()
+                .all(|l| l.spec.mix == mix_of(Flesh::Orsay1889)),
             "{sets:?}"
         );
         assert!(median_chroma(&orsay) > 0.02, "{sets:?}");
     }
     let explicit = model_with(&["palette=1889", "flesh=1887"]);
-    assert!(explicit.layers.iter().all(|l| l.spec.mix == mix_of(Flesh::Paris1887)));
+    assert!(
+        explicit
+            .paint()
+            .layers
+            .iter()
+            .all(|l| l.spec.mix == mix_of(Flesh::Paris1887))
+    );
 
     let plaster = model_with(&["flesh=off"]);
     assert!(median_chroma(&plaster) < 0.005, "flesh = off keeps the grey");
-    assert!(plaster.layers.iter().all(|l| l.spec.mix.is_none()));
+    assert!(plaster.paint().layers.iter().all(|l| l.spec.mix.is_none()));
 }

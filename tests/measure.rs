@@ -187,7 +187,11 @@ fn measure_render(path: &Path, width: u32, height: u32) -> Brushwork {
     .unwrap();
     let model = impasto::prepare(&scene, &|_| {}).unwrap();
     let mut buffers = FrameBuffers::default();
-    let frame = impasto::render_frame(&model, &model.frame_spec(), &mut buffers);
+    let frame = impasto::render_frame(
+        &model,
+        &impasto::check_frame(&model, &model.frame_spec()).expect("a paintable view"),
+        &mut buffers,
+    );
     let m = brushwork::measure_frame(&model, &frame).unwrap();
     eprintln!(
         "{} at {width}×{height}: {}",

@@ -183,7 +183,7 @@ fn linear_exr_is_the_image_before_the_grade() {
     render(&input, &dir.join("graded.exr"), &[]);
     render(&input, &dir.join("linear.exr"), &["--linear"]);
     let scene = impasto::Scene::for_mesh(&input, &impasto::scene::Overrides::default()).unwrap();
-    let shader = impasto::prepare(&scene, &|_| {}).unwrap().shader;
+    let shader = impasto::prepare(&scene, &|_| {}).unwrap().look().shader;
     let pixels = |path: &Path| -> Vec<glam::Vec3> {
         let [r, g, b] = ["R", "G", "B"].map(|c| exr_channel(path, c));
         (0..r.len()).map(|i| glam::Vec3::new(r[i], g[i], b[i])).collect()

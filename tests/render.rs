@@ -61,7 +61,7 @@ fn changing_one_layer_leaves_the_other_layers_particles_identical() {
     let changed = Scene::load(&path, &["layer.skin-mid.spacing=0.0046".into()]).unwrap();
     let a = prepare(&base, &|_| {}).unwrap();
     let b = prepare(&changed, &|_| {}).unwrap();
-    for (la, lb) in a.layers.iter().zip(&b.layers) {
+    for (la, lb) in a.paint().layers.iter().zip(&b.paint().layers) {
         if la.spec.name == "skin-mid" {
             assert_ne!(la.particles.len(), lb.particles.len());
         } else {

@@ -477,8 +477,9 @@ pub fn face_width(mask: &Plane<bool>) -> Option<f32> {
 /// A render's face when its scene paints a part named `skin`: the pixels topped by the strokes
 /// of the paint layers that paint it, closed by [`CLOSE_SKIN`] px. None without such a layer.
 pub fn skin_stroke_mask(model: &Model, frame: &Frame) -> Option<Plane<bool>> {
-    let skin = model.surface.part_index("skin")? as u32;
+    let skin = model.geometry().surface.part_index("skin")? as u32;
     let painted: Vec<bool> = model
+        .paint()
         .layers
         .iter()
         .map(|l| l.spec.kind == LayerKind::Paint && l.spec.placement.parts.contains(&skin))
@@ -531,7 +532,10 @@ pub fn frame_face(model: &Model, frame: &Frame) -> FrameFace {
         frame.view.height as usize,
         frame.view.part.clone(),
     );
-    match (skin_stroke_mask(model, frame), model.surface.part_index("skin")) {
+    match (
+        skin_stroke_mask(model, frame),
+        model.geometry().surface.part_index("skin"),
+    ) {
         (Some(mask), Some(skin)) => {
             let surface = part.data.iter().map(|&p| p == skin as u32 + 1).collect();
             FrameFace {

@@ -27,6 +27,7 @@ impl PartCover {
 /// Every part of `model` with its pixels and bare pixels in `frame`, in the model's part order.
 pub fn by_part(model: &Model, frame: &Frame) -> Vec<PartCover> {
     let mut cover: Vec<PartCover> = model
+        .geometry()
         .surface
         .parts
         .iter()

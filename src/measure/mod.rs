@@ -274,7 +274,7 @@ pub struct Look {
 /// Parts that are the face: the one named `skin`, or every part of a model without one (a bare
 /// head is all face).
 fn face_parts(model: &Model) -> Vec<bool> {
-    let parts = &model.surface.parts;
+    let parts = &model.geometry().surface.parts;
     let named = |names: &[&str]| -> Vec<bool> { parts.iter().map(|p| names.contains(&p.name.as_str())).collect() };
     let skin = named(&["skin"]);
     if skin.contains(&true) {
@@ -291,6 +291,7 @@ pub fn look(model: &Model, frame: &Frame) -> Look {
     let shapes = stroke_shapes(&frame.canvas.stroke_id, width);
     let face = face_parts(model);
     let hair: Vec<bool> = model
+        .geometry()
         .surface
         .parts
         .iter()
@@ -301,6 +302,7 @@ pub fn look(model: &Model, frame: &Frame) -> Look {
         .filter_map(|s| model.particle(s.id - 1).map(|p| (s, p)))
         .collect();
     let layers = model
+        .paint()
         .layers
         .iter()
         .enumerate()
@@ -315,7 +317,7 @@ pub fn look(model: &Model, frame: &Frame) -> Look {
     // The regions' figures are of their hatching: contour lines are lines, and an underpainting
     // is the broad ground under the hatches, showing in slivers between them.
     let hatching = |layer: u16| {
-        let spec = &model.layers[layer as usize].spec;
+        let spec = &model.paint().layers[layer as usize].spec;
         spec.kind == LayerKind::Paint && !spec.underpainting
     };
     let on = |parts: &[bool]| {
@@ -496,7 +498,7 @@ pub fn face_crop(model: &Model, frame: &Frame) -> Vec<bool> {
     (0..view.part.len())
         .map(|i| {
             let p = view.part[i];
-            p > 0 && face[p as usize - 1] && i / w <= last_row && view.normal[i].dot(model.front) > 0.25
+            p > 0 && face[p as usize - 1] && i / w <= last_row && view.normal[i].dot(model.geometry().front) > 0.25
         })
         .collect()
 }

@@ -101,9 +101,9 @@ pub fn measure_scene(scene: &Scene, budget: &Budget, write_mask: Option<&Path>) 
     }
     let model = resolved.build(&|_| {});
     let spec = model.frame_spec();
-    check_frame(&model, &spec)?;
+    let checked = check_frame(&model, &spec)?;
     let mut buffers = FrameBuffers::default();
-    let frame = render_frame(&model, &spec, &mut buffers);
+    let frame = render_frame(&model, &checked, &mut buffers);
     if let Some(path) = write_mask {
         let mask = brushwork::frame_face(&model, &frame).mask;
         let grey: Vec<u8> = mask.data.iter().flat_map(|&b| [255 * b as u8; 3]).collect();

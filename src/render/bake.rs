@@ -97,14 +97,14 @@ pub fn check_uvs(surface: &Surface, input: &Path, what: &str) -> Result<()> {
 /// The strokes of `model`'s paint layers, in painting order (layer, rank, id), ready for the texel
 /// compositor, coloured as `color` says.
 pub fn texel_strokes(model: &Model, color: BakeColor) -> Vec<TexelStroke> {
-    let lighting = Lighting::new(&model.lighting, &model.camera(), model.bounds);
-    let reach = super::occlusion_reach(model.bounds);
+    let lighting = Lighting::new(&model.look.lighting, &model.camera(), model.geometry.bounds);
+    let reach = super::occlusion_reach(model.geometry.bounds);
     let light = match color {
         BakeColor::Albedo => None,
         BakeColor::Reference => Some((&lighting, reach)),
     };
     let mut strokes: Vec<(usize, u32, TexelStroke)> = Vec::new();
-    for (i, layer) in model.layers.iter().enumerate() {
+    for (i, layer) in model.paint.layers.iter().enumerate() {
         if layer.spec.kind != LayerKind::Paint {
             continue;
         }
@@ -136,7 +136,7 @@ pub fn texel_strokes(model: &Model, color: BakeColor) -> Vec<TexelStroke> {
 /// Bakes `model` (whose surface has UVs) as `spec` says; `progress(rows_done)` as texel rows
 /// finish, out of `spec.size`.
 pub fn bake(model: &Model, spec: &BakeSpec, progress: &(dyn Fn(usize) + Sync)) -> TexelMaps {
-    let surface = &model.surface;
+    let surface = &model.geometry.surface;
     let texel_surface = TexelSurface::new(surface, spec.size, spec.size);
     let strokes = texel_strokes(model, spec.color);
     let under = |t: u32, bary: glam::Vec2| surface.albedo(t as usize, bary) * UNDERPAINTING;
@@ -144,7 +144,7 @@ pub fn bake(model: &Model, spec: &BakeSpec, progress: &(dyn Fn(usize) + Sync)) -
         surface,
         &texel_surface,
         &strokes,
-        &model.brushes,
+        &model.paint.brushes,
         &under,
         spec.padding,
         progress,
@@ -167,7 +167,7 @@ pub enum Container {
 /// the height map beside it: no glTF material takes one.
 pub fn bake_files(model: &Model, maps: &TexelMaps, name: &str, container: Container) -> Vec<(String, Vec<u8>)> {
     let (w, h) = (maps.width, maps.height);
-    let shader = &model.shader;
+    let shader = &model.look.shader;
     let [low, high] = shader.levels;
     let heights = maps
         .height_map
@@ -193,7 +193,7 @@ pub fn bake_files(model: &Model, maps: &TexelMaps, name: &str, container: Contai
                 base_color: &file("color.png"),
                 normal: &file("normal.png"),
             };
-            let (json, bin) = gltf::encode_gltf(&model.surface, name, &file("bin"), &maps_uri);
+            let (json, bin) = gltf::encode_gltf(&model.geometry.surface, name, &file("bin"), &maps_uri);
             vec![
                 (file("gltf"), json.into_bytes()),
                 (file("bin"), bin),
@@ -207,7 +207,10 @@ pub fn bake_files(model: &Model, maps: &TexelMaps, name: &str, container: Contai
                 base_color: &color,
                 normal: &normal,
             };
-            vec![(file("glb"), gltf::encode_glb(&model.surface, name, &embedded)), height]
+            vec![
+                (file("glb"), gltf::encode_glb(&model.geometry.surface, name, &embedded)),
+                height,
+            ]
         }
     }
 }
@@ -244,7 +247,7 @@ pub fn write_bake(model: &Model, files: &[(String, Vec<u8>)], dir: &Path, size: 
             .iter()
             .flat_map(|(_, _, m)| &m.parts)
             .find_map(|p| p.texture.as_ref());
-        let expected = model.surface.triangles.len();
+        let expected = model.geometry.surface.triangles.len();
         match texture {
             Some(t) if triangles == expected && (t.width, t.height) == (size, size) => Ok(()),
             _ => Err(Error::mesh(
@@ -410,8 +413,8 @@ pub fn bake_scene(
     // The textures are read now too, before the one-time work.
     alias::refuse_aliases(&bake_outputs(dir, &names))?;
     let model = resolved.build(stage);
-    check_uvs(&model.surface, input, "its painting")?;
-    let overlaps = uv_overlaps(&model.surface, spec.size);
+    check_uvs(&model.geometry.surface, input, "its painting")?;
+    let overlaps = uv_overlaps(&model.geometry.surface, spec.size);
     if !overlaps.is_empty() {
         let pairs: Vec<String> = overlaps
             .iter()
@@ -434,7 +437,7 @@ pub fn bake_scene(
         size: spec.size,
         painted: maps.stroke_id.iter().filter(|&&i| i != 0).count(),
         inside: maps.inside.iter().filter(|&&i| i).count(),
-        triangles: model.surface.triangles.len(),
+        triangles: model.geometry.surface.triangles.len(),
         times: (prepared, baked),
     })
 }

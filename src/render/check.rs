@@ -5,6 +5,20 @@ use super::frame::{FrameSpec, object_camera};
 use super::{Layer, Model};
 use crate::error::{Error, Result};
 
+/// A frame spec that [`check_frame`] has passed for a model: the painting shows in it and paints
+/// in bounded time.
+#[derive(Debug, Clone, Copy)]
+pub struct CheckedFrame {
+    spec: FrameSpec,
+}
+
+impl CheckedFrame {
+    /// What the frame shows.
+    pub fn spec(&self) -> &FrameSpec {
+        &self.spec
+    }
+}
+
 /// Pixels the strokes of a frame may paint in all, estimated as each stroke in the frame's width ×
 /// length (at most the image): the default portrait's estimate is 3e7; on two cores its base
 /// layer at size 0.3 at 512 × 640 (9e9) took 9.6 s to composite, at size 1 (1e10, every stroke
@@ -17,8 +31,9 @@ const SAMPLES: usize = 4096;
 /// Refuses a frame in which the painting would not show, or would take too long to paint: a
 /// camera without a direction, a model wholly outside the frame, strokes under half a pixel wide
 /// in every layer (a model spread so far that the framing shrinks its parts to dots), or strokes
-/// so large that painting them would run for minutes.
-pub fn check_frame(model: &Model, spec: &FrameSpec) -> Result<()> {
+/// so large that painting them would run for minutes. What passes is the one thing
+/// [`render_frame`](super::render_frame) takes.
+pub fn check_frame(model: &Model, spec: &FrameSpec) -> Result<CheckedFrame> {
     let error = |location: &str, message: String| Error::Scene {
         location: location.to_string(),
         message,
@@ -26,7 +41,7 @@ pub fn check_frame(model: &Model, spec: &FrameSpec) -> Result<()> {
     let world = &spec.camera;
     if let Some(problem) = crate::aim::view_problem(world.eye, world.target, world.up) {
         return Err(error(
-            &model.camera_source,
+            &model.look.camera_source,
             format!("{problem} (the camera at {} looking at {})", world.eye, world.target),
         ));
     }
@@ -45,7 +60,7 @@ pub fn check_frame(model: &Model, spec: &FrameSpec) -> Result<()> {
     // Pixels the strokes will paint, and the layer that paints the most.
     let mut painted = 0.0;
     let mut heaviest: Option<(f64, f32, &Layer)> = None;
-    for layer in &model.layers {
+    for layer in &model.paint.layers {
         let sampled = samples(layer);
         let mut depths: Vec<f32> = sampled
             .iter()
@@ -82,9 +97,9 @@ pub fn check_frame(model: &Model, spec: &FrameSpec) -> Result<()> {
             ),
         ));
     }
-    if !any_in_frame && model.layers.iter().any(|l| !l.particles.is_empty()) {
+    if !any_in_frame && model.paint.layers.iter().any(|l| !l.particles.is_empty()) {
         return Err(error(
-            &model.camera_source,
+            &model.look.camera_source,
             format!(
                 "no part of the model is in view of the camera at {} looking at {}",
                 world.eye, world.target
@@ -94,14 +109,14 @@ pub fn check_frame(model: &Model, spec: &FrameSpec) -> Result<()> {
     if let Some((width, name)) = widest
         && width < 0.5
     {
-        let (lo, hi) = model.bounds;
+        let (lo, hi) = model.geometry.bounds;
         return Err(error(
-            &model.camera_source,
+            &model.look.camera_source,
             format!(
                 "the strokes are sub-pixel at this framing: the widest, of layer `{name}`, is {width:.2e} px; the model is {:.3e} units across, far larger than its strokes (parts far apart?): frame the painted parts (`camera.frame`) or bring them together",
                 (hi - lo).length()
             ),
         ));
     }
-    Ok(())
+    Ok(CheckedFrame { spec: *spec })
 }

@@ -7,7 +7,7 @@ use std::time::Duration;
 use glam::{Mat4, Vec2, Vec3};
 use rayon::prelude::*;
 
-use super::{Model, STREAK_WIDTH, Stages};
+use super::{CheckedFrame, Model, STREAK_WIDTH, Stages};
 use crate::camera::Camera;
 use crate::color;
 use crate::impasto::{self, Shader};
@@ -146,8 +146,9 @@ pub(super) fn object_camera(camera: &Camera, object: &Mat4) -> Camera {
     }
 }
 
-/// Paints one frame of `model` as `spec` asks, into `buffers`.
-pub fn render_frame<'a>(model: &Model, spec: &FrameSpec, buffers: &'a mut FrameBuffers) -> Frame<'a> {
+/// Paints one frame of `model` as its checked spec asks, into `buffers`.
+pub fn render_frame<'a>(model: &Model, frame: &CheckedFrame, buffers: &'a mut FrameBuffers) -> Frame<'a> {
+    let spec = frame.spec();
     let mut stages = Stages::start();
     let camera = object_camera(&spec.camera, &spec.object);
     let FrameBuffers {
@@ -162,18 +163,18 @@ pub fn render_frame<'a>(model: &Model, spec: &FrameSpec, buffers: &'a mut FrameB
         scratch,
         ids,
     } = buffers;
-    view.trace(&model.surface, &model.tracer, &camera);
+    view.trace(&model.geometry.surface, &model.geometry.tracer, &camera);
     stages.lap("view");
 
     let light_camera = match &spec.lights {
         Lights::WithCamera => camera,
         Lights::Around(fixed) => object_camera(fixed, &spec.object),
     };
-    let lighting = Lighting::new(&model.lighting, &light_camera, model.bounds);
-    let reach = super::occlusion_reach(model.bounds);
+    let lighting = Lighting::new(&model.look.lighting, &light_camera, model.geometry.bounds);
+    let reach = super::occlusion_reach(model.geometry.bounds);
     // The thin underpainting under the figure, a little darker than the strokes that carry the light.
-    lit_surface(view, &lighting, &camera, model.canvas.ground, under, base);
-    let look = &model.canvas;
+    lit_surface(view, &lighting, &camera, model.look.canvas.ground, under, base);
+    let look = &model.look.canvas;
     strokes.clear();
     if spec.show == Show::Paint {
         // At least 2 px: at 16384 × 16 a 10-unit backdrop would otherwise be 9 million dots.
@@ -181,10 +182,10 @@ pub fn render_frame<'a>(model: &Model, spec: &FrameSpec, buffers: &'a mut FrameB
         canvas::background_strokes(
             view,
             &look.background,
-            &model.background_brushes,
+            &model.paint.background_brushes,
             size_px,
             model.seed,
-            model.layers.len() as u16,
+            model.paint.layers.len() as u16,
             strokes,
         );
     }
@@ -192,7 +193,7 @@ pub fn render_frame<'a>(model: &Model, spec: &FrameSpec, buffers: &'a mut FrameB
         Show::Paint => {
             let walk = model.walk();
             let mut silhouettes = None;
-            for (i, layer) in model.layers.iter().enumerate() {
+            for (i, layer) in model.paint.layers.iter().enumerate() {
                 let style = ScreenStyle {
                     size: layer.spec.style.size,
                     length: layer.spec.style.length,
@@ -211,8 +212,8 @@ pub fn render_frame<'a>(model: &Model, spec: &FrameSpec, buffers: &'a mut FrameB
                         view::project(&layer.particles, &stroke, &color, &style, &camera, view, strokes)
                     }
                     LayerKind::Contour => {
-                        let field =
-                            silhouettes.get_or_insert_with(|| contour::silhouette_field(&model.surface, camera.eye));
+                        let field = silhouettes
+                            .get_or_insert_with(|| contour::silhouette_field(&model.geometry.surface, camera.eye));
                         let behind = lighting.behind(camera.eye);
                         let backlit = |k: usize| backlit(model, &layer.particles[k], &lighting, &behind, reach);
                         contour::project_contours(
@@ -233,7 +234,7 @@ pub fn render_frame<'a>(model: &Model, spec: &FrameSpec, buffers: &'a mut FrameB
             }
         }
         Show::Flow => {
-            for (layer, streaks) in model.layers.iter().zip(model.streaks()) {
+            for (layer, streaks) in model.paint.layers.iter().zip(model.streaks()) {
                 let style = ScreenStyle {
                     size: layer.spec.style.size * STREAK_WIDTH,
                     length: layer.spec.style.length * 2.0 / STREAK_WIDTH,
@@ -250,13 +251,13 @@ pub fn render_frame<'a>(model: &Model, spec: &FrameSpec, buffers: &'a mut FrameB
             }
         }
     }
-    view::order(strokes, model.layers.len() as u16);
+    view::order(strokes, model.paint.layers.len() as u16);
     stages.lap("strokes");
 
     canvas.prime(look.ground, look.weave, view, under);
     match spec.show {
         Show::Paint => paint_in_order(model, strokes, &camera, view, &lighting, canvas, scratch),
-        Show::Flow => model.painter.paint(strokes, canvas, scratch),
+        Show::Flow => model.paint.painter.paint(strokes, canvas, scratch),
     }
     stages.lap("paint");
 
@@ -267,7 +268,7 @@ pub fn render_frame<'a>(model: &Model, spec: &FrameSpec, buffers: &'a mut FrameB
                 camera: &camera,
                 lighting: &lighting,
             };
-            impasto::shade(canvas, &scene, &model.shader, levelled, image);
+            impasto::shade(canvas, &scene, &model.look.shader, levelled, image);
         }
         Show::Flow => {
             image.clear();
@@ -276,7 +277,7 @@ pub fn render_frame<'a>(model: &Model, spec: &FrameSpec, buffers: &'a mut FrameB
     }
     linear.clear();
     linear.extend_from_slice(image);
-    impasto::grade(image, &model.shader);
+    impasto::grade(image, &model.look.shader);
     stages.lap("impasto");
     ids.clear();
     ids.extend(canvas.stroke_id.iter().copied().filter(|&i| i != 0));
@@ -289,7 +290,7 @@ pub fn render_frame<'a>(model: &Model, spec: &FrameSpec, buffers: &'a mut FrameB
         canvas,
         object_camera: camera,
         lighting,
-        shader: model.shader,
+        shader: model.look.shader,
         image,
         linear,
         base,
@@ -307,7 +308,7 @@ fn backlit(model: &Model, p: &Particle, lighting: &Lighting, behind: &Lighting, 
     if behind.lights.iter().all(|l| l.color == Vec3::ZERO) || strongest <= 0.0 {
         return 0.0;
     }
-    let back = light::shade(p, Vec3::ONE, 1.0, behind, &model.tracer, model.seed, reach);
+    let back = light::shade(p, Vec3::ONE, 1.0, behind, &model.geometry.tracer, model.seed, reach);
     (lum(back) / (contour::RIM_LIT * strongest)).min(1.0)
 }
 
@@ -322,15 +323,15 @@ fn paint_in_order(
     canvas: &mut Canvas,
     scratch: &mut PaintScratch,
 ) {
-    let background = model.layers.len() as u16;
-    let reach = super::occlusion_reach(model.bounds);
+    let background = model.paint.layers.len() as u16;
+    let reach = super::occlusion_reach(model.geometry.bounds);
     let mut start = 0;
-    for (i, layer) in model.layers.iter().enumerate() {
+    for (i, layer) in model.paint.layers.iter().enumerate() {
         let Some(texture) = &layer.spec.pattern else {
             continue;
         };
         let end = start + strokes[start..].partition_point(|s| s.layer == background || (s.layer as usize) < i);
-        model.painter.paint(&strokes[start..end], canvas, scratch);
+        model.paint.painter.paint(&strokes[start..end], canvas, scratch);
         start = end;
         let uv = UvPaint {
             texture,
@@ -340,9 +341,9 @@ fn paint_in_order(
             thickness: layer.spec.style.thickness,
         };
         let light = |p: SeenPoint, albedo: Vec3| uv_color(model, i, p, albedo, lighting, reach);
-        pattern::paint_uv_layer(&uv, &model.surface, camera, view, &light, canvas);
+        pattern::paint_uv_layer(&uv, &model.geometry.surface, camera, view, &light, canvas);
     }
-    model.painter.paint(&strokes[start..], canvas, scratch);
+    model.paint.painter.paint(&strokes[start..], canvas, scratch);
 }
 
 /// The colour of a uv layer `i`'s pattern (`albedo`, straight linear) at a point the camera sees:
@@ -350,7 +351,7 @@ fn paint_in_order(
 /// occlusion, sampled per pattern stroke), unless the layer paints the unlit colour, then graded
 /// by the palette. The pattern's colours are already broken: no mix, jitter or accents.
 fn uv_color(model: &Model, i: usize, p: SeenPoint, albedo: Vec3, lighting: &Lighting, reach: f32) -> Vec3 {
-    let lit = match model.layers[i].spec.color {
+    let lit = match model.paint.layers[i].spec.color {
         ColorSource::Base => albedo,
         _ => {
             let particle = Particle {
@@ -363,11 +364,19 @@ fn uv_color(model: &Model, i: usize, p: SeenPoint, albedo: Vec3, lighting: &Ligh
                 part: 0,
                 size: 1.0,
             };
-            let openness = light::openness(&particle, &model.tracer, model.seed, reach);
-            light::shade(&particle, albedo, openness, lighting, &model.tracer, model.seed, reach)
+            let openness = light::openness(&particle, &model.geometry.tracer, model.seed, reach);
+            light::shade(
+                &particle,
+                albedo,
+                openness,
+                lighting,
+                &model.geometry.tracer,
+                model.seed,
+                reach,
+            )
         }
     };
-    model.grade.apply(lit)
+    model.look.grade.apply(lit)
 }
 
 /// The paint colour of particle `k` of layer `i`: its reference colour (lit by `light`, the
@@ -377,7 +386,7 @@ fn uv_color(model: &Model, i: usize, p: SeenPoint, albedo: Vec3, lighting: &Ligh
 /// colour in the mix's lights, jittered and graded, with no accent (accents go in shadow only),
 /// the colour a texture bake gives a viewer that lights the model itself.
 pub(crate) fn paint_color(model: &Model, i: usize, k: usize, light: Option<(&Lighting, f32)>) -> Vec3 {
-    let layer = &model.layers[i];
+    let layer = &model.paint.layers[i];
     let p = &layer.particles[k];
     let albedo = layer.albedo[k];
     let lit = match (light, &layer.spec.color) {
@@ -387,7 +396,7 @@ pub(crate) fn paint_color(model: &Model, i: usize, k: usize, light: Option<(&Lig
             albedo,
             model.openness(i, k),
             lighting,
-            &model.tracer,
+            &model.geometry.tracer,
             model.seed,
             reach,
         ),
@@ -400,7 +409,10 @@ pub(crate) fn paint_color(model: &Model, i: usize, k: usize, light: Option<(&Lig
         None => lit,
     };
     let mut s = p.stream(model.seed, Purpose::StrokeColor);
-    let c = model.grade.apply(color::jitter(mixed, layer.spec.color_jitter, &mut s));
+    let c = model
+        .look
+        .grade
+        .apply(color::jitter(mixed, layer.spec.color_jitter, &mut s));
     if light.is_none() {
         return c;
     }

@@ -1,6 +1,6 @@
 //! The pipeline wired: `prepare` turns a scene into a `Model` once per sequence (resolve, BVH,
 //! flow fields, particles, their unlit colours); then each frame is
-//! `render_frame(&Model, &FrameSpec, &mut FrameBuffers)`, which cannot fail and reuses the
+//! `render_frame(&Model, &CheckedFrame, &mut FrameBuffers)`, which cannot fail and reuses the
 //! caller's buffers. A particle's stroke path on the surface and its occlusion are the model's
 //! too, traced once, the first time a frame shows the particle: one view of the default portrait
 //! traces the paths of 29.6k of its 65.9k paint particles (those facing the camera within
@@ -24,7 +24,7 @@ use std::time::{Duration, Instant};
 use glam::{Mat4, Vec3};
 use rayon::prelude::*;
 
-pub use check::check_frame;
+pub use check::{CheckedFrame, check_frame};
 pub use frame::{Frame, FrameBuffers, FrameSpec, Lights, render_frame};
 pub use sequence::{
     FrameOnDisk, SequenceFrame, SequenceOutput, Turntable, frame_on_disk, frame_range, sequence_digest,
@@ -80,14 +80,24 @@ impl Layer {
     }
 }
 
-/// Everything computed once per sequence: what every frame of it paints.
+/// Everything about a scene that does not change from frame to frame, made once by `prepare`:
+/// the geometry, the look and the paint, each read through its accessor (nothing outside
+/// `render` changes a model but [`Model::light_with`]).
 pub struct Model {
-    /// Seed of every random choice.
-    pub seed: u64,
-    /// The scene's image size.
-    pub width: u32,
-    /// The scene's image height.
-    pub height: u32,
+    seed: u64,
+    width: u32,
+    height: u32,
+    geometry: Geometry,
+    look: Look,
+    paint: Paint,
+    timings: Vec<(&'static str, Duration)>,
+    inputs: Inputs,
+    /// Flow streaks (`Show::Flow`), traced on the first frame that draws them.
+    streaks: OnceLock<Vec<Streaks>>,
+}
+
+/// The model's shape: its surface and what is built on it once.
+pub struct Geometry {
     /// The model's surface, in object space (a frame's `object` matrix places it in the world).
     pub surface: Surface,
     /// The surface's bounding box (lower and upper corners), object space.
@@ -98,22 +108,19 @@ pub struct Model {
     pub adjacency: Adjacency,
     /// One flow field per flow mode the layers use.
     pub flows: Vec<(FlowMode, FlowField)>,
-    /// The layers of paint, in painting order.
-    pub layers: Vec<Layer>,
-    /// Every brush, as loaded, and packed for the compositor.
-    pub brushes: Vec<Brush>,
-    /// The compositor with the packed brushes.
-    pub painter: Painter,
-    /// Brushes (indices into `brushes`) the backdrop's strokes pick from.
-    pub background_brushes: Vec<u16>,
-    /// A fully opaque brush, for flow streaks.
-    pub solid_brush: Vec<u16>,
     /// World up axis.
     pub up: Vec3,
     /// The direction the model faces.
     pub front: Vec3,
+}
+
+/// How the model is seen and lit: the camera's placement, the light, the impasto pass, the
+/// canvas and the grade.
+pub struct Look {
     /// How the scene's camera is placed.
     pub camera_rig: CameraRig,
+    /// Where the scene sets its camera, for errors about the view.
+    pub camera_source: String,
     /// The lighting, relative to the camera.
     pub lighting: Rig,
     /// The impasto pass's settings.
@@ -122,14 +129,20 @@ pub struct Model {
     pub canvas: CanvasLook,
     /// The palette's colour grade.
     pub grade: Grade,
-    /// Where the scene sets its camera, for errors about the view.
-    pub camera_source: String,
-    /// Wall time of each one-time stage.
-    pub timings: Vec<(&'static str, Duration)>,
-    /// Every input file the model was made from, with its checksum (see [`Inputs::paths`]).
-    pub inputs: Inputs,
-    /// Flow streaks (`Show::Flow`), traced on the first frame that draws them.
-    streaks: OnceLock<Vec<Streaks>>,
+}
+
+/// The paint: the layers and the brushes they are laid with.
+pub struct Paint {
+    /// The layers of paint, in painting order.
+    pub layers: Vec<Layer>,
+    /// Every brush, as loaded.
+    pub brushes: Vec<Brush>,
+    /// The compositor with the packed brushes.
+    pub painter: Painter,
+    /// Brushes (indices into `brushes`) the backdrop's strokes pick from.
+    pub background_brushes: Vec<u16>,
+    /// A fully opaque brush, for flow streaks.
+    pub solid_brush: Vec<u16>,
 }
 
 /// One layer's flow streaks: every fourth particle, with a path twice as long as its stroke.
@@ -249,24 +262,30 @@ fn build(spec: Spec, plans: Vec<LayerPlan>, width: u32, height: u32, mut stages:
         seed: spec.seed,
         width,
         height,
-        bounds,
-        tracer,
-        adjacency: spec.adjacency,
-        flows,
-        layers,
-        brushes: spec.brushes,
-        painter,
-        background_brushes: spec.background_brushes,
-        solid_brush: spec.solid_brush,
-        up: spec.up,
-        front: spec.front,
-        camera_rig: spec.camera,
-        lighting: Rig::default(),
-        shader: spec.shader,
-        canvas: spec.canvas,
-        grade: spec.grade,
-        camera_source: spec.camera_source,
-        surface: spec.surface,
+        geometry: Geometry {
+            bounds,
+            tracer,
+            adjacency: spec.adjacency,
+            flows,
+            up: spec.up,
+            front: spec.front,
+            surface: spec.surface,
+        },
+        look: Look {
+            camera_rig: spec.camera,
+            camera_source: spec.camera_source,
+            lighting: Rig::default(),
+            shader: spec.shader,
+            canvas: spec.canvas,
+            grade: spec.grade,
+        },
+        paint: Paint {
+            layers,
+            brushes: spec.brushes,
+            painter,
+            background_brushes: spec.background_brushes,
+            solid_brush: spec.solid_brush,
+        },
         inputs: spec.inputs,
         timings: stages.timings,
         streaks: OnceLock::new(),
@@ -353,22 +372,62 @@ fn seed_layers(spec: &Spec, plans: Vec<LayerPlan>, flows: &[(FlowMode, FlowField
 }
 
 impl Model {
+    /// Seed of every random choice.
+    pub fn seed(&self) -> u64 {
+        self.seed
+    }
+
+    /// The scene's image width.
+    pub fn width(&self) -> u32 {
+        self.width
+    }
+
+    /// The scene's image height.
+    pub fn height(&self) -> u32 {
+        self.height
+    }
+
+    /// The model's shape.
+    pub fn geometry(&self) -> &Geometry {
+        &self.geometry
+    }
+
+    /// How the model is seen and lit.
+    pub fn look(&self) -> &Look {
+        &self.look
+    }
+
+    /// The layers and their brushes.
+    pub fn paint(&self) -> &Paint {
+        &self.paint
+    }
+
+    /// Wall time of each one-time stage.
+    pub fn timings(&self) -> &[(&'static str, Duration)] {
+        &self.timings
+    }
+
+    /// Every input file the model was made from, with its checksum (see [`Inputs::paths`]).
+    pub fn inputs(&self) -> &Inputs {
+        &self.inputs
+    }
+
     /// Lights the model with `rig` (as `resolve::lighting` gives it). The rig's x is the broad
     /// side of the face: camera-right unless the scene's camera sees the face turned toward
     /// camera-right, when the rig is mirrored. Decided once here, from the scene's camera, so a
     /// turntable's lights never jump sides.
     pub fn light_with(&mut self, mut rig: Rig) {
         let (right, _, _) = self.camera().basis();
-        rig.mirror ^= self.front.dot(right) > 1e-3;
-        self.lighting = rig;
+        rig.mirror ^= self.geometry.front.dot(right) > 1e-3;
+        self.look.lighting = rig;
     }
 
     /// Particle `k` of layer `layer`: its stroke on the surface, traced the first time it is
     /// asked for.
     pub fn stroke(&self, layer: usize, k: usize) -> &SurfaceStroke {
-        let l = &self.layers[layer];
+        let l = &self.paint.layers[layer];
         l.strokes[k].get_or_init(|| {
-            let flow = &self.flows[l.flow].1;
+            let flow = &self.geometry.flows[l.flow].1;
             view::surface_stroke(&l.particles[k], &l.path_style(), flow, &self.walk(), self.seed)
         })
     }
@@ -376,14 +435,20 @@ impl Model {
     /// Particle `k` of layer `layer`: the unoccluded share of its hemisphere, traced the first
     /// time it is asked for.
     pub fn openness(&self, layer: usize, k: usize) -> f32 {
-        let reach = occlusion_reach(self.bounds);
-        *self.layers[layer].openness[k]
-            .get_or_init(|| light::openness(&self.layers[layer].particles[k], &self.tracer, self.seed, reach))
+        let reach = occlusion_reach(self.geometry.bounds);
+        *self.paint.layers[layer].openness[k].get_or_init(|| {
+            light::openness(
+                &self.paint.layers[layer].particles[k],
+                &self.geometry.tracer,
+                self.seed,
+                reach,
+            )
+        })
     }
 
     /// The particle of id `id` (`Particle::id`), if a layer of the model seeded it.
     pub fn particle(&self, id: u32) -> Option<&Particle> {
-        let layer = self.layers.get((id >> ID_RANK_BITS) as usize)?;
+        let layer = self.paint.layers.get((id >> ID_RANK_BITS) as usize)?;
         let k = layer.particles.binary_search_by_key(&id, |p| p.id).ok()?;
         Some(&layer.particles[k])
     }
@@ -391,9 +456,9 @@ impl Model {
     /// The surface as strokes walk on it.
     pub fn walk(&self) -> Walk<'_> {
         Walk {
-            surface: &self.surface,
-            adjacency: &self.adjacency,
-            tracer: &self.tracer,
+            surface: &self.geometry.surface,
+            adjacency: &self.geometry.adjacency,
+            tracer: &self.geometry.tracer,
         }
     }
 
@@ -404,11 +469,11 @@ impl Model {
 
     /// The scene's camera at another image size (the framing keeps the same fill).
     pub fn camera_at(&self, width: u32, height: u32) -> Camera {
-        match &self.camera_rig {
+        match &self.look.camera_rig {
             CameraRig::Placed { eye, target, fov } => Camera {
                 eye: *eye,
                 target: *target,
-                up: self.up,
+                up: self.geometry.up,
                 fov_y: fov.to_radians(),
                 width,
                 height,
@@ -420,7 +485,15 @@ impl Model {
                 fill,
                 fov,
             } => Camera::frame(
-                points, self.up, self.front, *azimuth, *elevation, *fill, *fov, width, height,
+                points,
+                self.geometry.up,
+                self.geometry.front,
+                *azimuth,
+                *elevation,
+                *fill,
+                *fov,
+                width,
+                height,
             ),
         }
     }
@@ -439,7 +512,8 @@ impl Model {
     pub(crate) fn streaks(&self) -> &[Streaks] {
         self.streaks.get_or_init(|| {
             let walk = self.walk();
-            self.layers
+            self.paint
+                .layers
                 .iter()
                 .map(|layer| {
                     // One streak per four strokes keeps the field readable.
@@ -449,12 +523,12 @@ impl Model {
                     let style = PathStyle {
                         size: layer.spec.style.size * STREAK_WIDTH,
                         length: layer.spec.style.length * 2.0 / STREAK_WIDTH,
-                        brushes: &self.solid_brush,
+                        brushes: &self.paint.solid_brush,
                         dryness: 0.0,
                         direction: Direction::default(),
                     };
                     let strokes =
-                        view::surface_strokes(&particles, &style, &self.flows[layer.flow].1, &walk, self.seed);
+                        view::surface_strokes(&particles, &style, &self.geometry.flows[layer.flow].1, &walk, self.seed);
                     Streaks { particles, strokes }
                 })
                 .collect()

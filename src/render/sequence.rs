@@ -43,7 +43,7 @@ impl Turntable {
 
     /// What frame `frame` (1-based) shows: `base` with the model or the camera turned.
     pub fn frame_spec(&self, model: &Model, base: &FrameSpec, frame: u32) -> FrameSpec {
-        let (lo, hi) = model.bounds;
+        let (lo, hi) = model.geometry.bounds;
         let centre = base.object.transform_point3(0.5 * (lo + hi));
         let turn = Quat::from_axis_angle(self.axis, self.angle(frame).to_radians());
         if self.orbit_camera {

@@ -56,7 +56,7 @@ pub fn sidecar_json(
     sequence: Option<&SequenceFrame>,
 ) -> String {
     let cam = &frame.camera;
-    let (lo, hi) = model.bounds;
+    let (lo, hi) = model.geometry.bounds;
     let centre = frame.object.transform_point3(0.5 * (lo + hi));
     let scale = super::uniform_scale(&frame.object);
     let dist = (cam.eye - centre).length();
@@ -70,6 +70,7 @@ pub fn sidecar_json(
         near,
         far,
         objects: model
+            .geometry
             .surface
             .objects
             .iter()

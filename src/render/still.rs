@@ -50,13 +50,13 @@ pub fn render_still(
         show,
         ..model.frame_spec()
     };
-    check_frame(&model, &spec)?;
+    let checked = check_frame(&model, &spec)?;
     progress("painting");
     let mut buffers = FrameBuffers::default();
-    let frame = render_frame(&model, &spec, &mut buffers);
+    let frame = render_frame(&model, &checked, &mut buffers);
     progress("writing");
     write_frame(&model, &frame, target, outputs, None)?;
-    let surface = &model.surface;
+    let surface = &model.geometry.surface;
     Ok(StillReport {
         size: (spec.camera.width, spec.camera.height),
         strokes_drawn: frame.strokes_drawn,

@@ -39,7 +39,11 @@ where
         let model = impasto::prepare(scene, &|_| {}).unwrap();
         let spec = model.frame_spec();
         let mut buffers = impasto::FrameBuffers::default();
-        let frame = impasto::render_frame(&model, &spec, &mut buffers);
+        let frame = impasto::render_frame(
+            &model,
+            &impasto::check_frame(&model, &spec).expect("a paintable view"),
+            &mut buffers,
+        );
         let png = impasto::output::encode_png(
             frame.image,
             spec.camera.width,

@@ -45,14 +45,11 @@ pub fn run(model: &Model, sequence: &Sequence, sink: &mut dyn FrameSink) -> Resu
         ..model.frame_spec()
     };
     let turntable = &sequence.turntable;
-    let specs: Vec<(u32, FrameSpec)> = sequence
+    let specs = sequence
         .frames
         .iter()
-        .map(|&f| (f, turntable.frame_spec(model, &base, f)))
-        .collect();
-    for (_, spec) in &specs {
-        check_frame(model, spec)?;
-    }
+        .map(|&f| Ok((f, check_frame(model, &turntable.frame_spec(model, &base, f))?)))
+        .collect::<Result<Vec<_>>>()?;
     let mut buffers = FrameBuffers::default();
     for (number, spec) in &specs {
         let info = SequenceFrame {
@@ -209,7 +206,7 @@ fn turntable_frames(
                 axis: match spec.axis {
                     Some(Axis::Y) => glam::Vec3::Y,
                     Some(Axis::Z) => glam::Vec3::Z,
-                    None => model.up,
+                    None => model.geometry.up,
                 },
                 orbit_camera: spec.camera,
             },
