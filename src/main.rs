@@ -50,6 +50,7 @@ fn run(cli: Cli) -> Result<(), Error> {
             let report =
                 pool.install(|| render_still(&scene, &frame.model.budget(), &target, &outputs, frame.show, &progress))?;
             spinner.finish_and_clear();
+            warn(&report.warnings);
             let dropped: Vec<String> = [(report.dropped.0, "degenerate"), (report.dropped.1, "duplicate")]
                 .iter()
                 .filter(|(n, _)| *n > 0)
@@ -127,6 +128,7 @@ fn run(cli: Cli) -> Result<(), Error> {
             if let Some(bar) = frames_bar {
                 bar.finish_and_clear();
             }
+            warn(&report.warnings);
             let resumed = match resume {
                 true => format!(
                     " ({} kept, {} re-rendered over stale frames)",
@@ -375,6 +377,13 @@ fn run(cli: Cli) -> Result<(), Error> {
         }
     }
     Ok(())
+}
+
+/// Prints what the run found that the user may not expect, `-q` or not.
+fn warn(warnings: &[String]) {
+    for text in warnings {
+        eprintln!("warning: {text}");
+    }
 }
 
 /// Whether a program is on the PATH.

@@ -696,3 +696,28 @@ fn a_printed_preset_pasted_into_a_scene_paints_as_the_preset_does() {
     let unknown = impasto().args(["lights", "rembrandt"]).output().unwrap();
     assert!(!unknown.status.success() && String::from_utf8_lossy(&unknown.stderr).contains("butterfly"));
 }
+
+#[test]
+fn an_obj_whose_material_library_is_missing_renders_with_a_warning_naming_it() {
+    let dir = common::scratch("cli-missing-mtl");
+    let obj = dir.join("quad.obj");
+    std::fs::write(
+        &obj,
+        "mtllib gone.mtl\nv 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nusemtl skin\nf 1 2 3 4\n",
+    )
+    .unwrap();
+    let out = dir.join("quad.png");
+    let run = impasto()
+        .args(["render", obj.to_str().unwrap(), "-o", out.to_str().unwrap(), "-q"])
+        .args(["--width", "64", "--height", "80"])
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&run.stderr);
+    assert!(run.status.success(), "{stderr}");
+    assert!(out.is_file());
+    let warning = stderr.lines().find(|l| l.starts_with("warning: ")).unwrap_or_default();
+    assert!(
+        warning.contains("quad.obj") && warning.contains("gone.mtl") && warning.contains("missing"),
+        "{stderr}"
+    );
+}

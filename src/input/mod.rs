@@ -15,7 +15,7 @@ use std::sync::{Mutex, PoisonError};
 use image::{DynamicImage, ImageDecoder, ImageReader};
 
 pub use record::{Checksum, InputFile, Inputs, checksum_hex, record};
-pub(crate) use record::{note_absent, note_bytes};
+pub(crate) use record::{note_absent, note_bytes, note_warning};
 
 /// The most bytes of a text input (a scene, a pattern layers file, a sidecar): the largest scene
 /// we ship is 6 kB, and a sidecar with 100,000 objects under 30 MB.

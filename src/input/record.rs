@@ -89,12 +89,25 @@ pub struct InputFile {
 #[derive(Debug, Clone, Default, PartialEq, Eq)]
 pub struct Inputs {
     files: Vec<InputFile>,
+    /// What reading found that a user may not expect (a material library left behind), once each.
+    warnings: Vec<String>,
 }
 
 impl Inputs {
     /// The files read, with their checksums.
     pub fn files(&self) -> &[InputFile] {
         &self.files
+    }
+
+    /// What reading the files found that a user may not expect, in order, each once.
+    pub fn warnings(&self) -> &[String] {
+        &self.warnings
+    }
+
+    fn warn(&mut self, text: String) {
+        if !self.warnings.contains(&text) {
+            self.warnings.push(text);
+        }
     }
 
     /// The paths read, in order: what a watcher watches.
@@ -131,6 +144,9 @@ pub fn record<T>(f: impl FnOnce() -> T) -> (T, Inputs) {
                     for file in inner.files {
                         outer.add(&file.path, file.checksum);
                     }
+                    for text in inner.warnings {
+                        outer.warn(text);
+                    }
                 }
             });
         }
@@ -157,6 +173,15 @@ pub(crate) fn note_absent(path: &Path) {
     RECORDING.with(|r| {
         if let Some(inputs) = r.borrow_mut().as_mut() {
             inputs.add(path, None);
+        }
+    });
+}
+
+/// Notes something reading found that a user may not expect, for the run to say.
+pub(crate) fn note_warning(text: String) {
+    RECORDING.with(|r| {
+        if let Some(inputs) = r.borrow_mut().as_mut() {
+            inputs.warn(text);
         }
     });
 }

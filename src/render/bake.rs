@@ -412,6 +412,9 @@ pub fn bake_scene(
     let resolved = super::resolve_within(scene, budget, stage)?;
     // The textures are read now too, before the one-time work.
     alias::refuse_aliases(&bake_outputs(dir, &names))?;
+    for text in resolved.inputs().warnings() {
+        warn(text);
+    }
     let model = resolved.build(stage);
     check_uvs(&model.geometry.surface, input, "its painting")?;
     let overlaps = uv_overlaps(&model.geometry.surface, spec.size);

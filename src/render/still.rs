@@ -28,6 +28,8 @@ pub struct StillReport {
     pub dropped: (usize, usize),
     /// Wall time of each stage, the one-time ones first.
     pub timings: Vec<(&'static str, Duration)>,
+    /// What reading the inputs found that the user may not expect.
+    pub warnings: Vec<String>,
 }
 
 /// Renders `scene` as a still showing `show` to `target` (checked by
@@ -64,5 +66,6 @@ pub fn render_still(
         triangles: surface.triangles.len(),
         dropped: (surface.dropped_triangles, surface.duplicate_triangles),
         timings: model.timings.iter().chain(&frame.timings).copied().collect(),
+        warnings: model.inputs.warnings().to_vec(),
     })
 }

@@ -116,6 +116,8 @@ pub struct TurntableReport {
     pub stale: usize,
     /// Wall time of each one-time stage (none when every frame was kept).
     pub timings: Vec<(&'static str, Duration)>,
+    /// What reading the inputs found that the user may not expect.
+    pub warnings: Vec<String>,
 }
 
 /// Renders the turntable of `scene` that `run` asks for. Every path the run may write is checked
@@ -197,6 +199,7 @@ fn turntable_frames(
         kept,
         stale,
         timings: Vec::new(),
+        warnings: resolved.inputs().warnings().to_vec(),
     };
     if !todo.is_empty() {
         let model = resolved.build(stage);

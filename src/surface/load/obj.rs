@@ -34,9 +34,17 @@ pub fn load_obj(path: &Path) -> Result<MeshData> {
             mtl_error.borrow_mut().get_or_insert(e);
             Err(tobj::LoadError::MaterialParseError)
         });
-        if let Ok((materials, _)) = &loaded {
-            let folder = file.parent().unwrap_or(Path::new(".")).to_path_buf();
-            libraries.borrow_mut().push((folder, materials.len()));
+        match &loaded {
+            Ok((materials, _)) => {
+                let folder = file.parent().unwrap_or(Path::new(".")).to_path_buf();
+                libraries.borrow_mut().push((folder, materials.len()));
+            }
+            Err(tobj::LoadError::OpenFileFailed) => crate::input::note_warning(format!(
+                "{}: its material library {} (mtllib) is missing, so its parts are clay-coloured",
+                path.display(),
+                file.display()
+            )),
+            Err(_) => {}
         }
         loaded
     };
