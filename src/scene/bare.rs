@@ -50,6 +50,7 @@ impl Scene {
             file,
             path: None,
             source: String::new(),
+            spans: Default::default(),
             origins: Vec::new(),
         };
         scene.apply(overrides)?;

@@ -4,6 +4,7 @@
 use std::path::Path;
 
 use super::schema::vec3;
+use super::spans::Spans;
 use super::{Scene, Seg, key_path};
 use crate::error::{Error, location};
 
@@ -20,27 +21,7 @@ impl Scene {
         if let Some((_, origin)) = overridden {
             return origin.clone();
         }
-        let span = toml::de::DeTable::parse(&self.source).ok().and_then(|doc| {
-            let mut value: Option<&toml::de::DeValue> = None;
-            let mut table = Some(doc.get_ref());
-            let mut span = None;
-            for seg in at {
-                let next = match (seg, table, value) {
-                    (Seg::Key(k), Some(t), _) => t.get_key_value(*k).map(|(key, v)| (key.span(), v)),
-                    (Seg::Index(i), _, Some(toml::de::DeValue::Array(a))) => a.get(*i).map(|v| (v.span(), v)),
-                    _ => None,
-                };
-                let (s, v) = next?;
-                span = Some(s);
-                value = Some(v.get_ref());
-                table = match v.get_ref() {
-                    toml::de::DeValue::Table(t) => Some(t),
-                    _ => None,
-                };
-            }
-            span
-        });
-        match span {
+        match self.spans.key(at) {
             Some(s) => location(self.path.as_deref(), &self.source, s.start),
             None => match &self.path {
                 Some(p) => p.display().to_string(),
@@ -51,60 +32,19 @@ impl Scene {
     }
 }
 
-/// A parse error of scene text at its `file:line:column`, in the scene's words.
-pub(super) fn parse_error(e: &toml::de::Error, source: &str, path: Option<&Path>) -> Error {
+/// A parse error of scene text at its `file:line:column`, in the scene's words: the key and
+/// table it is in are looked up in `spans`, the file as far as the parser read it.
+pub(super) fn parse_error(e: &toml::de::Error, source: &str, path: Option<&Path>, spans: &Spans) -> Error {
     let at = e.span().map(|s| s.start).unwrap_or(0);
-    let table = table_header_at(source, at);
+    let place = spans.place(at);
+    let table = place.table.as_deref();
     Error::Scene {
         location: location(path, source, at),
-        message: match key_before(source, at) {
-            Some(key) if vec3::is_count(e.message()) => explain(&format!("`{key}`: {}", e.message()), table.as_deref()),
-            _ => explain(e.message(), table.as_deref()),
+        message: match place.key {
+            Some(key) if vec3::is_count(e.message()) => explain(&format!("`{key}`: {}", e.message()), table),
+            _ => explain(e.message(), table),
         },
     }
-}
-
-/// The key whose value holds `offset`: the nearest `KEY =` before it with only array or table
-/// openings between (a curve point's key is the `curve` that opens its array, lines above).
-fn key_before(source: &str, offset: usize) -> Option<&str> {
-    let before = &source[..offset.min(source.len())];
-    let mut depth = 0i32;
-    for (i, c) in before.char_indices().rev() {
-        match c {
-            ']' | '}' => depth += 1,
-            '[' | '{' => depth -= 1,
-            '=' if depth <= 0 => {
-                let key = before[..i].trim_end();
-                // Past the last character that is not of a key, however many bytes it takes.
-                let start = key
-                    .char_indices()
-                    .rfind(|&(_, c)| !(c.is_alphanumeric() || "_-.\"".contains(c)))
-                    .map_or(0, |(n, c)| n + c.len_utf8());
-                return Some(&key[start..]).filter(|k| !k.is_empty());
-            }
-            _ => {}
-        }
-    }
-    None
-}
-
-/// The `[table]` or `[[array]]` header that governs `offset`, if any: the header on its line
-/// (a missing key is reported at its table's header) or the last one above. Lines that open
-/// with `[` inside a multi-line array (`[0.0, 1.0, 0.0],`) are not headers.
-fn table_header_at(source: &str, offset: usize) -> Option<String> {
-    let offset = offset.min(source.len());
-    let end = source[offset..].find('\n').map_or(source.len(), |n| offset + n);
-    source[..end]
-        .lines()
-        .rev()
-        .map(str::trim)
-        .find(|l| {
-            l.trim_start_matches('[')
-                .trim_start()
-                .starts_with(|c: char| c.is_alphabetic() || c == '_' || c == '"')
-                && l.starts_with('[')
-        })
-        .map(|l| l.split(']').next().unwrap_or(l).to_string() + if l.starts_with("[[") { "]]" } else { "]" })
 }
 
 /// Turns serde's "unknown field `sise`, expected one of `a`, `b`" into "unknown key `sise` in [[layer]]; did you mean `size`?".
@@ -168,16 +108,5 @@ mod tests {
             Some("[[layer]]"),
         );
         assert_eq!(m, "unknown key `sise` in [[layer]]; did you mean `size`?");
-    }
-
-    #[test]
-    fn finds_the_governing_header() {
-        let src = "seed = 1\n[[mesh]]\nbuiltin = \"head\"\n[[layer]]\ncurve = [\n  [0, 0, 0],\n]\n";
-        assert_eq!(table_header_at(src, src.len()), Some("[[layer]]".into()));
-        assert_eq!(table_header_at(src, 3), None);
-        // A missing key is reported at its table's header: that table, not the one above.
-        let layer = src.find("[[layer]]").unwrap();
-        assert_eq!(table_header_at(src, layer), Some("[[layer]]".into()));
-        assert_eq!(table_header_at(src, layer - 1), Some("[[mesh]]".into()));
     }
 }

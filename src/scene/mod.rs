@@ -14,6 +14,7 @@ mod overrides;
 mod schema;
 mod select;
 mod shader;
+mod spans;
 
 pub use bare::{MESH_FIT_HEIGHT, default_layers};
 pub use checks::MAX_FRAMES;
@@ -26,6 +27,8 @@ pub use schema::{CameraSpec, CanvasSpec, LightingSpec, SceneFile, TurntableSpec}
 pub use select::{BoxSpec, DensitySpec, MaskSelector, MaskSpec, PlaneSpec, RegionShape, SphereSpec};
 pub use shader::ShaderSpec;
 
+use serde::Deserialize;
+
 use crate::error::{Error, Result};
 
 /// A scene as loaded: its file (for resolving relative paths and locating errors), its text, and
@@ -37,6 +40,8 @@ pub struct Scene {
     /// The scene file's path (`None` for a scene built in code, e.g. for a bare mesh).
     pub path: Option<PathBuf>,
     source: String,
+    /// Where each key of `source` is, for errors.
+    spans: spans::Spans,
     /// Key paths the command line set (`layer.2.size`), each with the `--set` or flag that did,
     /// in the order applied: errors at these keys name the option, not a line of the file.
     origins: Vec<(String, String)>,
@@ -87,11 +92,19 @@ impl Scene {
 
     /// Parses scene text; `path` names the file in errors.
     pub fn parse(source: &str, path: Option<&Path>) -> Result<Scene> {
-        let file: SceneFile = toml::from_str(source).map_err(|e| location::parse_error(&e, source, path))?;
+        let (doc, errors) = toml::de::DeTable::parse_recoverable(source);
+        // A syntax error is placed in the document as far as it parsed.
+        let spans = spans::Spans::of(doc.get_ref(), source);
+        if let Some(e) = errors.first() {
+            return Err(location::parse_error(e, source, path, &spans));
+        }
+        let file = SceneFile::deserialize(toml::de::Deserializer::from(doc))
+            .map_err(|e| location::parse_error(&e, source, path, &spans))?;
         Ok(Scene {
             file,
             path: path.map(Path::to_path_buf),
             source: source.to_string(),
+            spans,
             origins: Vec::new(),
         })
     }
