@@ -49,6 +49,44 @@ fn wrong_type_and_syntax_errors_have_locations() {
 }
 
 #[test]
+fn wrong_types_are_named_in_words_at_their_key() {
+    for (text, expect) in [
+        (
+            format!("{MINIMAL}[camera]\nfov = \"abc\"\n"),
+            "portrait.toml:10:7: camera.fov: expected a number, got \"abc\"",
+        ),
+        (
+            MINIMAL.replace("size = 0.01", "size = [1]"),
+            "portrait.toml:8:8: layer[0].size: expected a number, got an array",
+        ),
+        (
+            format!("seed = true\n{MINIMAL}"),
+            "portrait.toml:1:8: seed: expected a whole number, got true",
+        ),
+        (
+            format!("seed = -1\n{MINIMAL}"),
+            "portrait.toml:1:8: seed: expected a whole number from 0 to 18446744073709551615, got -1",
+        ),
+        (
+            format!("camera = 3\n{MINIMAL}"),
+            "portrait.toml:1:10: camera: expected a table, got 3",
+        ),
+    ] {
+        assert_eq!(parse_err(&text), expect);
+    }
+    let dir = std::env::temp_dir().join(format!("impasto-types-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join("s.toml");
+    std::fs::write(&path, MINIMAL).unwrap();
+    let e = Scene::load(&path, &["camera.fov=abc".into()])
+        .err()
+        .unwrap()
+        .to_string();
+    std::fs::remove_dir_all(&dir).unwrap();
+    assert_eq!(e, "--set camera.fov=abc: camera.fov: expected a number, got \"abc\"");
+}
+
+#[test]
 fn value_checks_name_the_key() {
     let dir = std::env::temp_dir().join(format!("impasto-scene-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();

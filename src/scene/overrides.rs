@@ -129,7 +129,7 @@ impl Scene {
             };
             self.file = table
                 .try_into()
-                .map_err(|e: toml::de::Error| usage(set, &explain(e.message(), place.as_deref())))?;
+                .map_err(|e: toml::de::Error| usage(set, &explain(e.message(), place.as_deref(), Some(key.trim()))))?;
             self.origins.push((at, format!("--set {}", escaped(set))));
         }
         Ok(())

@@ -31,10 +31,12 @@ pub(super) struct Spans {
     nodes: Vec<Node>,
 }
 
-/// What a byte offset of the file is inside: the governing header and the innermost key.
+/// What a byte offset of the file is inside: the governing header and the innermost value.
 pub(super) struct Place {
     /// `[camera]` or `[[layer]]`; `None` at top level.
     pub table: Option<String>,
+    /// The innermost key or element holding the offset: `camera.fov`, `guide[0].curve[1]`.
+    pub path: Option<String>,
     /// The last key of that path (`curve` for a curve point).
     pub key: Option<String>,
 }
@@ -106,6 +108,7 @@ impl Spans {
             .max_by_key(|n| n.path.len());
         Place {
             table,
+            path: inner.map(|n| dotted(&n.path)),
             key: inner.and_then(|n| {
                 n.path.iter().rev().find_map(|s| match s {
                     Step::Key(k) => Some(k.clone()),
@@ -131,6 +134,22 @@ fn header_name(path: &[Step]) -> String {
     }
 }
 
+/// `guide[0].curve[1]`: a key path as a user reads it.
+fn dotted(path: &[Step]) -> String {
+    let mut out = String::new();
+    for step in path {
+        match step {
+            Step::Key(k) if out.is_empty() => out.push_str(k),
+            Step::Key(k) => {
+                out.push('.');
+                out.push_str(k);
+            }
+            Step::Index(i) => out.push_str(&format!("[{i}]")),
+        }
+    }
+    out
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -148,6 +167,7 @@ mod tests {
         let point = s.place(src.find("[1, 2").unwrap());
         assert_eq!(point.table.as_deref(), Some("[[guide]]"));
         assert_eq!(point.key.as_deref(), Some("curve"));
+        assert_eq!(point.path.as_deref(), Some("guide[0].curve[1]"));
         let seed = s.place(src.find('1').unwrap());
         assert_eq!((seed.table, seed.key.as_deref()), (None, Some("seed")));
         // A missing key is reported at its table's header: that table, not the one above.
@@ -162,7 +182,7 @@ mod tests {
         let s = spans(src);
         let kind = s.place(src.find("\"y\"").unwrap());
         assert_eq!(kind.table.as_deref(), Some("[[layer]]"));
-        assert_eq!(kind.key.as_deref(), Some("kind"));
+        assert_eq!(kind.path.as_deref(), Some("layer[0].shape.kind"));
         assert_eq!(s.place(src.find('2').unwrap()).table, None);
         assert_eq!(s.place(src.len() - 2).table.as_deref(), Some("[lighting.light]"));
     }
