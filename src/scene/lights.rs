@@ -17,7 +17,7 @@ use serde::{Deserialize, Serialize};
 
 use super::checks::{LIGHT_LIMIT, Range};
 use super::schema::{one, vec3, white};
-use super::{Scene, Seg};
+use super::{LightingSpec, Scene, Seg};
 use crate::error::Result;
 use crate::vocab::{EnvironmentKind, LightKind, Preset};
 
@@ -295,6 +295,8 @@ pub fn preset_toml(p: Preset) -> String {
     #[derive(Serialize)]
     struct Lighting {
         preset: Preset,
+        mirror: bool,
+        exposure: f32,
         environment: EnvironmentSpec,
         light: Vec<LightSpec>,
     }
@@ -303,9 +305,13 @@ pub fn preset_toml(p: Preset) -> String {
         lighting: Lighting,
     }
     let (light, environment) = preset(p);
+    // A preset renders with the defaults of the keys beside it; printed, so a paste changes nothing.
+    let LightingSpec { mirror, exposure, .. } = LightingSpec::default();
     let printed = Printed {
         lighting: Lighting {
             preset: Preset::Bare,
+            mirror,
+            exposure,
             environment,
             light,
         },
@@ -444,15 +450,32 @@ impl Scene {
 mod tests {
     use super::*;
 
+    /// What a scene's `[lighting]` lights with, as the resolved rig reads it: the preset's
+    /// lights then the scene's, the scene's environment or else the preset's, mirror, exposure.
+    fn lit(l: &LightingSpec) -> (Vec<LightSpec>, EnvironmentSpec, bool, f32) {
+        let (mut lights, environment) = preset(l.preset);
+        lights.extend(l.lights.iter().cloned());
+        (
+            lights,
+            l.environment.clone().unwrap_or(environment),
+            l.mirror,
+            l.exposure,
+        )
+    }
+
     #[test]
-    fn every_preset_prints_as_toml_that_reads_back_as_its_lights() {
+    fn every_preset_prints_as_toml_that_lights_as_the_preset() {
+        let head = "[[mesh]]\nbuiltin = \"head\"\n";
         for &p in Preset::ALL {
             let text = preset_toml(p);
-            let scene = Scene::parse(&format!("[[mesh]]\nbuiltin = \"head\"\n{text}"), None).unwrap();
-            let (lights, environment) = preset(p);
-            assert_eq!(scene.file.lighting.preset, Preset::Bare, "{text}");
-            assert_eq!(scene.file.lighting.lights, lights, "{p}");
-            assert_eq!(scene.file.lighting.environment, Some(environment), "{p}");
+            assert!(
+                text.contains("mirror = false") && text.contains("exposure = 1.0"),
+                "{text}"
+            );
+            let printed = Scene::parse(&format!("{head}{text}"), None).unwrap();
+            let named = Scene::parse(&format!("{head}[lighting]\npreset = \"{p}\"\n"), None).unwrap();
+            assert_eq!(printed.file.lighting.preset, Preset::Bare, "{text}");
+            assert_eq!(lit(&printed.file.lighting), lit(&named.file.lighting), "{p}");
         }
     }
 }
