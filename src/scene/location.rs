@@ -4,6 +4,7 @@
 use std::path::Path;
 
 use super::schema::vec3;
+use super::spans::Spans;
 use super::{Scene, Seg, key_path};
 use crate::error::{Error, location};
 
@@ -20,27 +21,7 @@ impl Scene {
         if let Some((_, origin)) = overridden {
             return origin.clone();
         }
-        let span = toml::de::DeTable::parse(&self.source).ok().and_then(|doc| {
-            let mut value: Option<&toml::de::DeValue> = None;
-            let mut table = Some(doc.get_ref());
-            let mut span = None;
-            for seg in at {
-                let next = match (seg, table, value) {
-                    (Seg::Key(k), Some(t), _) => t.get_key_value(*k).map(|(key, v)| (key.span(), v)),
-                    (Seg::Index(i), _, Some(toml::de::DeValue::Array(a))) => a.get(*i).map(|v| (v.span(), v)),
-                    _ => None,
-                };
-                let (s, v) = next?;
-                span = Some(s);
-                value = Some(v.get_ref());
-                table = match v.get_ref() {
-                    toml::de::DeValue::Table(t) => Some(t),
-                    _ => None,
-                };
-            }
-            span
-        });
-        match span {
+        match self.spans.key(at) {
             Some(s) => location(self.path.as_deref(), &self.source, s.start),
             None => match &self.path {
                 Some(p) => p.display().to_string(),
@@ -51,68 +32,35 @@ impl Scene {
     }
 }
 
-/// A parse error of scene text at its `file:line:column`, in the scene's words.
-pub(super) fn parse_error(e: &toml::de::Error, source: &str, path: Option<&Path>) -> Error {
+/// A parse error of scene text at its `file:line:column`, in the scene's words: the key and
+/// table it is in are looked up in `spans`, the file as far as the parser read it.
+pub(super) fn parse_error(e: &toml::de::Error, source: &str, path: Option<&Path>, spans: &Spans) -> Error {
     let at = e.span().map(|s| s.start).unwrap_or(0);
-    let table = table_header_at(source, at);
+    let place = spans.place(at);
+    let table = place.table.as_deref();
     Error::Scene {
         location: location(path, source, at),
-        message: match key_before(source, at) {
-            Some(key) if vec3::is_count(e.message()) => explain(&format!("`{key}`: {}", e.message()), table.as_deref()),
-            _ => explain(e.message(), table.as_deref()),
+        message: match place.key {
+            Some(key) if vec3::is_count(e.message()) => explain(&format!("`{key}`: {}", e.message()), table, None),
+            _ => explain(e.message(), table, place.path.as_deref()),
         },
     }
 }
 
-/// The key whose value holds `offset`: the nearest `KEY =` before it with only array or table
-/// openings between (a curve point's key is the `curve` that opens its array, lines above).
-fn key_before(source: &str, offset: usize) -> Option<&str> {
-    let before = &source[..offset.min(source.len())];
-    let mut depth = 0i32;
-    for (i, c) in before.char_indices().rev() {
-        match c {
-            ']' | '}' => depth += 1,
-            '[' | '{' => depth -= 1,
-            '=' if depth <= 0 => {
-                let key = before[..i].trim_end();
-                // Past the last character that is not of a key, however many bytes it takes.
-                let start = key
-                    .char_indices()
-                    .rfind(|&(_, c)| !(c.is_alphanumeric() || "_-.\"".contains(c)))
-                    .map_or(0, |(n, c)| n + c.len_utf8());
-                return Some(&key[start..]).filter(|k| !k.is_empty());
-            }
-            _ => {}
-        }
-    }
-    None
-}
-
-/// The `[table]` or `[[array]]` header that governs `offset`, if any: the header on its line
-/// (a missing key is reported at its table's header) or the last one above. Lines that open
-/// with `[` inside a multi-line array (`[0.0, 1.0, 0.0],`) are not headers.
-fn table_header_at(source: &str, offset: usize) -> Option<String> {
-    let offset = offset.min(source.len());
-    let end = source[offset..].find('\n').map_or(source.len(), |n| offset + n);
-    source[..end]
-        .lines()
-        .rev()
-        .map(str::trim)
-        .find(|l| {
-            l.trim_start_matches('[')
-                .trim_start()
-                .starts_with(|c: char| c.is_alphabetic() || c == '_' || c == '"')
-                && l.starts_with('[')
-        })
-        .map(|l| l.split(']').next().unwrap_or(l).to_string() + if l.starts_with("[[") { "]]" } else { "]" })
-}
-
-/// Turns serde's "unknown field `sise`, expected one of `a`, `b`" into "unknown key `sise` in [[layer]]; did you mean `size`?".
-pub(super) fn explain(message: &str, table: Option<&str>) -> String {
+/// Turns serde's "unknown field `sise`, expected one of `a`, `b`" into "unknown key `sise` in
+/// [[layer]]; did you mean `size`?", and its "invalid type: string "abc", expected f32" at `key`
+/// into "camera.fov: expected a number, got "abc"".
+pub(super) fn explain(message: &str, table: Option<&str>, key: Option<&str>) -> String {
     let message = message.trim();
     let place = table
         .map(|t| format!(" in {t}"))
         .unwrap_or_else(|| " at top level".into());
+    if let Some(wrong) = mistyped(message) {
+        return match key {
+            Some(k) => format!("{k}: {wrong}"),
+            None => format!("{wrong}{place}"),
+        };
+    }
     if let Some(rest) = message.strip_prefix("unknown field `") {
         let (key, tail) = rest.split_once('`').unwrap_or((rest, ""));
         let expected: Vec<&str> = tail.split('`').skip(1).step_by(2).collect();
@@ -133,6 +81,60 @@ pub(super) fn explain(message: &str, table: Option<&str>) -> String {
         return format!("{}{place}", message.replacen("missing field", "missing key", 1));
     }
     format!("{message}{place}")
+}
+
+/// serde's "invalid type: FOUND, expected TYPE" (or an integer out of its type's range, "invalid
+/// value: ...") as "expected WORDS, got VALUE", in the scene's words rather than Rust's types.
+fn mistyped(message: &str) -> Option<String> {
+    let (range, rest) = match message.strip_prefix("invalid type: ") {
+        Some(rest) => (false, rest),
+        None => (true, message.strip_prefix("invalid value: ")?),
+    };
+    let (found, expected) = rest.rsplit_once(", expected ")?;
+    // An integer of the wrong size, however serde words it, is out of its type's range.
+    let integer = found.starts_with("integer ");
+    let expected = match (whole(expected), range) {
+        (Some((lo, hi)), _) if range || integer => format!("a whole number from {lo} to {hi}"),
+        (Some(_), _) => "a whole number".into(),
+        (None, true) => return None,
+        (None, false) => match expected {
+            "f32" | "f64" => "a number".into(),
+            "a boolean" => "true or false".into(),
+            "a string" | "a borrowed string" | "a character" => "a string".into(),
+            "a sequence" => "an array".into(),
+            "a map" => "a table".into(),
+            e if e.starts_with("struct ") => "a table".into(),
+            e => match e.strip_prefix("an array of length ") {
+                Some(n) => format!("an array of {n} values"),
+                None => e.into(),
+            },
+        },
+    };
+    let found = match found {
+        "sequence" => "an array",
+        "map" => "a table",
+        f => f.strip_prefix("string ").unwrap_or_else(|| {
+            // `integer `3``, `floating point `1.5``, `boolean `true``: the value alone.
+            f.split('`').nth(1).unwrap_or(f)
+        }),
+    };
+    Some(format!("expected {expected}, got {found}"))
+}
+
+/// The range of an integer type serde names (`u32`), as a scene's whole numbers are bounded.
+fn whole(name: &str) -> Option<(i128, i128)> {
+    let bounds = |lo: i128, hi: i128| Some((lo, hi));
+    match name {
+        "u8" => bounds(0, u8::MAX.into()),
+        "u16" => bounds(0, u16::MAX.into()),
+        "u32" => bounds(0, u32::MAX.into()),
+        "u64" | "usize" => bounds(0, u64::MAX.into()),
+        "i8" => bounds(i8::MIN.into(), i8::MAX.into()),
+        "i16" => bounds(i16::MIN.into(), i16::MAX.into()),
+        "i32" => bounds(i32::MIN.into(), i32::MAX.into()),
+        "i64" | "isize" => bounds(i64::MIN.into(), i64::MAX.into()),
+        _ => None,
+    }
 }
 
 fn edit_distance(a: &str, b: &str) -> usize {
@@ -166,18 +168,49 @@ mod tests {
         let m = explain(
             "unknown field `sise`, expected one of `name`, `size`, `spacing`",
             Some("[[layer]]"),
+            None,
         );
         assert_eq!(m, "unknown key `sise` in [[layer]]; did you mean `size`?");
     }
 
     #[test]
-    fn finds_the_governing_header() {
-        let src = "seed = 1\n[[mesh]]\nbuiltin = \"head\"\n[[layer]]\ncurve = [\n  [0, 0, 0],\n]\n";
-        assert_eq!(table_header_at(src, src.len()), Some("[[layer]]".into()));
-        assert_eq!(table_header_at(src, 3), None);
-        // A missing key is reported at its table's header: that table, not the one above.
-        let layer = src.find("[[layer]]").unwrap();
-        assert_eq!(table_header_at(src, layer), Some("[[layer]]".into()));
-        assert_eq!(table_header_at(src, layer - 1), Some("[[mesh]]".into()));
+    fn explains_types_in_words() {
+        let at = |m: &str| explain(m, Some("[camera]"), Some("camera.fov"));
+        assert_eq!(
+            at("invalid type: string \"abc\", expected f32"),
+            "camera.fov: expected a number, got \"abc\""
+        );
+        assert_eq!(
+            at("invalid type: boolean `true`, expected u32"),
+            "camera.fov: expected a whole number, got true"
+        );
+        assert_eq!(
+            at("invalid type: integer `3`, expected a boolean"),
+            "camera.fov: expected true or false, got 3"
+        );
+        assert_eq!(
+            at("invalid type: floating point `1.5`, expected a string"),
+            "camera.fov: expected a string, got 1.5"
+        );
+        assert_eq!(
+            at("invalid type: map, expected a sequence"),
+            "camera.fov: expected an array, got a table"
+        );
+        assert_eq!(
+            at("invalid type: sequence, expected struct CameraSpec"),
+            "camera.fov: expected a table, got an array"
+        );
+        assert_eq!(
+            at("invalid value: integer `-1`, expected u8"),
+            "camera.fov: expected a whole number from 0 to 255, got -1"
+        );
+        assert_eq!(
+            at("invalid type: integer `300` as i128, expected u8"),
+            "camera.fov: expected a whole number from 0 to 255, got 300"
+        );
+        assert_eq!(
+            explain("invalid type: string \"x\", expected f32", Some("[camera]"), None),
+            "expected a number, got \"x\" in [camera]"
+        );
     }
 }
