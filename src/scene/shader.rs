@@ -8,7 +8,7 @@ use super::schema::vec3;
 use super::{Scene, Seg};
 use crate::error::Result;
 
-/// `[shader]` as a scene writes it; every key optional. The README's "The impasto shader" says
+/// `[shader]` as a scene writes it; every key optional. docs/scenes.md (`[shader]`) says
 /// what each does.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]

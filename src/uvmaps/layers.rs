@@ -142,7 +142,7 @@ struct LayerKeys {
     stroke_size_variation: Option<Spanned<f64>>,
 }
 
-/// Reads a TOML file of layers (see the README's "Pattern maps"); paths in it are relative to it.
+/// Reads a TOML file of layers (docs/uv-workflow.md, "Layers files"); paths in it are relative to it.
 pub fn read_layers_file(path: &Path) -> Result<PatternInput> {
     let source = crate::input::read_text(path, crate::input::MAX_TEXT_BYTES).map_err(|e| Error::io(path, e))?;
     let at = |offset: usize| crate::error::location(Some(path), &source, offset);
