@@ -11,13 +11,8 @@ use clap::{Args, Parser, Subcommand, ValueEnum};
 use impasto::output::BitDepth;
 use impasto::render::bake::{DEFAULT_PADDING, MAX_PADDING, SIZES};
 use impasto::render::inspect::{FLOWMAP_SIDES, FieldChoice};
+use impasto::scene::{FPS, IMAGE_SIDES};
 use impasto::vocab::{Aov, AovFile, Axis, BakeColor, FlowMode, Palette, Preset, Show, UpAxis};
-
-/// Sides of a rendered image, pixels.
-const IMAGE_SIDES: RangeInclusive<u32> = 16..=16384;
-
-/// Frames per second of a GIF and of the printed ffmpeg line.
-const FPS: RangeInclusive<u32> = 1..=100;
 
 /// A number of type `T` within `range`, refused in words: `expected 1 to 10000 frames`.
 fn within<T>(

@@ -21,8 +21,11 @@ impl Scene {
                 format!("frames must be 1..{MAX_FRAMES}, not {}", t.frames),
             ));
         }
-        if !(1..=100).contains(&t.fps) {
-            return Err(self.error(&at("fps"), format!("fps must be 1..100, not {}", t.fps)));
+        if !FPS.contains(&t.fps) {
+            return Err(self.error(
+                &at("fps"),
+                format!("fps must be {}..{}, not {}", FPS.start(), FPS.end(), t.fps),
+            ));
         }
         self.at_most(&[Seg::Key("layer")], f.layers.len(), MAX_LAYERS)?;
         self.at_most(
@@ -45,8 +48,15 @@ impl Scene {
             }
         }
         for (key, v) in [("width", f.width), ("height", f.height)] {
-            if !(16..=16384).contains(&v) {
-                return Err(self.error(&[Seg::Key(key)], format!("{key} must be 16..16384 pixels, not {v}")));
+            if !IMAGE_SIDES.contains(&v) {
+                return Err(self.error(
+                    &[Seg::Key(key)],
+                    format!(
+                        "{key} must be {}..{} pixels, not {v}",
+                        IMAGE_SIDES.start(),
+                        IMAGE_SIDES.end()
+                    ),
+                ));
             }
         }
         if f.meshes.is_empty() {
@@ -258,6 +268,12 @@ const MAX_SELECTORS: usize = 64;
 
 /// Frames a turntable may have: ten thousand is a revolution in 0.036° steps, seven minutes at 24 fps.
 pub const MAX_FRAMES: u32 = 10_000;
+
+/// Sides of a rendered image, pixels.
+pub const IMAGE_SIDES: std::ops::RangeInclusive<u32> = 16..=16384;
+
+/// Frames a second of a turntable's GIF and of the video line it prints.
+pub const FPS: std::ops::RangeInclusive<u32> = 1..=100;
 
 /// The range a scene number must lie in, ends included.
 #[derive(Debug, Clone, Copy)]

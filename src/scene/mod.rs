@@ -17,7 +17,7 @@ mod shader;
 mod spans;
 
 pub use bare::{MESH_FIT_HEIGHT, default_layers};
-pub use checks::MAX_FRAMES;
+pub use checks::{FPS, IMAGE_SIDES, MAX_FRAMES};
 pub use guide::{GuideShapeSpec, GuideSpec};
 pub use layer::{LayerSpec, MixSpec};
 pub use lights::{EnvironmentSpec, LightSpec, preset, preset_toml};
