@@ -30,7 +30,7 @@ use std::time::{Duration, Instant};
 use criterion::{Criterion, SamplingMode, criterion_group, criterion_main};
 use glam::{Vec2, Vec3};
 use impasto::paint::brush::{Brush, BrushKind};
-use impasto::paint::canvas::{Canvas, OFF_FIGURE};
+use impasto::paint::canvas::Canvas;
 use impasto::paint::compositor::{PaintScratch, Painter};
 use impasto::paint::marks::Marks;
 use impasto::paint::stroke::MAX_POINTS;
@@ -152,20 +152,7 @@ fn coverage(strokes: &[ScreenStroke], brushes: &[Brush]) -> (f64, f64) {
 }
 
 fn fresh_canvas() -> Canvas {
-    let n = (W * H) as usize;
-    Canvas {
-        width: W,
-        height: H,
-        color: vec![Vec3::new(0.55, 0.5, 0.42); n],
-        height_map: vec![0.0; n],
-        stroke_id: vec![0; n],
-        surface_depth: vec![OFF_FIGURE; n],
-        surface_part: vec![0.0; n],
-        paint_depth: vec![OFF_FIGURE; n],
-        paint_part: vec![0.0; n],
-        paint_alpha: vec![0.0; n],
-        fringe: Vec::new(),
-    }
+    Canvas::blank(W, H, Vec3::new(0.55, 0.5, 0.42))
 }
 
 /// A brush as tiny-skia paint: white, premultiplied, its opacity in alpha.

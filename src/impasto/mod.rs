@@ -388,23 +388,9 @@ pub fn filmic(x: f32, toe: f32, shoulder: f32) -> f32 {
 mod tests {
     use super::*;
     use crate::light::{Environment, Rig, RigLight, Shape};
-    use crate::paint::canvas::OFF_FIGURE;
 
     fn canvas(w: u32, h: u32) -> Canvas {
-        let n = (w * h) as usize;
-        Canvas {
-            width: w,
-            height: h,
-            color: vec![Vec3::splat(0.5); n],
-            height_map: vec![0.0; n],
-            stroke_id: vec![0; n],
-            surface_depth: vec![OFF_FIGURE; n],
-            surface_part: vec![0.0; n],
-            paint_depth: vec![OFF_FIGURE; n],
-            paint_part: vec![0.0; n],
-            paint_alpha: vec![0.0; n],
-            fringe: Vec::new(),
-        }
+        Canvas::blank(w, h, Vec3::splat(0.5))
     }
 
     /// A backdrop-only view (the untilted normal faces the viewer) and a camera down −z.

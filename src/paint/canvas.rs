@@ -51,6 +51,24 @@ pub struct Canvas {
 pub const OFF_FIGURE: f32 = f32::MAX;
 
 impl Canvas {
+    /// A `width × height` canvas in one `ground` colour, with no paint and no surface seen on it.
+    pub fn blank(width: u32, height: u32, ground: Vec3) -> Canvas {
+        let n = (width * height) as usize;
+        Canvas {
+            width,
+            height,
+            color: vec![ground; n],
+            height_map: vec![0.0; n],
+            stroke_id: vec![0; n],
+            surface_depth: vec![OFF_FIGURE; n],
+            surface_part: vec![0.0; n],
+            paint_depth: vec![OFF_FIGURE; n],
+            paint_part: vec![0.0; n],
+            paint_alpha: vec![0.0; n],
+            fringe: Vec::new(),
+        }
+    }
+
     /// Primes the canvas for a frame of `view`'s size: the bare ground with its weave where
     /// nothing will be painted, and under the figure a thin underpainting of `under` colours (so
     /// gaps between strokes read as paint, not holes). Keeps its buffers' allocation when the

@@ -541,20 +541,7 @@ pub(crate) mod tests {
 
     /// A flat grey canvas of `w × h` with no paint on it.
     fn blank(w: u32, h: u32) -> Canvas {
-        let n = (w * h) as usize;
-        Canvas {
-            width: w,
-            height: h,
-            color: vec![Vec3::splat(0.5); n],
-            height_map: vec![0.0; n],
-            stroke_id: vec![0; n],
-            surface_depth: vec![OFF_FIGURE; n],
-            surface_part: vec![0.0; n],
-            paint_depth: vec![OFF_FIGURE; n],
-            paint_part: vec![0.0; n],
-            paint_alpha: vec![0.0; n],
-            fringe: Vec::new(),
-        }
+        Canvas::blank(w, h, Vec3::splat(0.5))
     }
 
     #[test]
